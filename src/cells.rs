@@ -1,0 +1,246 @@
+//! The cell grid: which grains can meet which (global cells, in DynamO's
+//! terms).
+//!
+//! Owns the partition of the box into cells of side at least the largest
+//! contact distance, the intrusive lists of grains per cell, and the
+//! periodic images of neighbouring cells. It stores no trajectories: the
+//! engine tells it when a grain enters or leaves a cell.
+
+use nalgebra::Vector3;
+
+const NONE: u32 = u32::MAX;
+
+/// A neighbouring cell and the shift that brings its grains next to ours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NeighborCell {
+    /// Index of the cell.
+    pub cell: usize,
+    /// Add this to a position in that cell to get the image adjacent to
+    /// the centre cell.
+    pub shift: Vector3<f64>,
+}
+
+/// A regular grid of cells over `[0, Lx) x [0, Ly) x [0, H)`, periodic in
+/// `x, y` and, when asked, in `z`.
+#[derive(Debug, Clone)]
+pub struct CellGrid {
+    /// Cells per axis.
+    pub dims: [usize; 3],
+    /// Cell side per axis, m.
+    pub side: Vector3<f64>,
+    /// Box lengths, m.
+    pub length: Vector3<f64>,
+    /// Whether `z` is periodic.
+    pub periodic_z: bool,
+    head: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl CellGrid {
+    /// A grid for `n` grains with cells of side at least `min_side`, chosen
+    /// near `target_side` where that is larger.
+    pub fn new(
+        length: Vector3<f64>,
+        periodic_z: bool,
+        min_side: f64,
+        target_side: f64,
+        n: usize,
+    ) -> Self {
+        let want = min_side.max(target_side);
+        let mut dims = [1usize; 3];
+        for axis in 0..3 {
+            let k = (length[axis] / want).floor();
+            // Sides at least min_side (with a margin for round-off).
+            let mut k = k.max(1.0) as usize;
+            while k > 1 && length[axis] / (k as f64) < min_side * (1.0 + 1e-9) {
+                k -= 1;
+            }
+            dims[axis] = k;
+        }
+        let side = Vector3::new(
+            length.x / dims[0] as f64,
+            length.y / dims[1] as f64,
+            length.z / dims[2] as f64,
+        );
+        let cells = dims[0] * dims[1] * dims[2];
+        CellGrid {
+            dims,
+            side,
+            length,
+            periodic_z,
+            head: vec![NONE; cells],
+            next: vec![NONE; n],
+            prev: vec![NONE; n],
+            cell_of: vec![NONE; n],
+        }
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.head.len()
+    }
+
+    /// True when there are no cells.
+    pub fn is_empty(&self) -> bool {
+        self.head.is_empty()
+    }
+
+    /// Integer coordinates of a cell.
+    #[inline]
+    pub fn coords(&self, cell: usize) -> [usize; 3] {
+        let nx = self.dims[0];
+        let ny = self.dims[1];
+        [cell % nx, (cell / nx) % ny, cell / (nx * ny)]
+    }
+
+    #[inline]
+    fn index(&self, c: [usize; 3]) -> usize {
+        c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
+    }
+
+    /// The cell holding a position (clamped into the grid).
+    pub fn cell_at(&self, r: &Vector3<f64>) -> usize {
+        let mut c = [0usize; 3];
+        for axis in 0..3 {
+            let k = (r[axis] / self.side[axis]).floor();
+            c[axis] = (k.max(0.0) as usize).min(self.dims[axis] - 1);
+        }
+        self.index(c)
+    }
+
+    /// Lower and upper corners of a cell.
+    pub fn bounds(&self, cell: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let c = self.coords(cell);
+        let lo = Vector3::new(
+            c[0] as f64 * self.side.x,
+            c[1] as f64 * self.side.y,
+            c[2] as f64 * self.side.z,
+        );
+        let mut hi = lo + self.side;
+        // The last cell ends exactly at the box edge.
+        for axis in 0..3 {
+            if c[axis] + 1 == self.dims[axis] {
+                hi[axis] = self.length[axis];
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Whether the lower and upper `z` faces of a cell are closed (plates).
+    pub fn closed_z(&self, cell: usize) -> [bool; 2] {
+        if self.periodic_z {
+            return [false, false];
+        }
+        let cz = self.coords(cell)[2];
+        [cz == 0, cz + 1 == self.dims[2]]
+    }
+
+    /// The cell a grain enters leaving `cell` through face `step` (+-1) of
+    /// `axis`, and the shift to apply to its coordinates when it wraps.
+    pub fn step(&self, cell: usize, axis: usize, step: i32) -> (usize, f64) {
+        let mut c = self.coords(cell);
+        let n = self.dims[axis];
+        let mut shift = 0.0;
+        if step > 0 {
+            if c[axis] + 1 == n {
+                c[axis] = 0;
+                shift = -self.length[axis];
+            } else {
+                c[axis] += 1;
+            }
+        } else if c[axis] == 0 {
+            c[axis] = n - 1;
+            shift = self.length[axis];
+        } else {
+            c[axis] -= 1;
+        }
+        (self.index(c), shift)
+    }
+
+    /// Calls `visit` for the 3x3x3 block of cells around `cell` with the
+    /// periodic shift of each (cells beyond the plates are skipped).
+    #[inline]
+    pub fn for_each_neighbor_cell(&self, cell: usize, mut visit: impl FnMut(NeighborCell)) {
+        let c = self.coords(cell);
+        for dz in -1i64..=1 {
+            let (cz, sz) = match wrap(c[2], dz, self.dims[2], self.periodic_z) {
+                Some(v) => v,
+                None => continue,
+            };
+            for dy in -1i64..=1 {
+                let (cy, sy) = wrap(c[1], dy, self.dims[1], true).expect("periodic");
+                for dx in -1i64..=1 {
+                    let (cx, sx) = wrap(c[0], dx, self.dims[0], true).expect("periodic");
+                    visit(NeighborCell {
+                        cell: self.index([cx, cy, cz]),
+                        shift: Vector3::new(
+                            sx as f64 * self.length.x,
+                            sy as f64 * self.length.y,
+                            sz as f64 * self.length.z,
+                        ),
+                    });
+                }
+            }
+        }
+    }
+
+    /// Calls `visit` for each grain in `cell`.
+    #[inline]
+    pub fn for_each_in_cell(&self, cell: usize, mut visit: impl FnMut(usize)) {
+        let mut g = self.head[cell];
+        while g != NONE {
+            visit(g as usize);
+            g = self.next[g as usize];
+        }
+    }
+
+    /// The cell `grain` is registered in.
+    #[inline]
+    pub fn cell_of(&self, grain: usize) -> usize {
+        self.cell_of[grain] as usize
+    }
+
+    /// Registers `grain` in `cell`.
+    pub fn insert(&mut self, grain: usize, cell: usize) {
+        let h = self.head[cell];
+        self.next[grain] = h;
+        self.prev[grain] = NONE;
+        if h != NONE {
+            self.prev[h as usize] = grain as u32;
+        }
+        self.head[cell] = grain as u32;
+        self.cell_of[grain] = cell as u32;
+    }
+
+    /// Unregisters `grain` from its cell.
+    pub fn remove(&mut self, grain: usize) {
+        let cell = self.cell_of[grain] as usize;
+        let (p, n) = (self.prev[grain], self.next[grain]);
+        if p == NONE {
+            self.head[cell] = n;
+        } else {
+            self.next[p as usize] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+        self.cell_of[grain] = NONE;
+    }
+}
+
+/// Neighbour coordinate `c + d` with its image count (`-1, 0, +1`), or
+/// `None` past a closed face. With fewer than three cells, different
+/// offsets reach the same cell through different images, as they should.
+#[inline]
+fn wrap(c: usize, d: i64, n: usize, periodic: bool) -> Option<(usize, i64)> {
+    let k = c as i64 + d;
+    if k < 0 {
+        periodic.then_some(((k + n as i64) as usize, -1))
+    } else if k >= n as i64 {
+        periodic.then_some(((k - n as i64) as usize, 1))
+    } else {
+        Some((k as usize, 0))
+    }
+}

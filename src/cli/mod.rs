@@ -1,0 +1,41 @@
+//! The `edgran` command line.
+//!
+//! Owns argument parsing, files, progress and Ctrl-C; every command is a
+//! thin shell around the library.
+
+mod run;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Exact event-driven simulator of electrostatically driven granular media.
+#[derive(Debug, Parser)]
+#[command(name = "edgran", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scene and stream its events.
+    Run(run::RunArgs),
+}
+
+/// Parses the arguments, runs the command, and maps errors to exit code 1
+/// (clap exits with 2 on usage errors).
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

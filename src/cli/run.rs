@@ -1,0 +1,175 @@
+//! `edgran run SCENE.toml`.
+
+use crate::engine::{Counters, RunEnd, RunMonitor, Simulation};
+use crate::error::{Error, Result};
+use crate::events::EventHandler;
+use crate::output::{EventCsvWriter, RunFacts, Statistics};
+use crate::scene::{self, Walls};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Arguments of `edgran run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Override a scene key, e.g. `--set field.amplitude=3e5` (repeatable).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Write the event stream to this CSV file (`-` for standard output).
+    #[arg(long, value_name = "PATH")]
+    pub events: Option<PathBuf>,
+    /// Simulated duration, s (overrides `run.duration`).
+    #[arg(long, value_name = "T")]
+    pub duration: Option<f64>,
+    /// Seed (overrides `run.seed`).
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Also write the summary to this file (`.json`, else CSV).
+    #[arg(long, value_name = "PATH")]
+    pub summary: Option<PathBuf>,
+    /// Check after every event that no grains overlap and all are inside the
+    /// gap (slower).
+    #[arg(long)]
+    pub audit: bool,
+}
+
+/// Progress bar and Ctrl-C flag.
+struct Monitor {
+    stop: Arc<AtomicBool>,
+    bar: Option<indicatif::ProgressBar>,
+    duration: f64,
+}
+
+impl RunMonitor for Monitor {
+    fn tick(&mut self, time: f64, _counters: &Counters) -> bool {
+        if let Some(bar) = &self.bar {
+            bar.set_position((time / self.duration * 1000.0) as u64);
+        }
+        !self.stop.load(Ordering::Relaxed)
+    }
+}
+
+/// Where events go.
+enum Sink {
+    None,
+    File(EventCsvWriter<std::io::BufWriter<std::fs::File>>),
+    Stdout(EventCsvWriter<std::io::BufWriter<std::io::Stdout>>),
+}
+
+impl EventHandler for Sink {
+    fn on_event(&mut self, e: &crate::events::EventRecord) -> Result<()> {
+        match self {
+            Sink::None => Ok(()),
+            Sink::File(w) => w.on_event(e),
+            Sink::Stdout(w) => w.on_event(e),
+        }
+    }
+}
+
+impl Sink {
+    fn flush(&mut self) -> Result<()> {
+        match self {
+            Sink::None => Ok(()),
+            Sink::File(w) => w.flush(),
+            Sink::Stdout(w) => w.flush(),
+        }
+    }
+}
+
+/// Runs a scene: events to the CSV, summary to stderr (and a file).
+pub fn run(args: RunArgs) -> Result<()> {
+    let mut overrides = args.set.clone();
+    if let Some(d) = args.duration {
+        overrides.push(format!("run.duration={d:?}"));
+    }
+    if let Some(s) = args.seed {
+        overrides.push(format!("run.seed={s}"));
+    }
+    let scene = scene::load(&args.scene, &overrides)?;
+    let mut sim = Simulation::new(&scene)?;
+    sim.set_audit(args.audit);
+    let mut sink = match &args.events {
+        None => Sink::None,
+        Some(p) if p.as_os_str() == "-" => Sink::Stdout(EventCsvWriter::new(
+            std::io::BufWriter::with_capacity(1 << 16, std::io::stdout()),
+        )?),
+        Some(p) => {
+            let file = std::fs::File::create(p).map_err(|e| Error::Io {
+                path: p.clone(),
+                source: e,
+            })?;
+            Sink::File(EventCsvWriter::new(std::io::BufWriter::with_capacity(
+                1 << 16,
+                file,
+            ))?)
+        }
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second handler cannot be installed in the same process (tests
+        // run several runs): then Ctrl-C keeps its default meaning.
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+    }
+    let duration = scene.run.duration;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(1000);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {percent}% of simulated time, eta {eta}",
+            )
+            .expect("static template")
+            .progress_chars("=> "),
+        );
+        bar
+    });
+    let mut monitor = Monitor {
+        stop,
+        bar,
+        duration,
+    };
+    let mut stats = Statistics::default();
+    let periodic = scene.cell.walls == Walls::Periodic;
+    let ke_start = sim.kinetic_energy(0.0);
+    let started = Instant::now();
+    let outcome = {
+        let mut both = (&mut sink, &mut stats);
+        sim.run(&mut both, &mut monitor)
+    };
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(bar) = &monitor.bar {
+        bar.finish_and_clear();
+    }
+    // Whatever happened, what was written stays valid.
+    let flushed = sink.flush();
+    let end = match outcome {
+        Ok(end) => end,
+        Err(e) => {
+            flushed?;
+            return Err(e);
+        }
+    };
+    flushed?;
+    let t = sim.time();
+    let ke_end = sim.kinetic_energy(t);
+    let facts = RunFacts {
+        grains: sim.grains().len(),
+        simulated_time: t,
+        wall_time: wall,
+        interrupted: end == RunEnd::Interrupted,
+        area: scene.cell.size[0] * scene.cell.size[1],
+        volume: scene.cell.size[0] * scene.cell.size[1] * scene.cell.gap,
+        periodic_kinetic_energy: periodic.then_some(0.5 * (ke_start + ke_end)),
+    };
+    let summary = stats.summary(facts, sim.counters());
+    let mut err = std::io::stderr();
+    let _ = err.write_all(summary.to_text().as_bytes());
+    if let Some(path) = &args.summary {
+        summary.write(path)?;
+    }
+    Ok(())
+}

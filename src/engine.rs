@@ -1,0 +1,954 @@
+//! The event loop (DynamO's scheduler): pops the earliest pending event,
+//! checks it is still valid, applies the physics, re-predicts.
+//!
+//! Owns the grains, their pending events, the calendar and the cell grid.
+//! What an event does to a grain is the physics of MODEL.md, applied here;
+//! when events happen is asked of `predict`; output goes to an
+//! [`EventHandler`]. Each grain has one pending event; a collision pending
+//! on a grain records its partner's version, and is stale once the partner's
+//! trajectory has changed (it is then re-predicted instead of applied).
+
+use crate::calendar::{event_time, CalendarKind, EventCalendar, IndexedHeap, ReferenceCalendar};
+use crate::cells::CellGrid;
+use crate::error::{Error, Result};
+use crate::events::{EventHandler, EventKind, EventRecord};
+use crate::grain::{Grain, Phase};
+use crate::params::Parameters;
+use crate::predict::{
+    time_of_exit_grain_cell, time_of_impact_grain_grain, time_of_impact_grain_plates, PairStatus,
+    PlateStatus, RelativeMotion,
+};
+use crate::scene::{ChargeExchange, GrainInit, Scene};
+use crate::trajectory::{Drive, Flight, VerticalMotion};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::f64::consts::PI;
+
+/// What a grain waits for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pending {
+    /// Nothing before the end of the run.
+    Idle,
+    /// Its lift-off instant.
+    Liftoff,
+    /// A plate hit.
+    Plate(PlateStatus),
+    /// A collision with `partner`, valid while the partner is at `version`.
+    Collision {
+        partner: u32,
+        version: u32,
+        image: [i8; 3],
+    },
+    /// Leaving its cell through a face (bookkeeping).
+    CellExit { axis: u8, step: i8 },
+    /// The search horizon: predict again (bookkeeping).
+    Recheck,
+}
+
+/// Per-stage counters of a run (rapier's counters).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Stream events by kind (collisions counted once per pair), indexed by
+    /// [`EventKind::index`].
+    pub events: [u64; 5],
+    /// Cell exits processed.
+    pub cell_exits: u64,
+    /// Stale collision predictions discarded.
+    pub stale: u64,
+    /// Horizon rechecks.
+    pub rechecks: u64,
+    /// Grain predictions made.
+    pub predictions: u64,
+    /// Pair searches made.
+    pub pair_tests: u64,
+}
+
+impl Counters {
+    /// All stream events (collisions once per pair).
+    pub fn physical_events(&self) -> u64 {
+        self.events.iter().sum()
+    }
+}
+
+/// Consulted during a run: progress display and interruption.
+pub trait RunMonitor {
+    /// Called every few thousand events; returning false stops the run.
+    fn tick(&mut self, time: f64, counters: &Counters) -> bool;
+}
+
+/// A monitor that never stops a run.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Unmonitored;
+
+impl RunMonitor for Unmonitored {
+    fn tick(&mut self, _time: f64, _counters: &Counters) -> bool {
+        true
+    }
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunEnd {
+    /// The duration was reached (or nothing was left to happen).
+    Completed,
+    /// The monitor asked to stop (Ctrl-C).
+    Interrupted,
+}
+
+/// The two calendars behind one type, chosen by `numerics.calendar`.
+#[derive(Debug, Clone)]
+enum Calendar {
+    Heap(IndexedHeap),
+    Reference(ReferenceCalendar),
+}
+
+impl Calendar {
+    fn new(kind: CalendarKind, n: usize) -> Self {
+        match kind {
+            CalendarKind::Heap => Calendar::Heap(IndexedHeap::with_grains(n)),
+            CalendarKind::Reference => Calendar::Reference(ReferenceCalendar::with_grains(n)),
+        }
+    }
+    #[inline]
+    fn schedule(&mut self, g: usize, t: crate::calendar::EventTime) {
+        match self {
+            Calendar::Heap(c) => c.schedule(g, t),
+            Calendar::Reference(c) => c.schedule(g, t),
+        }
+    }
+    #[inline]
+    fn cancel(&mut self, g: usize) {
+        match self {
+            Calendar::Heap(c) => c.cancel(g),
+            Calendar::Reference(c) => c.cancel(g),
+        }
+    }
+    #[inline]
+    fn peek(&self) -> Option<(usize, crate::calendar::EventTime)> {
+        match self {
+            Calendar::Heap(c) => c.peek(),
+            Calendar::Reference(c) => c.peek(),
+        }
+    }
+}
+
+/// Largest stretch of simulated time one search looks ahead before it
+/// asks again, in field periods (bounds the work of a search that finds
+/// nothing, e.g. without gravity).
+const LOOKAHEAD_PERIODS: f64 = 1000.0;
+/// The same bound, in seconds.
+const LOOKAHEAD_SECONDS: f64 = 1.0;
+
+/// The dynamics' random stream: the seed's generator jumped 2^128 steps
+/// ahead, so it never overlaps the placement stream of the same seed.
+fn dynamics_rng(seed: u64) -> Xoshiro256PlusPlus {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    rng.jump();
+    rng
+}
+
+/// A running simulation.
+pub struct Simulation {
+    params: Parameters,
+    drive: Drive,
+    grains: Vec<Grain>,
+    pending: Vec<Pending>,
+    pending_time: Vec<f64>,
+    calendar: Calendar,
+    cells: Option<CellGrid>,
+    rng: Xoshiro256PlusPlus,
+    now: f64,
+    end: f64,
+    lookahead: f64,
+    counters: Counters,
+    audit: bool,
+    audit_countdown: usize,
+    box_length: Vector3<f64>,
+}
+
+impl Simulation {
+    /// Builds the simulation of a validated scene at `t = 0`.
+    pub fn new(scene: &Scene) -> Result<Self> {
+        let init = scene.initial_grains()?;
+        Self::from_grains(Parameters::from_scene(scene), &init)
+    }
+
+    /// Builds a simulation from parameters and initial grains.
+    pub fn from_grains(params: Parameters, init: &[GrainInit]) -> Result<Self> {
+        let n = init.len();
+        let drive = params.drive();
+        let field = params.field;
+        let (sin0, cos0) = field.sin_cos_at(0.0);
+        let mut grains = Vec::with_capacity(n);
+        for g in init {
+            let mass = 4.0 / 3.0 * PI * g.radius.powi(3) * g.density;
+            let resting = params.has_plates()
+                && g.velocity == Vector3::zeros()
+                && g.position.z == g.radius;
+            let charge = g.charge.unwrap_or(0.0);
+            let flight = if resting {
+                Flight::at_rest(0.0, g.position)
+            } else {
+                Flight {
+                    t0: 0.0,
+                    r0: g.position,
+                    v0: g.velocity,
+                    electric: charge * field.amplitude / mass,
+                    sin0,
+                    cos0,
+                }
+            };
+            grains.push(Grain {
+                radius: g.radius,
+                mass,
+                charge,
+                phase: if resting { Phase::Resting } else { Phase::Flying },
+                flight,
+                last_collision: f64::NEG_INFINITY,
+                version: 0,
+                resting_neighbors: 0,
+            });
+        }
+        let box_length = Vector3::new(params.size[0], params.size[1], params.gap);
+        let cells = (n > 1).then(|| {
+            let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
+            let volume = box_length.x * box_length.y * box_length.z;
+            let spacing = (volume / n as f64).cbrt();
+            let mut grid = CellGrid::new(
+                box_length,
+                !params.has_plates(),
+                2.0 * max_radius,
+                spacing,
+                n,
+            );
+            for (i, g) in grains.iter().enumerate() {
+                let cell = grid.cell_at(&g.flight.r0);
+                grid.insert(i, cell);
+            }
+            grid
+        });
+        let lookahead = if field.is_dc() || field.is_off() {
+            LOOKAHEAD_SECONDS
+        } else {
+            LOOKAHEAD_SECONDS.min(LOOKAHEAD_PERIODS / field.frequency)
+        };
+        let mut sim = Simulation {
+            rng: dynamics_rng(params.seed),
+            calendar: Calendar::new(params.calendar, n),
+            end: params.duration,
+            params,
+            drive,
+            pending: vec![Pending::Idle; n],
+            pending_time: vec![f64::INFINITY; n],
+            grains,
+            cells,
+            now: 0.0,
+            lookahead,
+            counters: Counters::default(),
+            audit: false,
+            audit_countdown: 0,
+            box_length,
+        };
+        for i in 0..n {
+            sim.predict(i)?;
+        }
+        Ok(sim)
+    }
+
+    /// Turns on the audit: after every event, overlaps and grains outside
+    /// the gap are errors.
+    pub fn set_audit(&mut self, on: bool) {
+        self.audit = on;
+    }
+
+    /// Changes the simulated time at which the run stops.
+    pub fn set_end(&mut self, end: f64) {
+        self.end = end;
+    }
+
+    /// Current simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.now
+    }
+
+    /// The run's parameters.
+    pub fn params(&self) -> &Parameters {
+        &self.params
+    }
+
+    /// The grains.
+    pub fn grains(&self) -> &[Grain] {
+        &self.grains
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// Position (wrapped into the box) and velocity of grain `i` at `t`.
+    pub fn state_of(&self, i: usize, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let (mut r, v) = self.raw_state(i, t);
+        r.x = r.x.rem_euclid(self.box_length.x);
+        r.y = r.y.rem_euclid(self.box_length.y);
+        if !self.params.has_plates() {
+            r.z = r.z.rem_euclid(self.box_length.z);
+        }
+        (r, v)
+    }
+
+    /// Total kinetic energy at `t`, J.
+    pub fn kinetic_energy(&self, t: f64) -> f64 {
+        (0..self.grains.len())
+            .map(|i| 0.5 * self.grains[i].mass * self.raw_state(i, t).1.norm_squared())
+            .sum()
+    }
+
+    #[inline]
+    fn raw_state(&self, i: usize, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let g = &self.grains[i];
+        match g.phase {
+            Phase::Resting => (g.flight.r0, Vector3::zeros()),
+            Phase::Flying => g.flight.state_at(&self.drive, t),
+        }
+    }
+
+    /// Runs until the end time, feeding every event to `handler`.
+    pub fn run(
+        &mut self,
+        handler: &mut dyn EventHandler,
+        monitor: &mut dyn RunMonitor,
+    ) -> Result<RunEnd> {
+        let mut ticks = 0u32;
+        while self.step(handler)? {
+            ticks += 1;
+            if ticks == 4096 {
+                ticks = 0;
+                if !monitor.tick(self.now, &self.counters) {
+                    return Ok(RunEnd::Interrupted);
+                }
+            }
+        }
+        if self.now < self.end {
+            self.now = self.end;
+        }
+        Ok(RunEnd::Completed)
+    }
+
+    /// Processes the next calendar entry; false when the run is over.
+    pub fn step(&mut self, handler: &mut dyn EventHandler) -> Result<bool> {
+        let (i, t) = match self.calendar.peek() {
+            Some((i, t)) if t.into_inner() <= self.end => (i, t.into_inner()),
+            _ => return Ok(false),
+        };
+        if t < self.now {
+            return Err(Error::Simulation {
+                time: self.now,
+                message: format!("grain {i}: event at {t:?} s is in the past"),
+            });
+        }
+        self.now = t;
+        match self.pending[i] {
+            Pending::Idle => {
+                self.calendar.cancel(i);
+                self.pending_time[i] = f64::INFINITY;
+            }
+            Pending::Liftoff => self.liftoff(i, handler)?,
+            Pending::Plate(PlateStatus::Bottom) => self.bottom_hit(i, handler)?,
+            Pending::Plate(PlateStatus::Top) => self.top_hit(i, handler)?,
+            Pending::Plate(PlateStatus::Neither) | Pending::Recheck => {
+                self.counters.rechecks += 1;
+                self.reanchor(i);
+                self.predict(i)?;
+            }
+            Pending::Collision {
+                partner,
+                version,
+                image,
+            } => {
+                let j = partner as usize;
+                if self.grains[j].version != version {
+                    self.counters.stale += 1;
+                    self.predict(i)?;
+                } else {
+                    self.collide(i, j, image, handler)?;
+                }
+            }
+            Pending::CellExit { axis, step } => self.cross_cell(i, axis as usize, step as i32)?,
+        }
+        Ok(true)
+    }
+
+    /// Re-anchors grain `i` at the current time (its trajectory unchanged).
+    fn reanchor(&mut self, i: usize) {
+        if !self.grains[i].is_flying() {
+            return;
+        }
+        let t = self.now;
+        let (mut r, v) = self.raw_state(i, t);
+        if self.cells.is_none() {
+            r.x = r.x.rem_euclid(self.box_length.x);
+            r.y = r.y.rem_euclid(self.box_length.y);
+            if !self.params.has_plates() {
+                r.z = r.z.rem_euclid(self.box_length.z);
+            }
+        }
+        let (sin0, cos0) = self.params.field.sin_cos_at(t);
+        let g = &mut self.grains[i];
+        g.flight = Flight {
+            t0: t,
+            r0: r,
+            v0: v,
+            sin0,
+            cos0,
+            ..g.flight
+        };
+    }
+
+    /// Sets a new velocity and charge of flier `i` at the current time.
+    fn relaunch(&mut self, i: usize, r: Vector3<f64>, v: Vector3<f64>, charge: f64) {
+        let t = self.now;
+        let (sin0, cos0) = self.params.field.sin_cos_at(t);
+        let amplitude = self.params.field.amplitude;
+        let g = &mut self.grains[i];
+        g.charge = charge;
+        g.phase = Phase::Flying;
+        g.flight = Flight {
+            t0: t,
+            r0: r,
+            v0: v,
+            electric: charge * amplitude / g.mass,
+            sin0,
+            cos0,
+        };
+        g.version = g.version.wrapping_add(1);
+    }
+
+    fn record(
+        &self,
+        i: usize,
+        kind: EventKind,
+        partner: Option<usize>,
+        normal_speed: f64,
+        impulse: f64,
+    ) -> EventRecord {
+        let (position, velocity) = self.state_of(i, self.now);
+        let g = &self.grains[i];
+        EventRecord {
+            time: self.now,
+            kind,
+            grain: i,
+            partner,
+            position,
+            velocity,
+            charge: g.charge,
+            normal_speed,
+            impulse,
+            charge_delivered: 0.0,
+            mass: g.mass,
+            contact_distance: 0.0,
+        }
+    }
+
+    fn screening_factor(&self, i: usize) -> f64 {
+        self.params
+            .charging
+            .screening_factor(self.grains[i].resting_neighbors)
+    }
+
+    fn liftoff(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
+        let t = self.now;
+        let chi = self.screening_factor(i);
+        let g = self.grains[i];
+        let e = self.params.field.value(t);
+        let q = self.params.charging.bottom_charge(g.radius, e, chi);
+        let mut r = g.flight.r0;
+        r.z = g.radius;
+        self.relaunch(i, r, Vector3::zeros(), q);
+        self.counters.events[EventKind::Liftoff.index()] += 1;
+        let mut rec = self.record(i, EventKind::Liftoff, None, 0.0, 0.0);
+        rec.charge_delivered = g.charge - q;
+        handler.on_event(&rec)?;
+        self.predict(i)?;
+        self.after_event(&[i])
+    }
+
+    /// Tangential kick of a rough plate for a rebound at speed `rebound`.
+    fn roughness_kick(&mut self, rebound: f64) -> (f64, f64) {
+        let r = self.params.plate_roughness;
+        if r == 0.0 {
+            return (0.0, 0.0);
+        }
+        let xi_x: f64 = StandardNormal.sample(&mut self.rng);
+        let xi_y: f64 = StandardNormal.sample(&mut self.rng);
+        (r * rebound * xi_x, r * rebound * xi_y)
+    }
+
+    fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
+        let t = self.now;
+        let (mut r, mut v) = self.raw_state(i, t);
+        let g = self.grains[i];
+        r.z = g.radius;
+        let vn = v.z.abs();
+        let chi = self.screening_factor(i);
+        let e = self.params.field.value(t);
+        let q = self.params.charging.bottom_charge(g.radius, e, chi);
+        let rebound = self.params.plate_restitution * vn;
+        let lifts = self
+            .params
+            .charging
+            .lifts(g.radius, g.mass, self.params.gravity, chi, e);
+        let settles = rebound < self.params.settle_speed && !lifts;
+        let kind = if settles {
+            let gr = &mut self.grains[i];
+            gr.charge = q;
+            gr.phase = Phase::Resting;
+            gr.flight = Flight::at_rest(t, r);
+            gr.version = gr.version.wrapping_add(1);
+            EventKind::Settle
+        } else {
+            let (kx, ky) = self.roughness_kick(rebound);
+            v.x += kx;
+            v.y += ky;
+            v.z = rebound;
+            self.relaunch(i, r, v, q);
+            EventKind::Bottom
+        };
+        self.counters.events[kind.index()] += 1;
+        let kept = if settles { 0.0 } else { rebound };
+        let mut rec = self.record(i, kind, None, vn, g.mass * (vn + kept));
+        rec.charge_delivered = g.charge - q;
+        handler.on_event(&rec)?;
+        self.predict(i)?;
+        if settles {
+            self.notify_fliers(i)?;
+        }
+        self.after_event(&[i])
+    }
+
+    fn top_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
+        let t = self.now;
+        let (mut r, mut v) = self.raw_state(i, t);
+        let g = self.grains[i];
+        r.z = self.params.gap - g.radius;
+        let vn = v.z.abs();
+        let e = self.params.field.value(t);
+        let q = self.params.charging.top_charge(g.radius, e);
+        let rebound = self.params.plate_restitution * vn;
+        let (kx, ky) = self.roughness_kick(rebound);
+        v.x += kx;
+        v.y += ky;
+        v.z = -rebound;
+        self.relaunch(i, r, v, q);
+        self.counters.events[EventKind::Top.index()] += 1;
+        let mut rec = self.record(i, EventKind::Top, None, vn, g.mass * (vn + rebound));
+        rec.charge_delivered = g.charge - q;
+        handler.on_event(&rec)?;
+        self.predict(i)?;
+        self.after_event(&[i])
+    }
+
+    fn image_shift(&self, image: [i8; 3]) -> Vector3<f64> {
+        Vector3::new(
+            image[0] as f64 * self.box_length.x,
+            image[1] as f64 * self.box_length.y,
+            image[2] as f64 * self.box_length.z,
+        )
+    }
+
+    fn collide(
+        &mut self,
+        i: usize,
+        j: usize,
+        image: [i8; 3],
+        handler: &mut dyn EventHandler,
+    ) -> Result<()> {
+        let t = self.now;
+        let shift = self.image_shift(image);
+        let (ri, vi) = self.raw_state(i, t);
+        let (rj, vj) = self.raw_state(j, t);
+        let rj = rj + shift;
+        let d = ri - rj;
+        let dist = d.norm();
+        let n = d / dist;
+        let vn = -(vi - vj).dot(&n);
+        let (gi, gj) = (self.grains[i], self.grains[j]);
+        let tc = self.params.tc;
+        let e = if tc > 0.0 && (t - gi.last_collision < tc || t - gj.last_collision < tc) {
+            1.0
+        } else {
+            self.params.grain_restitution
+        };
+        let (vi2, vj2, impulse) = match (gi.phase, gj.phase) {
+            (Phase::Flying, Phase::Flying) => {
+                let mu = gi.mass * gj.mass / (gi.mass + gj.mass);
+                let impulse = (1.0 + e) * vn.max(0.0) * mu;
+                (vi + n * (impulse / gi.mass), vj - n * (impulse / gj.mass), impulse)
+            }
+            (Phase::Flying, Phase::Resting) => {
+                let dv = (1.0 + e) * vn.max(0.0);
+                (vi + n * dv, vj, gi.mass * dv)
+            }
+            (Phase::Resting, Phase::Flying) => {
+                let dv = (1.0 + e) * vn.max(0.0);
+                (vi, vj - n * dv, gj.mass * dv)
+            }
+            (Phase::Resting, Phase::Resting) => {
+                return Err(Error::Simulation {
+                    time: t,
+                    message: format!("collision predicted between resting grains {i} and {j}"),
+                })
+            }
+        };
+        let (qi, qj) = match self.params.charge_exchange {
+            ChargeExchange::None => (gi.charge, gj.charge),
+            ChargeExchange::Conductor => {
+                let a = 0.5 * (gi.radius + gj.radius);
+                let polar = self.params.charging.kq * a * a * self.params.field.value(t) * n.z;
+                let mean = 0.5 * (gi.charge + gj.charge);
+                (mean + polar, mean - polar)
+            }
+        };
+        for (k, r, v, q) in [(i, ri, vi2, qi), (j, rj - shift, vj2, qj)] {
+            self.grains[k].last_collision = t;
+            if self.grains[k].is_flying() {
+                self.relaunch(k, r, v, q);
+            } else {
+                self.grains[k].charge = q;
+            }
+        }
+        self.counters.events[EventKind::Collision.index()] += 1;
+        let sigma = gi.radius + gj.radius;
+        for (k, partner) in [(i, j), (j, i)] {
+            let mut rec = self.record(k, EventKind::Collision, Some(partner), vn, impulse);
+            rec.contact_distance = sigma;
+            handler.on_event(&rec)?;
+        }
+        self.predict(i)?;
+        if self.grains[j].is_flying() {
+            self.predict(j)?;
+        }
+        self.after_event(&[i, j])
+    }
+
+    fn cross_cell(&mut self, i: usize, axis: usize, step: i32) -> Result<()> {
+        self.counters.cell_exits += 1;
+        if let Some(cells) = self.cells.as_mut() {
+            let cell = cells.cell_of(i);
+            let (next, shift) = cells.step(cell, axis, step);
+            cells.remove(i);
+            cells.insert(i, next);
+            if shift != 0.0 {
+                // The anchor moves by a box length: predictions made with the
+                // old coordinates are stale.
+                let g = &mut self.grains[i];
+                g.flight.r0[axis] += shift;
+                g.version = g.version.wrapping_add(1);
+            }
+        }
+        self.predict(i)
+    }
+
+    /// The latest time a search looks to from now.
+    fn horizon(&self) -> f64 {
+        self.end.min(self.now + self.lookahead)
+    }
+
+    /// Vertical relative-acceleration terms of a grain: (electric, gravity).
+    #[inline]
+    fn vertical_terms(&self, i: usize) -> (f64, f64) {
+        let g = &self.grains[i];
+        if g.is_flying() {
+            (g.flight.electric, self.drive.gravity)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
+    /// The motion of `k` (shifted by `shift`) relative to `i`, from now.
+    #[inline]
+    fn relative_motion(
+        &self,
+        i: usize,
+        k: usize,
+        shift: Vector3<f64>,
+        phase: (f64, f64),
+    ) -> RelativeMotion {
+        let (ri, vi) = self.raw_state(i, self.now);
+        let (rk, vk) = self.raw_state(k, self.now);
+        let dr = rk + shift - ri;
+        let dv = vk - vi;
+        let (ei, gi) = self.vertical_terms(i);
+        let (ek, gk) = self.vertical_terms(k);
+        RelativeMotion {
+            dr,
+            dv,
+            vertical: VerticalMotion {
+                z0: dr.z,
+                vz0: dv.z,
+                gravity: gk - gi,
+                electric: if self.drive.omega == 0.0 && self.params.field.is_off() {
+                    0.0
+                } else {
+                    ek - ei
+                },
+                omega: self.drive.omega,
+                sin0: phase.0,
+                cos0: phase.1,
+            },
+        }
+    }
+
+    fn set_pending(&mut self, i: usize, what: Pending, time: f64) -> Result<()> {
+        self.pending[i] = what;
+        self.pending_time[i] = time;
+        if what == Pending::Idle {
+            self.calendar.cancel(i);
+        } else {
+            self.calendar.schedule(i, event_time(time, i)?);
+        }
+        Ok(())
+    }
+
+    /// Predicts the next event of grain `i` from now and schedules it; a
+    /// collision partner that would otherwise wait longer is told too.
+    fn predict(&mut self, i: usize) -> Result<()> {
+        self.counters.predictions += 1;
+        let now = self.now;
+        let g = self.grains[i];
+        if !g.is_flying() {
+            let chi = self.screening_factor(i);
+            let threshold =
+                self.params
+                    .charging
+                    .liftoff_field(g.radius, g.mass, self.params.gravity, chi);
+            return match self.params.field.first_time_at_least(now, threshold) {
+                Some(t) => self.set_pending(i, Pending::Liftoff, t),
+                None => self.set_pending(i, Pending::Idle, f64::INFINITY),
+            };
+        }
+        let horizon = self.horizon();
+        let mut best_time = horizon;
+        let mut best = if horizon < self.end {
+            Pending::Recheck
+        } else {
+            Pending::Idle
+        };
+        let drive = self.drive;
+        let tol = self.params.tolerance;
+        if self.params.has_plates() {
+            let motion = g.flight.vertical(&drive);
+            let hit = time_of_impact_grain_plates(
+                &motion,
+                g.radius,
+                self.params.gap,
+                horizon - g.flight.t0,
+                g.flight.t0,
+                tol,
+            );
+            if hit.status != PlateStatus::Neither {
+                let t = (g.flight.t0 + hit.time).max(now);
+                if t <= best_time {
+                    best_time = t;
+                    best = Pending::Plate(hit.status);
+                }
+            }
+        }
+        if let Some(cells) = &self.cells {
+            let cell = cells.cell_of(i);
+            let (lo, hi) = cells.bounds(cell);
+            let exit = time_of_exit_grain_cell(
+                &g.flight,
+                &drive,
+                now,
+                lo,
+                hi,
+                cells.closed_z(cell),
+                best_time,
+                tol,
+            );
+            if exit.time < best_time {
+                best_time = exit.time;
+                best = Pending::CellExit {
+                    axis: exit.axis as u8,
+                    step: exit.step as i8,
+                };
+            }
+            let phase = self.params.field.sin_cos_at(now);
+            let mut tests = 0u64;
+            let mut found: Option<(usize, f64, [i8; 3])> = None;
+            cells.for_each_neighbor_cell(cell, |nc| {
+                let image = self.image_of(nc.shift);
+                cells.for_each_in_cell(nc.cell, |k| {
+                    if k == i {
+                        return;
+                    }
+                    tests += 1;
+                    let rel = self.relative_motion(i, k, nc.shift, phase);
+                    let sigma = g.radius + self.grains[k].radius;
+                    let hit = time_of_impact_grain_grain(&rel, sigma, best_time - now);
+                    let t = now + hit.time;
+                    match hit.status {
+                        PairStatus::Impact if t < best_time => {
+                            best_time = t;
+                            found = Some((k, t, image));
+                        }
+                        PairStatus::Undecided if t < best_time => {
+                            best_time = t;
+                            found = None;
+                            best = Pending::Recheck;
+                        }
+                        _ => {}
+                    }
+                });
+            });
+            self.counters.pair_tests += tests;
+            if let Some((k, t, image)) = found {
+                if t <= best_time {
+                    best = Pending::Collision {
+                        partner: k as u32,
+                        version: self.grains[k].version,
+                        image,
+                    };
+                    if self.grains[k].is_flying() && t < self.pending_time[k] {
+                        let back = Pending::Collision {
+                            partner: i as u32,
+                            version: g.version,
+                            image: image.map(|c| -c),
+                        };
+                        self.set_pending(k, back, t)?;
+                    }
+                }
+            }
+        }
+        self.set_pending(i, best, best_time)
+    }
+
+    /// Image counts of a periodic shift.
+    #[inline]
+    fn image_of(&self, shift: Vector3<f64>) -> [i8; 3] {
+        let c = |s: f64, l: f64| (s / l).round() as i8;
+        [
+            c(shift.x, self.box_length.x),
+            c(shift.y, self.box_length.y),
+            c(shift.z, self.box_length.z),
+        ]
+    }
+
+    /// After grain `i` came to rest: fliers that will now hit it sooner
+    /// than their pending event are told.
+    fn notify_fliers(&mut self, i: usize) -> Result<()> {
+        let Some(cells) = &self.cells else {
+            return Ok(());
+        };
+        let now = self.now;
+        let cell = cells.cell_of(i);
+        let phase = self.params.field.sin_cos_at(now);
+        let mut updates = Vec::new();
+        cells.for_each_neighbor_cell(cell, |nc| {
+            let image = self.image_of(nc.shift);
+            cells.for_each_in_cell(nc.cell, |k| {
+                if k == i || !self.grains[k].is_flying() {
+                    return;
+                }
+                // Seen from k, i sits at -shift.
+                let rel = self.relative_motion(k, i, -nc.shift, phase);
+                let sigma = self.grains[i].radius + self.grains[k].radius;
+                let hit = time_of_impact_grain_grain(&rel, sigma, self.pending_time[k] - now);
+                let t = now + hit.time;
+                if t < self.pending_time[k] {
+                    match hit.status {
+                        PairStatus::Impact => updates.push((
+                            k,
+                            Pending::Collision {
+                                partner: i as u32,
+                                version: self.grains[i].version,
+                                image: image.map(|c| -c),
+                            },
+                            t,
+                        )),
+                        PairStatus::Undecided => updates.push((k, Pending::Recheck, t)),
+                        PairStatus::Miss => {}
+                    }
+                }
+            });
+        });
+        self.counters.pair_tests += updates.len() as u64;
+        for (k, what, t) in updates {
+            self.set_pending(k, what, t)?;
+        }
+        Ok(())
+    }
+
+    /// Audit after an event that involved `involved`.
+    fn after_event(&mut self, involved: &[usize]) -> Result<()> {
+        if !self.audit {
+            return Ok(());
+        }
+        for &i in involved {
+            self.audit_grain(i)?;
+        }
+        if self.audit_countdown == 0 {
+            self.audit_countdown = self.grains.len().max(1);
+            for i in 0..self.grains.len() {
+                self.audit_grain(i)?;
+            }
+        }
+        self.audit_countdown -= 1;
+        Ok(())
+    }
+
+    /// Checks grain `i` against the gap and its neighbours.
+    pub fn audit_grain(&self, i: usize) -> Result<()> {
+        let t = self.now;
+        let (ri, _) = self.raw_state(i, t);
+        let g = &self.grains[i];
+        let fail = |message: String| Error::Simulation { time: t, message };
+        if !ri.iter().all(|c| c.is_finite()) {
+            return Err(fail(format!("audit: grain {i} has a non-finite position")));
+        }
+        if self.params.has_plates() {
+            let slack = 1e-9 * g.radius;
+            if ri.z < g.radius - slack || ri.z > self.params.gap - g.radius + slack {
+                return Err(fail(format!(
+                    "audit: grain {i} outside the gap at z = {:?} m",
+                    ri.z
+                )));
+            }
+        }
+        if let Some(cells) = &self.cells {
+            let (lo, hi) = cells.bounds(cells.cell_of(i));
+            let slack = 1e-9 * g.radius;
+            for axis in 0..3 {
+                if ri[axis] < lo[axis] - slack || ri[axis] > hi[axis] + slack {
+                    return Err(fail(format!(
+                        "audit: grain {i} left its cell along axis {axis} ({:?} not in [{:?}, {:?}])",
+                        ri[axis], lo[axis], hi[axis]
+                    )));
+                }
+            }
+            let mut bad = None;
+            cells.for_each_neighbor_cell(cells.cell_of(i), |nc| {
+                cells.for_each_in_cell(nc.cell, |k| {
+                    if k == i || bad.is_some() {
+                        return;
+                    }
+                    let (rk, _) = self.raw_state(k, t);
+                    let sigma = g.radius + self.grains[k].radius;
+                    let dist = (rk + nc.shift - ri).norm();
+                    if dist < sigma * (1.0 - 1e-9) {
+                        bad = Some((k, dist / sigma));
+                    }
+                });
+            });
+            if let Some((k, ratio)) = bad {
+                return Err(fail(format!(
+                    "audit: grains {i} and {k} overlap (distance {ratio:?} of contact)"
+                )));
+            }
+        }
+        Ok(())
+    }
+}

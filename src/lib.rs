@@ -1,0 +1,16 @@
+pub mod calendar;
+pub mod cells;
+pub mod charge;
+pub mod constants;
+pub mod engine;
+pub mod error;
+pub mod events;
+pub mod field;
+pub mod grain;
+pub mod params;
+pub mod predict;
+pub mod roots;
+pub mod scene;
+pub mod trajectory;
+pub mod output;
+pub mod cli;

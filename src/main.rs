@@ -1,0 +1,5 @@
+//! The `edgran` binary: see `edgran --help`.
+
+fn main() -> std::process::ExitCode {
+    edgran::cli::main()
+}

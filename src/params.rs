@@ -1,0 +1,96 @@
+//! The one parameters struct of a run, derived from a checked scene.
+//!
+//! Owns the numbers the engine reads at every event, in SI, with the
+//! scene's choices resolved (which physics is on, which calendar). It is
+//! built once and never changes during a run.
+
+use crate::calendar::CalendarKind;
+use crate::charge::ChargingLaw;
+use crate::field::Field;
+use crate::roots::RootTolerance;
+use crate::scene::{ChargeExchange, Scene, Walls};
+use crate::trajectory::Drive;
+
+/// Everything the engine needs to know about a scene except the grains.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameters {
+    /// Plate spacing `H` (or periodic `z` length), m.
+    pub gap: f64,
+    /// Lateral box, m.
+    pub size: [f64; 2],
+    /// Plates or periodic `z`.
+    pub walls: Walls,
+    /// The field.
+    pub field: Field,
+    /// Gravity, m/s^2.
+    pub gravity: f64,
+    /// Contact charging and lift-off law.
+    pub charging: ChargingLaw,
+    /// Plate restitution `e_w`.
+    pub plate_restitution: f64,
+    /// Plate roughness `r`.
+    pub plate_roughness: f64,
+    /// Grain restitution `e_g`.
+    pub grain_restitution: f64,
+    /// Settle speed, m/s.
+    pub settle_speed: f64,
+    /// TC-model time, s.
+    pub tc: f64,
+    /// Charge exchange in collisions.
+    pub charge_exchange: ChargeExchange,
+    /// Simulated duration, s.
+    pub duration: f64,
+    /// Seed of the dynamics' random stream.
+    pub seed: u64,
+    /// Root-polishing tolerance.
+    pub tolerance: RootTolerance,
+    /// Which event calendar.
+    pub calendar: CalendarKind,
+}
+
+impl Parameters {
+    /// The parameters of a (validated) scene.
+    pub fn from_scene(scene: &Scene) -> Self {
+        Parameters {
+            gap: scene.cell.gap,
+            size: scene.cell.size,
+            walls: scene.cell.walls,
+            field: Field {
+                amplitude: scene.field.amplitude,
+                frequency: scene.field.frequency,
+                phase: scene.field.phase,
+            },
+            gravity: scene.physics.gravity,
+            charging: ChargingLaw::new(&scene.screening),
+            plate_restitution: scene.contact.plate_restitution,
+            plate_roughness: scene.contact.plate_roughness,
+            grain_restitution: scene.contact.grain_restitution,
+            settle_speed: scene.contact.settle_speed,
+            tc: scene.contact.tc,
+            charge_exchange: scene.contact.charge_exchange,
+            duration: scene.run.duration,
+            seed: scene.run.seed,
+            tolerance: RootTolerance {
+                relative: scene.numerics.root_tolerance,
+            },
+            calendar: scene.numerics.calendar,
+        }
+    }
+
+    /// What drives every flier.
+    pub fn drive(&self) -> Drive {
+        Drive {
+            gravity: self.gravity,
+            omega: if self.field.is_off() {
+                0.0
+            } else {
+                self.field.omega()
+            },
+        }
+    }
+
+    /// True when `z` is bounded by electrodes.
+    pub fn has_plates(&self) -> bool {
+        self.walls == Walls::Plates
+    }
+}

@@ -1,0 +1,14 @@
+//! Event prediction: when will each kind of event next happen?
+//!
+//! Each function answers one question about one grain or one pair from
+//! their trajectories, as a small struct with a status. Prediction never
+//! changes state; the engine decides what to do with the answers. Names
+//! follow `time_of_impact_[shape]_[shape]`.
+
+mod cell;
+mod pair;
+mod plate;
+
+pub use cell::{time_of_exit_grain_cell, CellExit};
+pub use pair::{time_of_impact_grain_grain, PairImpact, PairStatus, RelativeMotion};
+pub use plate::{time_of_impact_grain_plates, PlateHit, PlateStatus};

@@ -1,0 +1,222 @@
+//! Grain-grain contacts: the earliest time `|r_ij(t)| = a_i + a_j` while
+//! approaching.
+//!
+//! The relative motion is linear in `x, y`; in `z` it is linear plus a
+//! bounded relative acceleration `de sin(theta) - dg` (`de` the difference
+//! of the electric accelerations, `dg` of gravity: a resting grain feels
+//! neither). When both vanish the contact time is a root of a quadratic, in
+//! closed form. Otherwise the search advances conservatively: with
+//! `|r''| <= A`, the gap can close by at most `-u s + A s^2 / 2` in time `s`
+//! (`u` the radial speed), so stepping by the root of that bound can never
+//! pass a contact, and it converges quadratically onto one.
+
+use crate::trajectory::VerticalMotion;
+use nalgebra::Vector3;
+
+/// The relative motion of grain `j` seen from grain `i`, from now.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelativeMotion {
+    /// `r_j - r_i` now (periodic image applied), m.
+    pub dr: Vector3<f64>,
+    /// `v_j - v_i` now, m/s.
+    pub dv: Vector3<f64>,
+    /// The relative vertical motion from now (its `z0`, `vz0` repeat
+    /// `dr.z`, `dv.z`).
+    pub vertical: VerticalMotion,
+}
+
+impl RelativeMotion {
+    /// True when the relative motion is a straight line.
+    #[inline]
+    pub fn is_linear(&self) -> bool {
+        self.vertical.electric == 0.0 && self.vertical.gravity == 0.0
+    }
+
+    /// Relative position and velocity `s` after now.
+    #[inline]
+    fn state(&self, s: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let (z, vz) = self.vertical.height_velocity(s);
+        (
+            Vector3::new(self.dr.x + self.dv.x * s, self.dr.y + self.dv.y * s, z),
+            Vector3::new(self.dv.x, self.dv.y, vz),
+        )
+    }
+}
+
+/// The outcome of a pair search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PairStatus {
+    /// The grains touch, approaching, at `time`.
+    Impact,
+    /// They do not touch before the horizon.
+    Miss,
+    /// The search gave up at `time` without deciding (it must be asked again
+    /// then); it never skipped a contact before `time`.
+    Undecided,
+}
+
+/// The answer of [`time_of_impact_grain_grain`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairImpact {
+    /// What was found.
+    pub status: PairStatus,
+    /// Time after now, s.
+    pub time: f64,
+}
+
+const MISS: PairImpact = PairImpact {
+    status: PairStatus::Miss,
+    time: f64::INFINITY,
+};
+
+/// Steps of conservative advancement before a search gives up for now.
+const MAX_STEPS: usize = 200;
+
+/// The first approaching contact at distance `sigma` within `horizon` of now.
+pub fn time_of_impact_grain_grain(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
+    if rel.is_linear() {
+        return linear_impact(rel.dr, rel.dv, sigma, horizon);
+    }
+    let accel = rel.vertical.max_acceleration();
+    // Contact within this distance of sigma counts as touching.
+    let touch = 8.0 * f64::EPSILON * sigma;
+    let mut s = 0.0;
+    for _ in 0..MAX_STEPS {
+        if s > horizon {
+            return MISS;
+        }
+        let (r, v) = rel.state(s);
+        let dist = r.norm();
+        let gap = dist - sigma;
+        let radial = r.dot(&v) / dist;
+        if gap <= touch && radial < 0.0 {
+            return PairImpact {
+                status: PairStatus::Impact,
+                time: s,
+            };
+        }
+        // Whole remaining interval excluded by the straight-line bound?
+        let rest = horizon - s;
+        if line_distance_min(r, v, rest) - 0.5 * accel * rest * rest > sigma + touch {
+            return MISS;
+        }
+        // gap(s + h) >= gap + radial h - accel h^2 / 2: step to its root.
+        let g = gap.max(0.0);
+        let disc = (radial * radial + 2.0 * accel * g).sqrt();
+        let step = if radial < 0.0 {
+            2.0 * g / (disc - radial)
+        } else {
+            (radial + disc) / accel
+        };
+        // A step below round-off of s cannot make progress.
+        if !(step > f64::EPSILON * s.abs()) {
+            if gap <= touch && radial >= 0.0 && step == 0.0 {
+                // Touching with no relative motion: nothing to find now.
+                return PairImpact {
+                    status: PairStatus::Undecided,
+                    time: s.max(f64::EPSILON * sigma),
+                };
+            }
+            return PairImpact {
+                status: PairStatus::Impact,
+                time: s,
+            };
+        }
+        s += step;
+    }
+    PairImpact {
+        status: PairStatus::Undecided,
+        time: s.min(horizon),
+    }
+}
+
+/// The smallest `|r + v t|` over `t` in `[0, h]`.
+#[inline]
+fn line_distance_min(r: Vector3<f64>, v: Vector3<f64>, h: f64) -> f64 {
+    let vv = v.norm_squared();
+    let t = if vv > 0.0 {
+        (-r.dot(&v) / vv).clamp(0.0, h)
+    } else {
+        0.0
+    };
+    (r + v * t).norm()
+}
+
+/// Straight-line relative motion: the smaller root of
+/// `|dr + dv t|^2 = sigma^2`, approaching only.
+#[inline]
+fn linear_impact(dr: Vector3<f64>, dv: Vector3<f64>, sigma: f64, horizon: f64) -> PairImpact {
+    let b = dr.dot(&dv);
+    if b >= 0.0 {
+        return MISS;
+    }
+    let vv = dv.norm_squared();
+    let c = dr.norm_squared() - sigma * sigma;
+    if c <= 0.0 {
+        // Touching or overlapping by round-off and approaching: now.
+        return PairImpact {
+            status: PairStatus::Impact,
+            time: 0.0,
+        };
+    }
+    let disc = b * b - vv * c;
+    if disc < 0.0 {
+        return MISS;
+    }
+    let t = c / (-b + disc.sqrt());
+    if t <= horizon {
+        PairImpact {
+            status: PairStatus::Impact,
+            time: t,
+        }
+    } else {
+        MISS
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vertical(z0: f64, vz0: f64, g: f64) -> VerticalMotion {
+        VerticalMotion {
+            z0,
+            vz0,
+            gravity: g,
+            electric: 0.0,
+            omega: 0.0,
+            sin0: 1.0,
+            cos0: 0.0,
+        }
+    }
+
+    #[test]
+    fn head_on_linear() {
+        let rel = RelativeMotion {
+            dr: Vector3::new(1.0, 0.0, 0.0),
+            dv: Vector3::new(-2.0, 0.0, 0.0),
+            vertical: vertical(0.0, 0.0, 0.0),
+        };
+        let hit = time_of_impact_grain_grain(&rel, 0.5, 10.0);
+        assert_eq!(hit.status, PairStatus::Impact);
+        assert!((hit.time - 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn falling_onto_resting_grain_matches_free_fall() {
+        // j rests 1 mm below i's centre line; i falls from rest: the relative
+        // position of j seen from i rises with g t^2 / 2 (gravity acts on i only,
+        // so on dr = r_j - r_i the relative gravity is -g... i.e. dz'' = +g).
+        let sigma = 35e-6;
+        let h = 1e-3;
+        let rel = RelativeMotion {
+            dr: Vector3::new(0.0, 0.0, -h),
+            dv: Vector3::zeros(),
+            vertical: vertical(-h, 0.0, -9.81),
+        };
+        let hit = time_of_impact_grain_grain(&rel, sigma, 1.0);
+        assert_eq!(hit.status, PairStatus::Impact);
+        let want = (2.0 * (h - sigma) / 9.81).sqrt();
+        assert!((hit.time - want).abs() < 1e-12 * want, "{} vs {}", hit.time, want);
+    }
+}

@@ -1,0 +1,459 @@
+//! Certified earliest roots of the vertical motion `z(T) = level`.
+//!
+//! Owns the one numerical question every plate hit and every vertical cell
+//! crossing asks: after the anchor, when does the height first cross a level
+//! in a given direction? The answer must never skip a root, whatever the
+//! frequency, amplitude or grazing distance (a missed root is a grain through
+//! an electrode), so the search is built from exact bounds, not sampling:
+//!
+//! 1. `z(T) = C(T) - (b / w^2) sin(theta0 + w T)` with `C` a parabola, so a
+//!    root can only lie where `|C(T) - level| <= |b| / w^2`: at most two
+//!    windows, in closed form. At high frequency they are tiny.
+//! 2. Inside a window, the acceleration `b sin(theta) - g` changes sign only
+//!    at analytic instants, between which `z` is convex or concave; each such
+//!    piece splits at its one stationary point into monotone parts.
+//! 3. On a monotone part a crossing is bracketed by a sign change and polished
+//!    by safeguarded Newton to round-off of the absolute time.
+//!
+//! Parabolic motion (DC or no field) is solved in closed form.
+//!
+//! This module knows heights and times only; it knows nothing of grains,
+//! plates or events.
+
+use crate::trajectory::VerticalMotion;
+use std::f64::consts::{PI, TAU};
+
+/// Which way the height must cross the level.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// From above to at-or-below (a fall onto the bottom plate).
+    Down,
+    /// From below to at-or-above (a rise onto the top plate).
+    Up,
+}
+
+/// How precisely roots are polished.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RootTolerance {
+    /// Relative tolerance on the absolute event time; 0 means round-off.
+    pub relative: f64,
+}
+
+impl Default for RootTolerance {
+    fn default() -> Self {
+        RootTolerance { relative: 0.0 }
+    }
+}
+
+impl RootTolerance {
+    /// Bracket width at which polishing stops, for an event near absolute
+    /// time `t` (a few ulps of `t` at round-off).
+    #[inline]
+    fn width(&self, t: f64) -> f64 {
+        let scale = t.abs().max(1e-300);
+        (4.0 * f64::EPSILON).max(self.relative) * scale
+    }
+}
+
+/// The earliest `T` in `[0, horizon]` at which `z(T)` crosses `level` in
+/// `direction`. A grain already on the far side of the level and moving
+/// further that way crosses at `T = 0`; one on the level moving away does
+/// not. `t0` is the absolute anchor time (it sets the round-off scale).
+pub fn earliest_crossing(
+    motion: &VerticalMotion,
+    level: f64,
+    direction: Direction,
+    horizon: f64,
+    t0: f64,
+    tol: RootTolerance,
+) -> Option<f64> {
+    if !(horizon >= 0.0) {
+        return None;
+    }
+    if motion.is_parabolic() {
+        let acc = motion.constant_acceleration();
+        return earliest_crossing_quadratic(
+            motion.z0 - level,
+            motion.vz0,
+            0.5 * acc,
+            direction,
+            horizon,
+        );
+    }
+    let w = motion.omega;
+    let b = motion.electric;
+    // Drift parabola C(T) - level = d0 + d1 T - g T^2 / 2 and band half-width A.
+    let d0 = motion.z0 + b / (w * w) * motion.sin0 - level;
+    let d1 = motion.vz0 + b / w * motion.cos0;
+    let g = motion.gravity;
+    // Widened a little so that round-off in the decomposition can never
+    // exclude a true root.
+    let band = b.abs() / (w * w) * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs());
+    let theta0 = motion.sin0.atan2(motion.cos0);
+    let mut found = None;
+    for_each_band_window(d0, d1, g, band, horizon, |lo, hi| {
+        found = earliest_in_window(motion, level, direction, theta0, lo, hi, t0, tol);
+        found.is_some()
+    });
+    found
+}
+
+/// Calls `visit(lo, hi)` in time order on the parts of `[0, horizon]` where
+/// `|d0 + d1 T - g T^2 / 2| <= band`, until `visit` returns true.
+fn for_each_band_window(
+    d0: f64,
+    d1: f64,
+    g: f64,
+    band: f64,
+    horizon: f64,
+    mut visit: impl FnMut(f64, f64) -> bool,
+) {
+    // Where the drift is above -band: D + band >= 0.
+    let above_lower = quadratic_nonnegative_set(d0 + band, d1, -0.5 * g);
+    // Where the drift is above +band (root impossible there): D - band > 0.
+    let above_upper = quadratic_nonnegative_set(d0 - band, d1, -0.5 * g);
+    // Window = above_lower minus interior of above_upper, clipped to [0, horizon].
+    let (lo, hi) = match above_lower {
+        Some(iv) => iv,
+        None => return,
+    };
+    let lo = lo.max(0.0);
+    let hi = hi.min(horizon);
+    if lo > hi {
+        return;
+    }
+    match above_upper {
+        Some((ulo, uhi)) if ulo < uhi => {
+            // Two candidate parts: [lo, ulo] and [uhi, hi].
+            if ulo >= lo && visit(lo, ulo.min(hi)) {
+                return;
+            }
+            if uhi <= hi {
+                visit(uhi.max(lo), hi);
+            }
+        }
+        _ => {
+            visit(lo, hi);
+        }
+    }
+}
+
+/// The set where `c0 + c1 T + c2 T^2 >= 0`, for `c2 <= 0`: an interval
+/// (possibly unbounded), or `None` when empty.
+fn quadratic_nonnegative_set(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
+    if c2 == 0.0 {
+        if c1 == 0.0 {
+            return if c0 >= 0.0 {
+                Some((f64::NEG_INFINITY, f64::INFINITY))
+            } else {
+                None
+            };
+        }
+        let r = -c0 / c1;
+        return if c1 > 0.0 {
+            Some((r, f64::INFINITY))
+        } else {
+            Some((f64::NEG_INFINITY, r))
+        };
+    }
+    let (r1, r2) = quadratic_roots(c0, c1, c2)?;
+    Some((r1, r2))
+}
+
+/// Real roots `r1 <= r2` of `c0 + c1 T + c2 T^2` (`c2 != 0`), computed
+/// without cancellation.
+fn quadratic_roots(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
+    let disc = c1 * c1 - 4.0 * c2 * c0;
+    if disc < 0.0 {
+        return None;
+    }
+    let q = -0.5 * (c1 + c1.signum() * disc.sqrt());
+    let (a, b) = if q == 0.0 {
+        (0.0, 0.0)
+    } else {
+        (q / c2, c0 / q)
+    };
+    Some(if a <= b { (a, b) } else { (b, a) })
+}
+
+/// Earliest crossing of `f(T) = f0 + f1 T + f2 T^2` through zero in
+/// `direction`, in `[0, horizon]`.
+pub fn earliest_crossing_quadratic(
+    f0: f64,
+    f1: f64,
+    f2: f64,
+    direction: Direction,
+    horizon: f64,
+) -> Option<f64> {
+    // Reduce Up to Down by reflecting the height.
+    let (f0, f1, f2) = match direction {
+        Direction::Down => (f0, f1, f2),
+        Direction::Up => (-f0, -f1, -f2),
+    };
+    // Already at or past the level and moving on: now.
+    if f0 <= 0.0 && (f1 < 0.0 || (f1 == 0.0 && f2 < 0.0)) {
+        return Some(0.0);
+    }
+    let root = if f2 == 0.0 {
+        if f1 < 0.0 {
+            Some(-f0 / f1)
+        } else {
+            None
+        }
+    } else {
+        // A downward crossing is a root where the slope f1 + 2 f2 T < 0.
+        quadratic_roots(f0, f1, f2).and_then(|(r1, r2)| {
+            let slope = |r: f64| f1 + 2.0 * f2 * r;
+            [r1, r2]
+                .into_iter()
+                .find(|&r| r >= 0.0 && (slope(r) < 0.0 || (slope(r) == 0.0 && f2 < 0.0)))
+        })
+    };
+    root.filter(|&r| r <= horizon).map(|r| r.max(0.0))
+}
+
+/// The earliest crossing inside one band window `[lo, hi]`: split at the
+/// instants where the acceleration changes sign, then at stationary points.
+#[allow(clippy::too_many_arguments)]
+fn earliest_in_window(
+    motion: &VerticalMotion,
+    level: f64,
+    direction: Direction,
+    theta0: f64,
+    lo: f64,
+    hi: f64,
+    t0: f64,
+    tol: RootTolerance,
+) -> Option<f64> {
+    let w = motion.omega;
+    let ratio = motion.gravity / motion.electric;
+    // Phases (mod 2 pi) at which b sin(theta) = g.
+    let breaks: Option<[f64; 2]> = if ratio.abs() < 1.0 {
+        let alpha = ratio.asin();
+        Some([alpha.rem_euclid(TAU), (PI - alpha).rem_euclid(TAU)])
+    } else {
+        None
+    };
+    let mut start = lo;
+    // Phase offsets of the breakpoints measured from the anchor phase.
+    let next_break = |after: f64| -> f64 {
+        match breaks {
+            None => f64::INFINITY,
+            Some(phases) => {
+                let theta = theta0 + w * after;
+                let mut best = f64::INFINITY;
+                for p in phases {
+                    let mut d = (p - theta).rem_euclid(TAU);
+                    if d == 0.0 {
+                        d = TAU;
+                    }
+                    best = best.min(after + d / w);
+                }
+                best
+            }
+        }
+    };
+    while start < hi {
+        let end = next_break(start).min(hi);
+        if let Some(t) = earliest_in_piece(motion, level, direction, start, end, t0, tol) {
+            return Some(t);
+        }
+        if end <= start {
+            break;
+        }
+        start = end;
+    }
+    if lo == hi {
+        return earliest_in_piece(motion, level, direction, lo, hi, t0, tol);
+    }
+    None
+}
+
+/// The earliest crossing on a piece where `z` is convex or concave.
+fn earliest_in_piece(
+    motion: &VerticalMotion,
+    level: f64,
+    direction: Direction,
+    start: f64,
+    end: f64,
+    t0: f64,
+    tol: RootTolerance,
+) -> Option<f64> {
+    let (v_start, a_start) = motion.velocity_acceleration(start);
+    let (v_end, a_end) = motion.velocity_acceleration(end);
+    if v_start * v_end < 0.0 {
+        // One stationary point: the velocity is monotone here.
+        let sign = if v_start < 0.0 { 1.0 } else { -1.0 };
+        let stationary = polish_root(
+            |t| {
+                let (v, a) = motion.velocity_acceleration(t);
+                (sign * v, sign * a)
+            },
+            start,
+            end,
+            t0,
+            tol,
+        );
+        let _ = (a_start, a_end);
+        return earliest_in_monotone(motion, level, direction, start, stationary, v_start, t0, tol)
+            .or_else(|| {
+                earliest_in_monotone(motion, level, direction, stationary, end, v_end, t0, tol)
+            });
+    }
+    let slope = if v_start != 0.0 { v_start } else { v_end };
+    earliest_in_monotone(motion, level, direction, start, end, slope, t0, tol)
+}
+
+/// The crossing on a part where `z` is monotone with the sign of `slope`.
+#[allow(clippy::too_many_arguments)]
+fn earliest_in_monotone(
+    motion: &VerticalMotion,
+    level: f64,
+    direction: Direction,
+    start: f64,
+    end: f64,
+    slope: f64,
+    t0: f64,
+    tol: RootTolerance,
+) -> Option<f64> {
+    // Normalise so that the crossing is g(T) = +-(z - level) going >= 0.
+    let sign = match direction {
+        Direction::Down if slope < 0.0 => -1.0,
+        Direction::Up if slope > 0.0 => 1.0,
+        _ => return None,
+    };
+    let g = |t: f64| sign * (motion.height(t) - level);
+    let g_end = g(end);
+    if g_end < 0.0 {
+        return None;
+    }
+    let g_start = g(start);
+    if g_start >= 0.0 {
+        return Some(start);
+    }
+    Some(polish_root(
+        |t| {
+            let (z, v) = motion.height_velocity(t);
+            (sign * (z - level), sign * v)
+        },
+        start,
+        end,
+        t0,
+        tol,
+    ))
+}
+
+/// Safeguarded Newton on an increasing function with `g(lo) < 0 <= g(hi)`:
+/// returns a point where `g >= 0` within the tolerance of the root.
+fn polish_root(
+    eval: impl Fn(f64) -> (f64, f64),
+    mut lo: f64,
+    mut hi: f64,
+    t0: f64,
+    tol: RootTolerance,
+) -> f64 {
+    let mut x = 0.5 * (lo + hi);
+    for _ in 0..200 {
+        let width = tol.width(t0 + hi);
+        if hi - lo <= width {
+            break;
+        }
+        let (gx, dgx) = eval(x);
+        if gx >= 0.0 {
+            hi = x;
+        } else {
+            lo = x;
+        }
+        if hi - lo <= width {
+            break;
+        }
+        let newton = x - gx / dgx;
+        if newton.is_finite() && newton > lo && newton < hi {
+            if (newton - x).abs() <= width {
+                // Converged from one side: close the bracket around the root.
+                let probe = if gx >= 0.0 {
+                    newton - width
+                } else {
+                    newton + width
+                };
+                let probe = probe.clamp(lo, hi);
+                if eval(probe).0 >= 0.0 {
+                    hi = probe;
+                } else {
+                    lo = probe;
+                }
+                x = 0.5 * (lo + hi);
+            } else {
+                x = newton;
+            }
+        } else {
+            x = 0.5 * (lo + hi);
+        }
+    }
+    hi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ac(z0: f64, vz0: f64, b: f64, w: f64, th0: f64) -> VerticalMotion {
+        VerticalMotion {
+            z0,
+            vz0,
+            gravity: 9.81,
+            electric: b,
+            omega: w,
+            sin0: th0.sin(),
+            cos0: th0.cos(),
+        }
+    }
+
+    /// Brute force: the first sign change on a very fine grid.
+    fn brute(m: &VerticalMotion, level: f64, dir: Direction, horizon: f64) -> Option<f64> {
+        let n = 2_000_000;
+        let mut prev = m.height(0.0) - level;
+        for k in 1..=n {
+            let t = horizon * k as f64 / n as f64;
+            let cur = m.height(t) - level;
+            let crossed = match dir {
+                Direction::Down => prev > 0.0 && cur <= 0.0,
+                Direction::Up => prev < 0.0 && cur >= 0.0,
+            };
+            if crossed {
+                return Some(t);
+            }
+            prev = cur;
+        }
+        None
+    }
+
+    #[test]
+    fn finds_first_of_many_oscillations() {
+        // Strong fast field: many wiggles before the fall.
+        let m = ac(1e-3, 0.0, 400.0, 2000.0, 0.3);
+        for &level in &[1e-3 - 1e-5, 0.9e-3, 0.5e-3] {
+            let got = earliest_crossing(&m, level, Direction::Down, 0.05, 0.0, RootTolerance::default());
+            let want = brute(&m, level, Direction::Down, 0.05);
+            match (got, want) {
+                (Some(g), Some(w)) => assert!((g - w).abs() < 0.05 / 2e6 * 1.01, "{g} vs {w}"),
+                (None, None) => {}
+                other => panic!("mismatch {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn quadratic_down_and_up() {
+        // Thrown up at 1 m/s from 0 under g: back to 0 at 2/g.
+        let t = earliest_crossing_quadratic(0.0, 1.0, -0.5 * 9.81, Direction::Down, 10.0).unwrap();
+        assert!((t - 2.0 / 9.81).abs() < 1e-15);
+        // On the level and moving up: an upward crossing now.
+        assert_eq!(earliest_crossing_quadratic(0.0, 1.0, -0.5 * 9.81, Direction::Up, 10.0), Some(0.0));
+        assert_eq!(earliest_crossing_quadratic(-0.5, 1.0, -0.5 * 9.81, Direction::Up, 10.0), None);
+        // Level 0.01 above: reached going up at the smaller root.
+        let t = earliest_crossing_quadratic(-0.01, 1.0, -0.5 * 9.81, Direction::Up, 10.0).unwrap();
+        let want = (1.0 - (1.0f64 - 2.0 * 9.81 * 0.01).sqrt()) / 9.81;
+        assert!((t - want).abs() < 1e-15);
+    }
+}

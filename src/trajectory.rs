@@ -1,0 +1,265 @@
+//! Analytic flight between events (MODEL.md, "Flight").
+//!
+//! Owns the closed-form motion of a flying grain under gravity and the field:
+//! `x, y` linear, `z(T) = z0 + vz0 T - g T^2 / 2 + b Phi(T)` with
+//! `b = q E0 / m` and `Phi'' = sin(theta0 + w T)` (AC) or `Phi'' = 1` (DC).
+//! It evaluates trajectories; it never decides when events happen.
+
+use nalgebra::Vector3;
+
+/// `1 - cos u`, without cancellation for small `u`.
+#[inline]
+fn one_minus_cos(u: f64) -> f64 {
+    let s = (0.5 * u).sin();
+    2.0 * s * s
+}
+
+/// `u - sin u`, without cancellation for small `u` (series below |u| = 1/4).
+#[inline]
+fn u_minus_sin(u: f64) -> f64 {
+    if u.abs() < 0.25 {
+        let u2 = u * u;
+        // u^3/6 (1 - u^2/20 (1 - u^2/42 (1 - u^2/72 (1 - u^2/110 (1 - u^2/156)))))
+        u * u2 / 6.0
+            * (1.0
+                - u2 / 20.0
+                    * (1.0 - u2 / 42.0 * (1.0 - u2 / 72.0 * (1.0 - u2 / 110.0 * (1.0 - u2 / 156.0)))))
+    } else {
+        u - u.sin()
+    }
+}
+
+/// What drives every flier alike: gravity and the field's time dependence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    /// Gravitational acceleration `g`, m/s^2 (pointing down).
+    pub gravity: f64,
+    /// Angular frequency `w`, rad/s; 0 for DC or no field.
+    pub omega: f64,
+}
+
+/// The vertical motion of one flier measured from its anchor time:
+/// height, velocity and acceleration as functions of `T = t - t0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VerticalMotion {
+    /// Height at the anchor, m.
+    pub z0: f64,
+    /// Vertical velocity at the anchor, m/s.
+    pub vz0: f64,
+    /// Gravity `g`, m/s^2.
+    pub gravity: f64,
+    /// Electric acceleration amplitude `b = q E0 / m`, m/s^2.
+    pub electric: f64,
+    /// Angular frequency `w`; 0 means the electric acceleration is constant.
+    pub omega: f64,
+    /// `sin` of the field phase at the anchor (1 for DC).
+    pub sin0: f64,
+    /// `cos` of the field phase at the anchor (0 for DC).
+    pub cos0: f64,
+}
+
+impl VerticalMotion {
+    /// True when the vertical motion is a parabola (DC or no field).
+    #[inline]
+    pub fn is_parabolic(&self) -> bool {
+        self.omega == 0.0 || self.electric == 0.0
+    }
+
+    /// The constant acceleration of a parabolic flight.
+    #[inline]
+    pub fn constant_acceleration(&self) -> f64 {
+        if self.electric == 0.0 {
+            -self.gravity
+        } else {
+            self.electric * self.sin0 - self.gravity
+        }
+    }
+
+    /// `Phi(T)`, `Phi'(T)`, `Phi''(T)` of the electric part.
+    #[inline]
+    fn electric_terms(&self, dt: f64) -> (f64, f64, f64) {
+        if self.omega == 0.0 {
+            // DC: E = E0 constant, sin0 = 1.
+            (0.5 * dt * dt * self.sin0, dt * self.sin0, self.sin0)
+        } else {
+            let w = self.omega;
+            let u = w * dt;
+            let (su, cu) = u.sin_cos();
+            let omc = one_minus_cos(u);
+            let phi = (self.sin0 * omc + self.cos0 * u_minus_sin(u)) / (w * w);
+            let dphi = (self.sin0 * su + self.cos0 * omc) / w;
+            let ddphi = self.sin0 * cu + self.cos0 * su;
+            (phi, dphi, ddphi)
+        }
+    }
+
+    /// Height `z(T)`, m.
+    #[inline]
+    pub fn height(&self, dt: f64) -> f64 {
+        self.height_velocity(dt).0
+    }
+
+    /// Vertical velocity `z'(T)`, m/s.
+    #[inline]
+    pub fn velocity(&self, dt: f64) -> f64 {
+        self.velocity_acceleration(dt).0
+    }
+
+    /// Height and vertical velocity at `T`.
+    #[inline]
+    pub fn height_velocity(&self, dt: f64) -> (f64, f64) {
+        if self.electric == 0.0 {
+            return (
+                self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt,
+                self.vz0 - self.gravity * dt,
+            );
+        }
+        let (phi, dphi, _) = self.electric_terms(dt);
+        (
+            self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt + self.electric * phi,
+            self.vz0 - self.gravity * dt + self.electric * dphi,
+        )
+    }
+
+    /// Vertical velocity and acceleration at `T`.
+    #[inline]
+    pub fn velocity_acceleration(&self, dt: f64) -> (f64, f64) {
+        if self.electric == 0.0 {
+            return (self.vz0 - self.gravity * dt, -self.gravity);
+        }
+        let (_, dphi, ddphi) = self.electric_terms(dt);
+        (
+            self.vz0 - self.gravity * dt + self.electric * dphi,
+            self.electric * ddphi - self.gravity,
+        )
+    }
+
+    /// Vertical acceleration at `T`, m/s^2.
+    #[inline]
+    pub fn acceleration(&self, dt: f64) -> f64 {
+        self.velocity_acceleration(dt).1
+    }
+
+    /// The same motion re-anchored `dt` later (the field phase rotated by
+    /// `w dt`).
+    pub fn advanced(&self, dt: f64) -> VerticalMotion {
+        if dt == 0.0 {
+            return *self;
+        }
+        let (z0, vz0) = self.height_velocity(dt);
+        let (sin0, cos0) = if self.omega == 0.0 {
+            (self.sin0, self.cos0)
+        } else {
+            let (s, c) = (self.omega * dt).sin_cos();
+            (self.sin0 * c + self.cos0 * s, self.cos0 * c - self.sin0 * s)
+        };
+        VerticalMotion {
+            z0,
+            vz0,
+            sin0,
+            cos0,
+            ..*self
+        }
+    }
+
+    /// The largest magnitude the vertical acceleration can reach, m/s^2.
+    #[inline]
+    pub fn max_acceleration(&self) -> f64 {
+        self.electric.abs() + self.gravity.abs()
+    }
+}
+
+/// A flier's anchor: its state at the instant `t0` of its last event. The
+/// trajectory is a pure function of the anchor, the charge and the drive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Flight {
+    /// Anchor time, s.
+    pub t0: f64,
+    /// Position at `t0`, m (x, y inside the periodic box).
+    pub r0: Vector3<f64>,
+    /// Velocity at `t0`, m/s.
+    pub v0: Vector3<f64>,
+    /// Electric acceleration amplitude `b = q E0 / m`, m/s^2.
+    pub electric: f64,
+    /// `sin` of the field phase at `t0` (1 for DC).
+    pub sin0: f64,
+    /// `cos` of the field phase at `t0` (0 for DC).
+    pub cos0: f64,
+}
+
+impl Flight {
+    /// A flight that stands still: no velocity, no force (a resting grain).
+    pub fn at_rest(t0: f64, r0: Vector3<f64>) -> Self {
+        Flight {
+            t0,
+            r0,
+            v0: Vector3::zeros(),
+            electric: 0.0,
+            sin0: 1.0,
+            cos0: 0.0,
+        }
+    }
+
+    /// The vertical part of this flight.
+    #[inline]
+    pub fn vertical(&self, drive: &Drive) -> VerticalMotion {
+        VerticalMotion {
+            z0: self.r0.z,
+            vz0: self.v0.z,
+            gravity: drive.gravity,
+            electric: self.electric,
+            omega: drive.omega,
+            sin0: self.sin0,
+            cos0: self.cos0,
+        }
+    }
+
+    /// Position and velocity at absolute time `t` (x, y not wrapped).
+    #[inline]
+    pub fn state_at(&self, drive: &Drive, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let dt = t - self.t0;
+        let (z, vz) = self.vertical(drive).height_velocity(dt);
+        (
+            Vector3::new(self.r0.x + self.v0.x * dt, self.r0.y + self.v0.y * dt, z),
+            Vector3::new(self.v0.x, self.v0.y, vz),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_matches_direct_form_where_both_are_accurate() {
+        for &u in &[0.2f64, 0.249, -0.2] {
+            let direct = u - u.sin();
+            assert!((u_minus_sin(u) - direct).abs() < 1e-15);
+        }
+        assert!((u_minus_sin(1e-5) / (1e-15 / 6.0) - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn ac_height_matches_model_formula() {
+        // MODEL.md: z = z0 + v0 T - g T^2/2 + (b/w^2)[-sin(wt+phi) + sin(wt0+phi) + w T cos(wt0+phi)]
+        let (w, b, g, th0) = (250.0f64, 17.0, 9.81, 0.7f64);
+        let m = VerticalMotion {
+            z0: 1e-3,
+            vz0: 0.05,
+            gravity: g,
+            electric: b,
+            omega: w,
+            sin0: th0.sin(),
+            cos0: th0.cos(),
+        };
+        for &dt in &[0.0, 1e-4, 3e-3, 0.02] {
+            let want = 1e-3 + 0.05 * dt - 0.5 * g * dt * dt
+                + b / (w * w) * (-(th0 + w * dt).sin() + th0.sin() + w * dt * th0.cos());
+            assert!((m.height(dt) - want).abs() < 1e-16);
+            // velocity is the derivative
+            let h = 1e-7;
+            let num = (m.height(dt + h) - m.height(dt - h)) / (2.0 * h);
+            assert!((m.velocity(dt) - num).abs() < 1e-7);
+        }
+    }
+}
