@@ -3,6 +3,13 @@
 //! Owns parsing, `--set` overrides, defaults, validation and the initial
 //! grain placement. It turns user input into checked numbers; it runs no
 //! physics. Every key here is a contract with users' scripts.
+//!
+//! - [`load`] / [`from_toml_str`]: TOML text, then `--set section.key=value`
+//!   overrides in order, then serde (unknown keys rejected with line and
+//!   column), then [`Scene::validate`].
+//! - [`Scene::initial_grains`]: the grains at `t = 0` for `grains.init` =
+//!   `rest`, `gas`, `lattice` (placed with `Xoshiro256PlusPlus` seeded by
+//!   `run.seed`, O(N) expected) or `file` (an init CSV).
 
 use crate::error::{Error, Result};
 use nalgebra::Vector3;
@@ -312,28 +319,32 @@ pub fn from_toml_str(
     // key cannot be removed by an override, so it is final; other errors
     // (a missing key, a wrong type) may be fixed by an override.
     let direct = toml::from_str::<Scene>(text);
+    if let Err(e) = &direct {
+        if overrides.is_empty() || e.message().starts_with("unknown field") {
+            return Err(located_error(origin, text, e));
+        }
+    }
+    for spec in overrides {
+        apply_override(&mut table, spec)?;
+    }
+    // Overrides were checked when applied, so a bad size is the file's.
+    if let Some(len) = bad_size_length(&table) {
+        return Err(size_length_error(origin, text, len));
+    }
     let mut scene = match direct {
         Ok(scene) if overrides.is_empty() => scene,
-        Err(e) if overrides.is_empty() || e.message().starts_with("unknown field") => {
-            return Err(located_error(origin, text, &e));
-        }
-        direct => {
-            for spec in overrides {
-                apply_override(&mut table, spec)?;
+        direct => match table.try_into::<Scene>() {
+            Ok(scene) => scene,
+            Err(e) => {
+                // Point into the file when the error is the file's own.
+                return Err(match &direct {
+                    Err(file_error) if file_error.message() == e.message() => {
+                        located_error(origin, text, file_error)
+                    }
+                    _ => Error::Scene(format!("{origin}: {}", one_line(&e.to_string()))),
+                });
             }
-            match table.try_into::<Scene>() {
-                Ok(scene) => scene,
-                Err(e) => {
-                    // Point into the file when the error is the file's own.
-                    return Err(match &direct {
-                        Err(file_error) if file_error.message() == e.message() => {
-                            located_error(origin, text, file_error)
-                        }
-                        _ => Error::Scene(format!("{origin}: {}", one_line(&e.to_string()))),
-                    });
-                }
-            }
-        }
+        },
     };
     scene.base_dir = base_dir.to_path_buf();
     scene.validate().map_err(|e| match e {
@@ -346,15 +357,58 @@ pub fn from_toml_str(
 /// `origin:line:column: message (`source line`)` for a TOML error.
 fn located_error(origin: &str, text: &str, error: &toml::de::Error) -> Error {
     let message = one_line(error.message());
-    match error.span() {
+    // A span over the whole document (a missing top-level key) locates
+    // nothing.
+    let span = error
+        .span()
+        .filter(|span| span.start > 0 || span.end < text.trim_end().len());
+    match span {
         Some(span) => {
             let (line, column) = line_column(text, span.start);
             let source = text.lines().nth(line - 1).unwrap_or("").trim();
             if source.is_empty() {
                 Error::Scene(format!("{origin}:{line}:{column}: {message}"))
             } else {
-                Error::Scene(format!("{origin}:{line}:{column}: {message} (at `{source}`)"))
+                Error::Scene(format!(
+                    "{origin}:{line}:{column}: {message} (at `{source}`)"
+                ))
             }
+        }
+        None => Error::Scene(format!("{origin}: {message}")),
+    }
+}
+
+/// The length of `cell.size` when it is an array of other than two numbers
+/// (serde fills `[f64; 2]` from a longer array without complaint).
+fn bad_size_length(table: &toml::Table) -> Option<usize> {
+    match table.get("cell")?.get("size")? {
+        toml::Value::Array(a) if a.len() != 2 => Some(a.len()),
+        _ => None,
+    }
+}
+
+/// The error for a `cell.size` of `len` numbers, located in `text` if it
+/// can be.
+fn size_length_error(origin: &str, text: &str, len: usize) -> Error {
+    #[derive(Deserialize)]
+    struct Probe {
+        cell: Option<ProbeCell>,
+    }
+    #[derive(Deserialize)]
+    struct ProbeCell {
+        size: Option<toml::Spanned<toml::Value>>,
+    }
+    let message =
+        format!("cell.size: invalid length {len}, expected an array of length 2 [Lx, Ly]");
+    let span = toml::from_str::<Probe>(text)
+        .ok()
+        .and_then(|p| p.cell)
+        .and_then(|c| c.size)
+        .map(|s| s.span());
+    match span {
+        Some(span) => {
+            let (line, column) = line_column(text, span.start);
+            Error::Scene(format!("{origin}:{line}:{column}: {message}"))
         }
         None => Error::Scene(format!("{origin}: {message}")),
     }
@@ -396,6 +450,24 @@ fn parse_override_value(text: &str) -> toml::Value {
     toml::Value::String(text.to_string())
 }
 
+/// Probes the schema with a scene holding only `section.name = value`.
+///
+/// Serde reports an unknown field or a wrong type as soon as it meets the
+/// key, and a missing field only at the end, so `Ok` (a missing field is
+/// ignored) means the key exists and the value has its type.
+fn probe_override(
+    section: &str,
+    name: &str,
+    value: &toml::Value,
+) -> std::result::Result<(), toml::de::Error> {
+    let inner = toml::Table::from_iter([(name.to_string(), value.clone())]);
+    let probe = toml::Table::from_iter([(section.to_string(), toml::Value::Table(inner))]);
+    match probe.try_into::<Scene>() {
+        Err(e) if !e.message().starts_with("missing field") => Err(e),
+        _ => Ok(()),
+    }
+}
+
 /// The first name in backquotes in a serde message.
 fn quoted_name(message: &str) -> Option<&str> {
     let start = message.find('`')? + 1;
@@ -420,28 +492,35 @@ fn apply_override(table: &mut toml::Table, spec: &str) -> Result<()> {
             SECTIONS.join(", ")
         )));
     }
-    let value = parse_override_value(value_text);
-
-    // Probe the schema with a scene holding only this key: serde reports an
-    // unknown field or a wrong type as soon as it meets the key, and a
-    // missing field only at the end, so "missing field" means the key and its
-    // value are acceptable.
-    let mut inner = toml::Table::new();
-    inner.insert(name.to_string(), value.clone());
-    let mut probe = toml::Table::new();
-    probe.insert(section.to_string(), toml::Value::Table(inner));
-    if let Err(e) = probe.try_into::<Scene>() {
+    let mut value = parse_override_value(value_text);
+    let size_in = |value: &toml::Value| {
+        let cell = toml::Table::from_iter([(name.to_string(), value.clone())]);
+        bad_size_length(&toml::Table::from_iter([(
+            section.to_string(),
+            toml::Value::Table(cell),
+        )]))
+    };
+    if let Some(len) = size_in(&value) {
+        return Err(Error::Scene(format!(
+            "--set {key}={value_text}: invalid length {len}, expected an array of length 2"
+        )));
+    }
+    if let Err(e) = probe_override(section, name, &value) {
         let message = e.message();
+        let as_text = toml::Value::String(value_text.to_string());
         if message.starts_with("unknown field") && quoted_name(message) == Some(name) {
             let expected = message
                 .split_once(", expected ")
                 .map(|(_, rest)| format!(" (expected {rest})"))
                 .unwrap_or_default();
-            return Err(Error::Scene(format!(
-                "--set {key}: unknown key{expected}"
-            )));
-        }
-        if !message.starts_with("missing field") {
+            return Err(Error::Scene(format!("--set {key}: unknown key{expected}")));
+        } else if message.starts_with("invalid type")
+            && !value.is_str()
+            && probe_override(section, name, &as_text).is_ok()
+        {
+            // `grains.file=123` names a file, it is not a number.
+            value = as_text;
+        } else {
             return Err(Error::Scene(format!(
                 "--set {key}={value_text}: {}",
                 one_line(message)
@@ -467,10 +546,14 @@ fn apply_override(table: &mut toml::Table, spec: &str) -> Result<()> {
 // Validation
 // ---------------------------------------------------------------------------
 
-/// A number for messages: plain when readable, scientific otherwise.
+/// A number for messages: at most 10 significant digits, plain when
+/// readable, scientific otherwise.
 fn num(x: f64) -> String {
-    let m = x.abs();
-    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&m) {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let x: f64 = format!("{x:.9e}").parse().unwrap_or(x);
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
         format!("{x}")
     } else {
         format!("{x:e}")
@@ -481,7 +564,10 @@ fn positive(key: &str, x: f64) -> Result<()> {
     if x > 0.0 {
         Ok(())
     } else {
-        Err(Error::scene(key, format!("must be positive, got {}", num(x))))
+        Err(Error::scene(
+            key,
+            format!("must be positive, got {}", num(x)),
+        ))
     }
 }
 
@@ -655,8 +741,7 @@ impl Scene {
         non_negative("contact.plate_roughness", c.plate_roughness)?;
         non_negative("contact.settle_speed", c.settle_speed)?;
         non_negative("contact.tc", c.tc)?;
-        if self.cell.walls == Walls::Plates && c.plate_restitution < 1.0 && c.settle_speed == 0.0
-        {
+        if self.cell.walls == Walls::Plates && c.plate_restitution < 1.0 && c.settle_speed == 0.0 {
             return Err(Error::scene(
                 "contact.settle_speed",
                 format!(
@@ -668,7 +753,7 @@ impl Scene {
 
         // [screening]
         let s = &self.screening;
-        if !(s.min_factor > 0.0 && s.min_factor <= 1.0) {
+        if s.min_factor <= 0.0 || s.min_factor > 1.0 {
             return Err(Error::scene(
                 "screening.min_factor",
                 format!("must lie in (0, 1], got {}", num(s.min_factor)),
@@ -765,6 +850,35 @@ const OVERLAP_SLACK: f64 = 1e-9;
 /// The columns an init file may have; the first six are required.
 const INIT_COLUMNS: [&str; 8] = ["x", "y", "z", "vx", "vy", "vz", "radius", "q"];
 
+/// The fields of one CSV line: split at commas outside double quotes,
+/// trimmed, the quotes removed (`""` inside quotes is one quote).
+fn csv_fields(line: &str) -> std::result::Result<Vec<String>, String> {
+    let mut fields = Vec::new();
+    let mut field = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            '"' if quoted => quoted = false,
+            '"' if field.trim().is_empty() => {
+                field.clear();
+                quoted = true;
+            }
+            ',' if !quoted => fields.push(std::mem::take(&mut field).trim().to_string()),
+            c => field.push(c),
+        }
+    }
+    if quoted {
+        return Err("unterminated quote".to_string());
+    }
+    fields.push(field.trim().to_string());
+    Ok(fields)
+}
+
 /// A uniform number in `[0, l)`.
 fn uniform_below(rng: &mut Xoshiro256PlusPlus, l: f64) -> f64 {
     let x = rng.random::<f64>() * l;
@@ -778,8 +892,12 @@ fn uniform_below(rng: &mut Xoshiro256PlusPlus, l: f64) -> f64 {
 /// An empty vector with room for `n` items, or an error instead of an abort.
 fn reserve<T>(n: usize) -> Result<Vec<T>> {
     let mut v = Vec::new();
-    v.try_reserve_exact(n)
-        .map_err(|_| Error::scene("grains.count", format!("cannot allocate memory for {n} grains")))?;
+    v.try_reserve_exact(n).map_err(|_| {
+        Error::scene(
+            "grains.count",
+            format!("cannot allocate memory for {n} grains"),
+        )
+    })?;
     Ok(v)
 }
 
@@ -938,27 +1056,26 @@ impl Grid {
 }
 
 /// Cells per side of an FCC lattice of at least `count` sites in a box of
-/// sides `len`: about cubic cells, the fewest that hold `count` sites.
+/// sides `len`: `n_k = max(1, round(n len_k / len_max))` for the smallest
+/// `n` with `4 n_x n_y n_z >= count`.
 fn lattice_cells(len: [f64; 3], count: usize) -> [usize; 3] {
-    let cells_needed = count.div_ceil(4).max(1) as f64;
-    let side = (len[0] * len[1] * len[2] / cells_needed).cbrt();
-    let mut n = [1usize; 3];
-    for k in 0..3 {
-        let c = (len[k] / side).floor();
-        n[k] = if c >= 1.0 { c as usize } else { 1 };
-    }
-    let sites = |n: &[usize; 3]| 4 * n[0] as u128 * n[1] as u128 * n[2] as u128;
-    while sites(&n) < count as u128 {
-        // Refine the axis with the widest cells.
-        let mut k = 0;
-        for i in 1..3 {
-            if len[i] / n[i] as f64 > len[k] / n[k] as f64 {
-                k = i;
+    let longest = len[0].max(len[1]).max(len[2]);
+    let cells = |n: usize| {
+        len.map(|l| {
+            let c = (n as f64 * l / longest).round();
+            if c >= 1.0 {
+                c as usize
+            } else {
+                1
             }
-        }
-        n[k] += 1;
+        })
+    };
+    let sites = |c: &[usize; 3]| 4 * c[0] as u128 * c[1] as u128 * c[2] as u128;
+    let mut n = 1;
+    while sites(&cells(n)) < count as u128 {
+        n += 1;
     }
-    n
+    cells(n)
 }
 
 impl Scene {
@@ -1114,7 +1231,11 @@ impl Scene {
             ));
         }
         // Between plates the lattice fills the range of centres [a, H - a].
-        let (z0, lz) = if periodic_z { (0.0, h) } else { (a, h - 2.0 * a) };
+        let (z0, lz) = if periodic_z {
+            (0.0, h)
+        } else {
+            (a, h - 2.0 * a)
+        };
         let len = [lx, ly, lz];
         let cells = lattice_cells(len, n);
         let c = [
@@ -1206,9 +1327,9 @@ impl Scene {
 
     /// `init = "file"`: reads and checks the initial-state CSV.
     fn read_init_file(&self) -> Result<Vec<GrainInit>> {
-        let path = self.init_file_path().ok_or_else(|| {
-            Error::scene("grains.file", "required when grains.init = \"file\"")
-        })?;
+        let path = self
+            .init_file_path()
+            .ok_or_else(|| Error::scene("grains.file", "required when grains.init = \"file\""))?;
         let bytes = std::fs::read(&path).map_err(|source| Error::Io {
             path: path.clone(),
             source,
@@ -1217,36 +1338,35 @@ impl Scene {
             path: path.clone(),
             message,
         };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .from_reader(bytes.as_slice());
-        let line_of = |r: &csv::StringRecord| r.position().map_or(0, |p| p.line());
-        let blank = |r: &csv::StringRecord| r.iter().all(str::is_empty);
-        let mut records = reader.records();
-
-        // Header.
-        let header = loop {
-            match records.next() {
-                None => {
-                    return Err(err(
-                        "empty file: expected the header x,y,z,vx,vy,vz".to_string()
-                    ))
-                }
-                Some(r) => {
-                    let r = r.map_err(|e| err(e.to_string()))?;
-                    if !blank(&r) {
-                        break r;
-                    }
-                }
+        let text = match std::str::from_utf8(&bytes) {
+            Ok(text) => text,
+            Err(e) => {
+                let line = bytes[..e.valid_up_to()]
+                    .iter()
+                    .filter(|b| **b == b'\n')
+                    .count()
+                    + 1;
+                return Err(err(format!("line {line}: not valid UTF-8 text")));
             }
         };
-        let header_line = line_of(&header);
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        // Numbered lines that are neither blank nor comments.
+        let mut rows = text.split('\n').enumerate().filter_map(|(i, l)| {
+            let l = l.trim();
+            (!l.is_empty() && !l.starts_with('#')).then_some((i + 1, l))
+        });
+
+        // Header.
+        let Some((header_line, header_text)) = rows.next() else {
+            return Err(err(
+                "empty file: expected the header x,y,z,vx,vy,vz".to_string()
+            ));
+        };
+        let header = csv_fields(header_text)
+            .map_err(|m| err(format!("line {header_line}: bad header: {m}")))?;
         let mut index: [Option<usize>; 8] = [None; 8];
         for (i, name) in header.iter().enumerate() {
-            match INIT_COLUMNS.iter().position(|c| *c == name) {
+            match INIT_COLUMNS.iter().position(|c| c == name) {
                 Some(k) if index[k].is_some() => {
                     return Err(err(format!(
                         "line {header_line}: bad header: duplicate column `{name}`"
@@ -1276,14 +1396,10 @@ impl Scene {
         let h = self.cell.gap;
         let plates = self.cell.walls == Walls::Plates;
         let mut grains: Vec<GrainInit> = Vec::new();
-        let mut lines: Vec<u64> = Vec::new();
+        let mut lines: Vec<usize> = Vec::new();
         let mut a_max: f64 = 0.0;
-        for r in records {
-            let r = r.map_err(|e| err(e.to_string()))?;
-            if blank(&r) {
-                continue;
-            }
-            let line = line_of(&r);
+        for (line, row) in rows {
+            let r = csv_fields(row).map_err(|m| err(format!("line {line}: {m}")))?;
             if r.len() != columns {
                 return Err(err(format!(
                     "line {line}: expected {columns} fields as in the header, found {}",
@@ -1291,10 +1407,12 @@ impl Scene {
                 )));
             }
             let value = |k: usize, i: usize| -> Result<f64> {
-                let text = r.get(i).unwrap_or("");
+                let text = r.get(i).map_or("", String::as_str);
                 let name = INIT_COLUMNS[k];
                 let v: f64 = text.parse().map_err(|_| {
-                    err(format!("line {line}: column `{name}`: not a number: `{text}`"))
+                    err(format!(
+                        "line {line}: column `{name}`: not a number: `{text}`"
+                    ))
                 })?;
                 if !v.is_finite() {
                     return Err(err(format!(
@@ -1404,5 +1522,165 @@ impl Scene {
             grid.insert(&g.position);
         }
         Ok(grains)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "[cell]\ngap = 1e-3\nsize = [1e-3, 2e-3]\n\
+        [grains]\ncount = 10\nradius = 1e-5\ndensity = 1000\n[run]\nduration = 1\n";
+
+    fn minimal(overrides: &[&str]) -> Result<Scene> {
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        from_toml_str(MINIMAL, "t.toml", Path::new("base"), &overrides)
+    }
+
+    #[test]
+    fn sections_match_the_schema() {
+        let scene = minimal(&[]).expect("valid");
+        let table = toml::Table::try_from(&scene).expect("serializes");
+        let keys: Vec<&str> = table.keys().map(String::as_str).collect();
+        let mut sections = SECTIONS.to_vec();
+        sections.sort_unstable();
+        let mut keys = keys;
+        keys.sort_unstable();
+        assert_eq!(keys, sections);
+        assert_eq!(scene.base_dir, Path::new("base"));
+    }
+
+    #[test]
+    fn line_and_column() {
+        assert_eq!(line_column("ab\ncd", 0), (1, 1));
+        assert_eq!(line_column("ab\ncd", 4), (2, 2));
+        assert_eq!(line_column("é\nxé = 1", 6), (2, 3));
+        assert_eq!(line_column("ab", 99), (1, 3));
+    }
+
+    #[test]
+    fn csv_splitting() {
+        assert_eq!(csv_fields(" x , y,z ").unwrap(), ["x", "y", "z"]);
+        assert_eq!(
+            csv_fields("\"x\",\"a,b\", \"q\"\"\"").unwrap(),
+            ["x", "a,b", "q\""]
+        );
+        assert_eq!(csv_fields("1,,2").unwrap(), ["1", "", "2"]);
+        assert!(csv_fields("\"x,y").is_err());
+    }
+
+    #[test]
+    fn override_values() {
+        assert_eq!(parse_override_value("3"), toml::Value::Integer(3));
+        assert_eq!(parse_override_value("1e-3"), toml::Value::Float(1e-3));
+        assert_eq!(parse_override_value("true"), toml::Value::Boolean(true));
+        assert_eq!(
+            parse_override_value("gas"),
+            toml::Value::String("gas".into())
+        );
+        assert_eq!(
+            parse_override_value("\"gas\""),
+            toml::Value::String("gas".into())
+        );
+        assert_eq!(
+            parse_override_value("1\nw = 2"),
+            toml::Value::String("1\nw = 2".into())
+        );
+        assert!(parse_override_value("[1, 2]").is_array());
+        // A number where a file name is expected is a file name.
+        let s = minimal(&["grains.init=file", "grains.file=123"]).expect("valid");
+        assert_eq!(s.grains.file.as_deref(), Some("123"));
+        assert_eq!(s.init_file_path(), Some(PathBuf::from("base/123")));
+        // Unknown section and key.
+        let e = minimal(&["grain.count=1"]).unwrap_err().to_string();
+        assert!(
+            e.contains("--set grain.count: unknown section `grain`"),
+            "{e}"
+        );
+        let e = minimal(&["grains.grains=1"]).unwrap_err().to_string();
+        assert!(e.contains("--set grains.grains: unknown key"), "{e}");
+        let e = minimal(&["cell.size=[1, 2, 3]"]).unwrap_err().to_string();
+        assert!(e.contains("invalid length 3"), "{e}");
+    }
+
+    #[test]
+    fn numbers_in_messages() {
+        assert_eq!(num(-1.0), "-1");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(1.5), "1.5");
+        assert_eq!(num(35e-6), "3.5e-5");
+        assert_eq!(num(1e-3 - 35e-6), "9.65e-4");
+        assert_eq!(num(0.002), "0.002");
+        assert_eq!(num(2.3e7), "2.3e7");
+        assert_eq!(num(f64::NAN), "NaN");
+    }
+
+    #[test]
+    fn lattice_sizes() {
+        assert_eq!(lattice_cells([1.0, 1.0, 1.0], 256), [4, 4, 4]);
+        assert_eq!(lattice_cells([1.0, 1.0, 1.0], 255), [4, 4, 4]);
+        assert_eq!(lattice_cells([1.0, 1.0, 1.0], 257), [5, 5, 5]);
+        assert_eq!(lattice_cells([1.0, 1.0, 1.0], 1), [1, 1, 1]);
+        assert_eq!(lattice_cells([2.0, 1.0, 1.0], 64), [4, 2, 2]);
+        assert_eq!(lattice_cells([1.0, 2.0, 1.0], 63), [2, 4, 2]);
+        // 16 x 5 x 3 holds only 960 sites.
+        assert_eq!(lattice_cells([3.0, 1.0, 0.5], 1000), [17, 6, 3]);
+        assert_eq!(lattice_cells([1.0, 1.0, 1e-3], 400), [10, 10, 1]);
+    }
+
+    #[test]
+    fn grid_neighbours_and_images() {
+        let grid =
+            Grid::new([1.0, 1.0, 1.0], [true, true, false], false, 0.0999, 10_000).expect("grid");
+        assert_eq!(grid.n, [10, 10, 10]);
+        assert_eq!(grid.around(0, 0), ([0, 9, 1], 3));
+        assert_eq!(grid.around(2, 0), ([0, 1, 0], 2));
+        assert_eq!(grid.around(2, 9), ([9, 8, 9], 2));
+        let a = Vector3::new(0.01, 0.99, 0.5);
+        let b = Vector3::new(0.99, 0.01, 0.5);
+        assert!((grid.distance(&a, &b) - 0.02 * 2f64.sqrt()).abs() < 1e-12);
+        let small = Grid::new([1.0, 1.0, 1.0], [true; 3], false, 0.6, 10).expect("grid");
+        assert_eq!(small.n, [1, 1, 1]);
+        assert_eq!(small.around(0, 0), ([0, 0, 0], 1));
+        let two = Grid::new([1.0, 1.0, 1.0], [true; 3], false, 0.5, 10).expect("grid");
+        assert_eq!(two.n, [1, 1, 1]);
+        let two = Grid::new([1.0, 1.0, 1.0], [true; 3], false, 0.4, 10).expect("grid");
+        assert_eq!(two.n, [2, 2, 2]);
+        assert_eq!(two.around(0, 1), ([1, 0, 1], 2));
+    }
+
+    #[test]
+    fn grid_finds_overlaps_across_the_boundary() {
+        let mut grid = Grid::new([1.0, 1.0, 1.0], [true; 3], false, 0.1, 100).expect("grid");
+        let points = [Vector3::new(0.02, 0.5, 0.5), Vector3::new(0.5, 0.5, 0.5)];
+        for p in &points {
+            grid.insert(p);
+        }
+        let get = |j: usize| (points[j], 0.05);
+        let hit = grid.overlap(&Vector3::new(0.95, 0.5, 0.5), 0.05, 1.0, get);
+        assert_eq!(hit.map(|h| h.0), Some(0));
+        assert!(grid
+            .overlap(&Vector3::new(0.8, 0.5, 0.5), 0.05, 1.0, get)
+            .is_none());
+    }
+
+    #[test]
+    fn rest_grains_sit_on_the_plate() {
+        let s = minimal(&["grains.count=200"]).expect("valid");
+        let g = s.initial_grains().expect("places");
+        assert_eq!(g.len(), 200);
+        assert!(g
+            .iter()
+            .all(|g| g.position.z == 1e-5 && g.velocity == Vector3::zeros() && g.charge.is_none()));
+    }
+
+    #[test]
+    fn validation_of_a_built_scene() {
+        let mut s = minimal(&[]).expect("valid");
+        s.contact.tc = f64::NAN;
+        let e = s.validate().unwrap_err().to_string();
+        assert_eq!(e, "contact.tc: must be a finite number, got NaN");
+        // initial_grains validates too.
+        assert!(s.initial_grains().is_err());
     }
 }

@@ -66,8 +66,7 @@ fn check_grains(path: &Path, scene: &Scene, grains: &[GrainInit]) -> Vec<String>
         if !(g.velocity.iter().all(|v| v.is_finite()) && g.radius > 0.0 && g.density > 0.0) {
             problems.push(format!("{name}: grain {i} has bad numbers: {g:?}"));
         }
-        if scene.grains.init == Init::Rest
-            && (g.position.z != g.radius || g.velocity.norm() != 0.0)
+        if scene.grains.init == Init::Rest && (g.position.z != g.radius || g.velocity.norm() != 0.0)
         {
             problems.push(format!("{name}: grain {i} not at rest: {g:?}"));
         }
@@ -240,14 +239,29 @@ fn override_errors() {
     let e = error_of(BASE, &["grains.colour=red"]);
     assert!(e.contains("--set grains.colour: unknown key"), "{e}");
     let e = error_of(BASE, &["output.every=1"]);
-    assert!(e.contains("--set output.every: unknown section `output`"), "{e}");
+    assert!(
+        e.contains("--set output.every: unknown section `output`"),
+        "{e}"
+    );
     let e = error_of(BASE, &["grains.count=abc"]);
     assert!(e.contains("--set grains.count=abc: invalid type"), "{e}");
     let e = error_of(BASE, &["cell.walls=box"]);
-    assert!(e.contains("--set cell.walls=box: unknown variant `box`"), "{e}");
+    assert!(
+        e.contains("--set cell.walls=box: unknown variant `box`"),
+        "{e}"
+    );
     let e = error_of(BASE, &["cell.size=[1e-3]"]);
-    assert!(e.contains("--set cell.size=[1e-3]: invalid length 1"), "{e}");
-    for malformed in ["grains.count", "count=3", ".count=3", "grains.=3", "a.b.c=1"] {
+    assert!(
+        e.contains("--set cell.size=[1e-3]: invalid length 1"),
+        "{e}"
+    );
+    for malformed in [
+        "grains.count",
+        "count=3",
+        ".count=3",
+        "grains.=3",
+        "a.b.c=1",
+    ] {
         let e = error_of(BASE, &[malformed]);
         assert!(e.contains("expected section.key=value"), "{malformed}: {e}");
     }
@@ -271,7 +285,10 @@ fn override_fixes_bad_values() {
     let e = error_of(&bad, &[]);
     assert!(e.contains("test.toml:7:9: invalid type"), "{e}");
     assert_eq!(
-        with_overrides(&bad, &["grains.count=5"]).expect("fixed").grains.count,
+        with_overrides(&bad, &["grains.count=5"])
+            .expect("fixed")
+            .grains
+            .count,
         Some(5)
     );
     // A wrong type the override does not touch keeps its position.
@@ -405,7 +422,11 @@ fn random_velocities_have_the_asked_spread() {
     let mean = g.iter().map(|g| g.velocity).sum::<nalgebra::Vector3<f64>>() / n;
     assert!(mean.norm() < 1e-12, "periodic gas has momentum {mean:?}");
     let var = g.iter().map(|g| g.velocity.norm_squared()).sum::<f64>() / (3.0 * n);
-    assert!((var.sqrt() / 0.5 - 1.0).abs() < 0.05, "spread {}", var.sqrt());
+    assert!(
+        (var.sqrt() / 0.5 - 1.0).abs() < 0.05,
+        "spread {}",
+        var.sqrt()
+    );
 }
 
 #[test]
