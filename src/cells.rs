@@ -10,14 +10,15 @@ use nalgebra::Vector3;
 
 const NONE: u32 = u32::MAX;
 
-/// A neighbouring cell and the shift that brings its grains next to ours.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A neighbouring cell and the periodic image that brings its grains next
+/// to ours.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NeighborCell {
     /// Index of the cell.
     pub cell: usize,
-    /// Add this to a position in that cell to get the image adjacent to
-    /// the centre cell.
-    pub shift: Vector3<f64>,
+    /// Box lengths to add, per axis, to a position in that cell to get the
+    /// image adjacent to the centre cell (-1, 0 or +1).
+    pub image: [i8; 3],
 }
 
 /// A regular grid of cells over `[0, Lx) x [0, Ly) x [0, H)`, periodic in
@@ -160,26 +161,56 @@ impl CellGrid {
     }
 
     /// Calls `visit` for the 3x3x3 block of cells around `cell` with the
-    /// periodic shift of each (cells beyond the plates are skipped).
+    /// periodic image of each (cells beyond the plates are skipped).
     #[inline]
-    pub fn for_each_neighbor_cell(&self, cell: usize, mut visit: impl FnMut(NeighborCell)) {
+    pub fn for_each_neighbor_cell(&self, cell: usize, visit: impl FnMut(NeighborCell)) {
+        self.for_each_block_cell(cell, [(-1, 1); 3], visit);
+    }
+
+    /// Calls `visit` for the 3x3 layer of cells that became neighbours when a
+    /// grain entered `cell` moving `step` (+-1) along `axis`.
+    #[inline]
+    pub fn for_each_entered_layer_cell(
+        &self,
+        cell: usize,
+        axis: usize,
+        step: i32,
+        visit: impl FnMut(NeighborCell),
+    ) {
+        let mut ranges = [(-1, 1); 3];
+        ranges[axis] = (step as i64, step as i64);
+        self.for_each_block_cell(cell, ranges, visit);
+    }
+
+    /// Cells at offsets in `ranges` (per axis, inclusive) from `cell`.
+    #[inline]
+    fn for_each_block_cell(
+        &self,
+        cell: usize,
+        ranges: [(i64, i64); 3],
+        mut visit: impl FnMut(NeighborCell),
+    ) {
         let c = self.coords(cell);
-        for dz in -1i64..=1 {
-            let (cz, sz) = match wrap(c[2], dz, self.dims[2], self.periodic_z) {
-                Some(v) => v,
-                None => continue,
-            };
-            for dy in -1i64..=1 {
-                let (cy, sy) = wrap(c[1], dy, self.dims[1], true).expect("periodic");
-                for dx in -1i64..=1 {
-                    let (cx, sx) = wrap(c[0], dx, self.dims[0], true).expect("periodic");
+        // Per axis: the neighbour coordinates and their images, found once.
+        let mut axes = [[(0usize, 0i64); 3]; 3];
+        let mut counts = [0usize; 3];
+        for axis in 0..3 {
+            let periodic = axis < 2 || self.periodic_z;
+            for d in ranges[axis].0..=ranges[axis].1 {
+                if let Some(v) = wrap(c[axis], d, self.dims[axis], periodic) {
+                    axes[axis][counts[axis]] = v;
+                    counts[axis] += 1;
+                }
+            }
+        }
+        let (nx, nxy) = (self.dims[0], self.dims[0] * self.dims[1]);
+        for &(cz, iz) in &axes[2][..counts[2]] {
+            for &(cy, iy) in &axes[1][..counts[1]] {
+                let base = cz * nxy + cy * nx;
+                for &(cx, ix) in &axes[0][..counts[0]] {
                     visit(NeighborCell {
-                        cell: self.index([cx, cy, cz]),
-                        shift: Vector3::new(
-                            sx as f64 * self.length.x,
-                            sy as f64 * self.length.y,
-                            sz as f64 * self.length.z,
-                        ),
+                        cell: base + cx,
+                        image: [ix as i8, iy as i8, iz as i8],
                     });
                 }
             }

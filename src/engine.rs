@@ -47,6 +47,155 @@ enum Pending {
     Recheck,
 }
 
+/// The best collision found for a grain in its last scan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PairCandidate {
+    time: f64,
+    partner: u32,
+    version: u32,
+    image: [i8; 3],
+    /// Every scanned partner's collisions before this time are known.
+    scanned_until: f64,
+}
+
+impl PairCandidate {
+    const NONE: PairCandidate = PairCandidate {
+        time: f64::INFINITY,
+        partner: 0,
+        version: 0,
+        image: [0; 3],
+        scanned_until: f64::NEG_INFINITY,
+    };
+}
+
+/// A flier's last plate-hit search, valid for one trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PlateCache {
+    version: u32,
+    t0: f64,
+    status: PlateStatus,
+    time: f64,
+    horizon: f64,
+}
+
+impl PlateCache {
+    const NONE: PlateCache = PlateCache {
+        version: u32::MAX,
+        t0: f64::NAN,
+        status: PlateStatus::Neither,
+        time: f64::INFINITY,
+        horizon: f64::NEG_INFINITY,
+    };
+}
+
+/// The pair tests of one prediction of grain `i`: its state is evaluated
+/// once, then each neighbour is tested against the current best.
+struct PairScan {
+    i: usize,
+    now: f64,
+    r: Vector3<f64>,
+    v: Vector3<f64>,
+    electric: f64,
+    gravity: f64,
+    radius: f64,
+    phase: (f64, f64),
+    horizon: f64,
+    scanned_until: f64,
+    tests: u64,
+    undecided: Option<f64>,
+}
+
+impl PairScan {
+    fn new(sim: &Simulation, i: usize) -> Self {
+        let (r, v) = sim.raw_state(i, sim.now);
+        let (electric, gravity) = sim.vertical_terms(i);
+        PairScan {
+            i,
+            now: sim.now,
+            r,
+            v,
+            electric,
+            gravity,
+            radius: sim.grains[i].radius,
+            phase: sim.params.field.sin_cos_at(sim.now),
+            horizon: sim.horizon(),
+            scanned_until: sim.horizon(),
+            tests: 0,
+            undecided: None,
+        }
+    }
+
+    /// Tests every grain of one neighbouring cell.
+    #[inline]
+    fn cell(
+        &mut self,
+        sim: &Simulation,
+        nc: crate::cells::NeighborCell,
+        best_time: &mut f64,
+        pair: &mut PairCandidate,
+    ) {
+        let Some(cells) = &sim.cells else { return };
+        let shift = sim.image_shift(nc.image);
+        cells.for_each_in_cell(nc.cell, |k| {
+            if k == self.i {
+                return;
+            }
+            self.tests += 1;
+            let gk = &sim.grains[k];
+            let (rk, vk, ek, gravity_k) = if gk.is_flying() {
+                let (r, v) = gk.flight.state_at(&sim.drive, self.now);
+                (r, v, gk.flight.electric, sim.drive.gravity)
+            } else {
+                (gk.flight.r0, Vector3::zeros(), 0.0, 0.0)
+            };
+            let dr = rk + shift - self.r;
+            let dv = vk - self.v;
+            let sigma = self.radius + gk.radius;
+            let rel = RelativeMotion {
+                dr,
+                dv,
+                vertical: VerticalMotion {
+                    z0: dr.z,
+                    vz0: dv.z,
+                    gravity: gravity_k - self.gravity,
+                    electric: ek - self.electric,
+                    omega: sim.drive.omega,
+                    sin0: self.phase.0,
+                    cos0: self.phase.1,
+                },
+            };
+            // A straight-line test costs the same whatever its horizon, so
+            // it looks to the global horizon and the result stays useful
+            // after cell exits; a curved search stops at the current best.
+            let limit = if rel.is_linear() {
+                self.horizon
+            } else {
+                self.scanned_until = self.scanned_until.min(*best_time);
+                *best_time
+            };
+            let hit = time_of_impact_grain_grain(&rel, sigma, limit - self.now);
+            let t = self.now + hit.time;
+            match hit.status {
+                PairStatus::Impact if t < pair.time => {
+                    *best_time = best_time.min(t);
+                    *pair = PairCandidate {
+                        time: t,
+                        partner: k as u32,
+                        version: gk.version,
+                        image: nc.image,
+                        scanned_until: pair.scanned_until,
+                    };
+                }
+                PairStatus::Undecided if t < *best_time => {
+                    *best_time = t;
+                    self.undecided = Some(t);
+                }
+                _ => {}
+            }
+        });
+    }
+}
+
 /// Per-stage counters of a run (rapier's counters).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counters {
@@ -156,6 +305,8 @@ pub struct Simulation {
     grains: Vec<Grain>,
     pending: Vec<Pending>,
     pending_time: Vec<f64>,
+    pair_best: Vec<PairCandidate>,
+    plate_cache: Vec<PlateCache>,
     calendar: Calendar,
     cells: Option<CellGrid>,
     rng: Xoshiro256PlusPlus,
@@ -242,6 +393,8 @@ impl Simulation {
             drive,
             pending: vec![Pending::Idle; n],
             pending_time: vec![f64::INFINITY; n],
+            pair_best: vec![PairCandidate::NONE; n],
+            plate_cache: vec![PlateCache::NONE; n],
             grains,
             cells,
             now: 0.0,
@@ -635,6 +788,7 @@ impl Simulation {
 
     fn cross_cell(&mut self, i: usize, axis: usize, step: i32) -> Result<()> {
         self.counters.cell_exits += 1;
+        let mut wrapped = false;
         if let Some(cells) = self.cells.as_mut() {
             let cell = cells.cell_of(i);
             let (next, shift) = cells.step(cell, axis, step);
@@ -646,9 +800,14 @@ impl Simulation {
                 let g = &mut self.grains[i];
                 g.flight.r0[axis] += shift;
                 g.version = g.version.wrapping_add(1);
+                wrapped = true;
             }
         }
-        self.predict(i)
+        if wrapped {
+            self.predict(i)
+        } else {
+            self.predict_scanning(i, Some((axis, step)))
+        }
     }
 
     /// The latest time a search looks to from now.
@@ -712,9 +871,51 @@ impl Simulation {
         Ok(())
     }
 
-    /// Predicts the next event of grain `i` from now and schedules it; a
-    /// collision partner that would otherwise wait longer is told too.
+    /// Predicts the next event of grain `i` from now, scanning all its
+    /// neighbours, and schedules it.
     fn predict(&mut self, i: usize) -> Result<()> {
+        self.predict_scanning(i, None)
+    }
+
+    /// The next plate hit of flier `i` (absolute time), cached per
+    /// trajectory version: cell exits and rechecks do not repeat the search.
+    fn plate_event(&mut self, i: usize, horizon: f64) -> Option<(f64, PlateStatus)> {
+        if !self.params.has_plates() {
+            return None;
+        }
+        let g = &self.grains[i];
+        let cached = self.plate_cache[i];
+        if cached.version == g.version
+            && cached.t0 == g.flight.t0
+            && (cached.status != PlateStatus::Neither || cached.horizon >= horizon)
+        {
+            return (cached.status != PlateStatus::Neither).then_some((cached.time, cached.status));
+        }
+        let motion = g.flight.vertical(&self.drive);
+        let hit = time_of_impact_grain_plates(
+            &motion,
+            g.radius,
+            self.params.gap,
+            horizon - g.flight.t0,
+            g.flight.t0,
+            self.params.tolerance,
+        );
+        let time = (g.flight.t0 + hit.time).max(self.now);
+        self.plate_cache[i] = PlateCache {
+            version: g.version,
+            t0: g.flight.t0,
+            status: hit.status,
+            time,
+            horizon,
+        };
+        (hit.status != PlateStatus::Neither).then_some((time, hit.status))
+    }
+
+    /// Predicts the next event of grain `i`. After a cell exit
+    /// (`entered = Some((axis, step))`) only the newly neighbouring layer of
+    /// cells is scanned, the best pair found before being still valid;
+    /// otherwise all 27 cells are.
+    fn predict_scanning(&mut self, i: usize, entered: Option<(usize, i32)>) -> Result<()> {
         self.counters.predictions += 1;
         let now = self.now;
         let g = self.grains[i];
@@ -736,105 +937,86 @@ impl Simulation {
         } else {
             Pending::Idle
         };
-        let drive = self.drive;
-        let tol = self.params.tolerance;
-        if self.params.has_plates() {
-            let motion = g.flight.vertical(&drive);
-            let hit = time_of_impact_grain_plates(
-                &motion,
-                g.radius,
-                self.params.gap,
-                horizon - g.flight.t0,
-                g.flight.t0,
-                tol,
-            );
-            if hit.status != PlateStatus::Neither {
-                let t = (g.flight.t0 + hit.time).max(now);
-                if t <= best_time {
-                    best_time = t;
-                    best = Pending::Plate(hit.status);
-                }
+        if let Some((t, status)) = self.plate_event(i, horizon) {
+            if t <= best_time {
+                best_time = t;
+                best = Pending::Plate(status);
             }
         }
-        if let Some(cells) = &self.cells {
-            let cell = cells.cell_of(i);
-            let (lo, hi) = cells.bounds(cell);
-            let exit = time_of_exit_grain_cell(
-                &g.flight,
-                &drive,
-                now,
-                lo,
-                hi,
-                cells.closed_z(cell),
-                best_time,
-                tol,
-            );
-            if exit.time < best_time {
-                best_time = exit.time;
-                best = Pending::CellExit {
-                    axis: exit.axis as u8,
-                    step: exit.step as i8,
+        let Some(cells) = &self.cells else {
+            return self.set_pending(i, best, best_time);
+        };
+        let cell = cells.cell_of(i);
+        let (lo, hi) = cells.bounds(cell);
+        let exit = time_of_exit_grain_cell(
+            &g.flight,
+            &self.drive,
+            now,
+            lo,
+            hi,
+            cells.closed_z(cell),
+            best_time,
+            self.params.tolerance,
+        );
+        if exit.time < best_time {
+            best_time = exit.time;
+            best = Pending::CellExit {
+                axis: exit.axis as u8,
+                step: exit.step as i8,
+            };
+        }
+        // The best pair already known, if the scan is partial and that
+        // knowledge covers what the new layer could still beat.
+        let prior = self.pair_best[i];
+        let partial = entered.filter(|_| {
+            best_time <= prior.scanned_until
+                && (prior.time == f64::INFINITY
+                    || (prior.time >= now
+                        && self.grains[prior.partner as usize].version == prior.version))
+        });
+        let mut pair = if partial.is_some() {
+            prior
+        } else {
+            PairCandidate::NONE
+        };
+        best_time = best_time.min(pair.time);
+        let mut scan = PairScan::new(self, i);
+        match partial {
+            Some((axis, step)) => cells.for_each_entered_layer_cell(cell, axis, step, |nc| {
+                scan.cell(self, nc, &mut best_time, &mut pair)
+            }),
+            None => cells.for_each_neighbor_cell(cell, |nc| {
+                scan.cell(self, nc, &mut best_time, &mut pair)
+            }),
+        }
+        self.counters.pair_tests += scan.tests;
+        pair.scanned_until = if partial.is_some() {
+            prior.scanned_until.min(scan.scanned_until)
+        } else {
+            scan.scanned_until
+        };
+        self.pair_best[i] = pair;
+        if let Some(t) = scan.undecided.filter(|&t| t <= best_time) {
+            return self.set_pending(i, Pending::Recheck, t);
+        }
+        if pair.time <= best_time && pair.time < f64::INFINITY {
+            let k = pair.partner as usize;
+            best = Pending::Collision {
+                partner: pair.partner,
+                version: pair.version,
+                image: pair.image,
+            };
+            if self.grains[k].is_flying() && pair.time < self.pending_time[k] {
+                let back = Pending::Collision {
+                    partner: i as u32,
+                    version: g.version,
+                    image: pair.image.map(|c| -c),
                 };
+                self.set_pending(k, back, pair.time)?;
             }
-            let phase = self.params.field.sin_cos_at(now);
-            let mut tests = 0u64;
-            let mut found: Option<(usize, f64, [i8; 3])> = None;
-            cells.for_each_neighbor_cell(cell, |nc| {
-                let image = self.image_of(nc.shift);
-                cells.for_each_in_cell(nc.cell, |k| {
-                    if k == i {
-                        return;
-                    }
-                    tests += 1;
-                    let rel = self.relative_motion(i, k, nc.shift, phase);
-                    let sigma = g.radius + self.grains[k].radius;
-                    let hit = time_of_impact_grain_grain(&rel, sigma, best_time - now);
-                    let t = now + hit.time;
-                    match hit.status {
-                        PairStatus::Impact if t < best_time => {
-                            best_time = t;
-                            found = Some((k, t, image));
-                        }
-                        PairStatus::Undecided if t < best_time => {
-                            best_time = t;
-                            found = None;
-                            best = Pending::Recheck;
-                        }
-                        _ => {}
-                    }
-                });
-            });
-            self.counters.pair_tests += tests;
-            if let Some((k, t, image)) = found {
-                if t <= best_time {
-                    best = Pending::Collision {
-                        partner: k as u32,
-                        version: self.grains[k].version,
-                        image,
-                    };
-                    if self.grains[k].is_flying() && t < self.pending_time[k] {
-                        let back = Pending::Collision {
-                            partner: i as u32,
-                            version: g.version,
-                            image: image.map(|c| -c),
-                        };
-                        self.set_pending(k, back, t)?;
-                    }
-                }
-            }
+            best_time = pair.time;
         }
         self.set_pending(i, best, best_time)
-    }
-
-    /// Image counts of a periodic shift.
-    #[inline]
-    fn image_of(&self, shift: Vector3<f64>) -> [i8; 3] {
-        let c = |s: f64, l: f64| (s / l).round() as i8;
-        [
-            c(shift.x, self.box_length.x),
-            c(shift.y, self.box_length.y),
-            c(shift.z, self.box_length.z),
-        ]
     }
 
     /// After grain `i` came to rest: fliers that will now hit it sooner
@@ -848,13 +1030,13 @@ impl Simulation {
         let phase = self.params.field.sin_cos_at(now);
         let mut updates = Vec::new();
         cells.for_each_neighbor_cell(cell, |nc| {
-            let image = self.image_of(nc.shift);
+            let shift = self.image_shift(nc.image);
             cells.for_each_in_cell(nc.cell, |k| {
                 if k == i || !self.grains[k].is_flying() {
                     return;
                 }
                 // Seen from k, i sits at -shift.
-                let rel = self.relative_motion(k, i, -nc.shift, phase);
+                let rel = self.relative_motion(k, i, -shift, phase);
                 let sigma = self.grains[i].radius + self.grains[k].radius;
                 let hit = time_of_impact_grain_grain(&rel, sigma, self.pending_time[k] - now);
                 let t = now + hit.time;
@@ -865,7 +1047,7 @@ impl Simulation {
                             Pending::Collision {
                                 partner: i as u32,
                                 version: self.grains[i].version,
-                                image: image.map(|c| -c),
+                                image: nc.image.map(|c| -c),
                             },
                             t,
                         )),
@@ -937,7 +1119,7 @@ impl Simulation {
                     }
                     let (rk, _) = self.raw_state(k, t);
                     let sigma = g.radius + self.grains[k].radius;
-                    let dist = (rk + nc.shift - ri).norm();
+                    let dist = (rk + self.image_shift(nc.image) - ri).norm();
                     if dist < sigma * (1.0 - 1e-9) {
                         bad = Some((k, dist / sigma));
                     }

@@ -244,8 +244,10 @@ fn earliest_in_window(
                 let mut best = f64::INFINITY;
                 for p in phases {
                     let mut d = (p - theta).rem_euclid(TAU);
-                    if d == 0.0 {
-                        d = TAU;
+                    // At a breakpoint (to round-off of the phase) the next
+                    // one of this family is a period on.
+                    if d <= 1e-12 * (1.0 + theta.abs()) || after + d / w <= after {
+                        d += TAU;
                     }
                     best = best.min(after + d / w);
                 }
@@ -270,6 +272,10 @@ fn earliest_in_window(
 }
 
 /// The earliest crossing on a piece where `z` is convex or concave.
+///
+/// The velocity is monotone on the piece, so `z` has at most one interior
+/// extremum. Most pieces are decided from the end values alone; the
+/// extremum is located only when the answer depends on it.
 fn earliest_in_piece(
     motion: &VerticalMotion,
     level: f64,
@@ -279,80 +285,132 @@ fn earliest_in_piece(
     t0: f64,
     tol: RootTolerance,
 ) -> Option<f64> {
-    let (v_start, a_start) = motion.velocity_acceleration(start);
-    let (v_end, a_end) = motion.velocity_acceleration(end);
-    if v_start * v_end < 0.0 {
-        // One stationary point: the velocity is monotone here.
-        let sign = if v_start < 0.0 { 1.0 } else { -1.0 };
-        let stationary = polish_root(
-            |t| {
-                let (v, a) = motion.velocity_acceleration(t);
-                (sign * v, sign * a)
-            },
-            start,
-            end,
-            t0,
-            tol,
-        );
-        let _ = (a_start, a_end);
-        return earliest_in_monotone(motion, level, direction, start, stationary, v_start, t0, tol)
-            .or_else(|| {
-                earliest_in_monotone(motion, level, direction, stationary, end, v_end, t0, tol)
-            });
+    // Work with h = +-(z - level), so that the crossing is always h rising
+    // through 0, in both directions.
+    let sign = match direction {
+        Direction::Up => 1.0,
+        Direction::Down => -1.0,
+    };
+    let eval = |t: f64| {
+        let (z, v) = motion.height_velocity(t);
+        (sign * (z - level), sign * v)
+    };
+    let (h_start, v_start) = eval(start);
+    let (h_end, v_end) = eval(end);
+    if v_start * v_end >= 0.0 {
+        // Monotone: h rises through 0 only if it rises and ends at >= 0.
+        let rising = if v_start != 0.0 { v_start > 0.0 } else { v_end > 0.0 };
+        if !rising || h_end < 0.0 {
+            return None;
+        }
+        return Some(if h_start >= 0.0 {
+            start
+        } else {
+            polish_root(eval, start, end, h_start, h_end, t0, tol)
+        });
     }
-    let slope = if v_start != 0.0 { v_start } else { v_end };
-    earliest_in_monotone(motion, level, direction, start, end, slope, t0, tol)
+    if v_start > 0.0 {
+        // h rises to a maximum, then falls: the crossing is on the rise,
+        // and happens iff the maximum reaches 0.
+        if h_start >= 0.0 {
+            return Some(start);
+        }
+        if h_end >= 0.0 {
+            // Below at the start, at or above at the end: the only sign change.
+            return Some(polish_root(eval, start, end, h_start, h_end, t0, tol));
+        }
+        // The maximum lies under both tangents' intersection.
+        if tangent_bound(start, h_start, v_start, end, h_end, v_end) < 0.0 {
+            return None;
+        }
+        let peak = stationary_point(motion, sign, start, end, v_start, v_end, t0, tol);
+        let (h_peak, _) = eval(peak);
+        if h_peak < 0.0 {
+            return None;
+        }
+        Some(polish_root(eval, start, peak, h_start, h_peak, t0, tol))
+    } else {
+        // h falls to a minimum, then rises: the crossing is on the rise, if
+        // it ends at or above 0.
+        if h_end < 0.0 {
+            return None;
+        }
+        if h_start < 0.0 {
+            return Some(polish_root(eval, start, end, h_start, h_end, t0, tol));
+        }
+        // At or above 0 at both ends: beyond the level already; a minimum
+        // that stays >= 0 means it never came back (a crossing now).
+        let trough = stationary_point(motion, sign, start, end, v_start, v_end, t0, tol);
+        let (h_trough, _) = eval(trough);
+        if h_trough >= 0.0 {
+            return Some(start);
+        }
+        Some(polish_root(eval, trough, end, h_trough, h_end, t0, tol))
+    }
 }
 
-/// The crossing on a part where `z` is monotone with the sign of `slope`.
+/// The value where the tangents at both ends of a piece meet: an upper
+/// bound of a concave function between them.
+#[inline]
+fn tangent_bound(s: f64, hs: f64, vs: f64, e: f64, he: f64, ve: f64) -> f64 {
+    let dv = vs - ve;
+    if !(dv > 0.0) {
+        return f64::INFINITY;
+    }
+    let t = ((he - ve * e) - (hs - vs * s)) / dv;
+    let t = t.clamp(s, e);
+    hs + vs * (t - s)
+}
+
+/// The zero of the velocity on a piece where it is monotone and its end
+/// values `v_start`, `v_end` (of `h = sign (z - level)`) have opposite signs.
 #[allow(clippy::too_many_arguments)]
-fn earliest_in_monotone(
+fn stationary_point(
     motion: &VerticalMotion,
-    level: f64,
-    direction: Direction,
+    sign: f64,
     start: f64,
     end: f64,
-    slope: f64,
+    v_start: f64,
+    v_end: f64,
     t0: f64,
     tol: RootTolerance,
-) -> Option<f64> {
-    // Normalise so that the crossing is g(T) = +-(z - level) going >= 0.
-    let sign = match direction {
-        Direction::Down if slope < 0.0 => -1.0,
-        Direction::Up if slope > 0.0 => 1.0,
-        _ => return None,
-    };
-    let g = |t: f64| sign * (motion.height(t) - level);
-    let g_end = g(end);
-    if g_end < 0.0 {
-        return None;
-    }
-    let g_start = g(start);
-    if g_start >= 0.0 {
-        return Some(start);
-    }
-    Some(polish_root(
+) -> f64 {
+    let flip = if v_start < 0.0 { sign } else { -sign };
+    polish_root(
         |t| {
-            let (z, v) = motion.height_velocity(t);
-            (sign * (z - level), sign * v)
+            let (v, a) = motion.velocity_acceleration(t);
+            (flip * v, flip * a)
         },
         start,
         end,
+        -v_start.abs(),
+        v_end.abs(),
         t0,
         tol,
-    ))
+    )
 }
 
-/// Safeguarded Newton on an increasing function with `g(lo) < 0 <= g(hi)`:
-/// returns a point where `g >= 0` within the tolerance of the root.
+/// Safeguarded Newton on `g` with `g(lo) < 0 <= g(hi)` and a single sign
+/// change between: returns a point where `g >= 0` within the tolerance of
+/// the crossing (the first representable instant at or past it).
 fn polish_root(
     eval: impl Fn(f64) -> (f64, f64),
     mut lo: f64,
     mut hi: f64,
+    g_lo: f64,
+    g_hi: f64,
     t0: f64,
     tol: RootTolerance,
 ) -> f64 {
-    let mut x = 0.5 * (lo + hi);
+    // Start from the false-position point.
+    let mut x = if g_hi > g_lo {
+        lo + (hi - lo) * (-g_lo / (g_hi - g_lo))
+    } else {
+        0.5 * (lo + hi)
+    };
+    if !(x > lo && x < hi) {
+        x = 0.5 * (lo + hi);
+    }
     for _ in 0..200 {
         let width = tol.width(t0 + hi);
         if hi - lo <= width {
@@ -455,5 +513,60 @@ mod tests {
         let t = earliest_crossing_quadratic(-0.01, 1.0, -0.5 * 9.81, Direction::Up, 10.0).unwrap();
         let want = (1.0 - (1.0f64 - 2.0 * 9.81 * 0.01).sqrt()) / 9.81;
         assert!((t - want).abs() < 1e-15);
+    }
+}
+
+#[cfg(test)]
+mod random_tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// Brute force: first grid point past the level, moving the right way.
+    fn brute(m: &VerticalMotion, level: f64, dir: Direction, horizon: f64, n: usize) -> Option<f64> {
+        let mut prev = m.height(0.0) - level;
+        for k in 1..=n {
+            let t = horizon * k as f64 / n as f64;
+            let cur = m.height(t) - level;
+            let crossed = match dir {
+                Direction::Down => prev > 0.0 && cur <= 0.0,
+                Direction::Up => prev < 0.0 && cur >= 0.0,
+            };
+            if crossed {
+                return Some(t);
+            }
+            prev = cur;
+        }
+        None
+    }
+
+    #[test]
+    fn never_later_than_brute_force() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let (a, h) = (17.5e-6, 1.5e-3);
+        for case in 0..300 {
+            let th0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let f = [40.0, 250.0, 5.0, 1000.0][case % 4];
+            let m = VerticalMotion {
+                z0: rng.random_range(a..h - a),
+                vz0: rng.random_range(-1.0..1.0),
+                gravity: 9.81,
+                electric: rng.random_range(-200.0..200.0),
+                omega: std::f64::consts::TAU * f,
+                sin0: th0.sin(),
+                cos0: th0.cos(),
+            };
+            let horizon = 0.2;
+            let n = 400_000;
+            for (level, dir) in [(a, Direction::Down), (h - a, Direction::Up)] {
+                let got = earliest_crossing(&m, level, dir, horizon, 0.0, RootTolerance::default());
+                let want = brute(&m, level, dir, horizon, n);
+                if let Some(w) = want {
+                    let g = got.unwrap_or_else(|| panic!("case {case}: missed root near {w} ({m:?}, {dir:?})"));
+                    assert!(g <= w + 1e-12, "case {case}: found {g}, but crossed by {w} ({m:?})");
+                    assert!(g >= w - horizon / n as f64 * 1.001 || (m.height(g) - level).abs() < 1e-12,
+                        "case {case}: {g} is not a crossing ({w})");
+                }
+            }
+        }
     }
 }

@@ -85,8 +85,13 @@ impl VerticalMotion {
             let w = self.omega;
             let u = w * dt;
             let (su, cu) = u.sin_cos();
-            let omc = one_minus_cos(u);
-            let phi = (self.sin0 * omc + self.cos0 * u_minus_sin(u)) / (w * w);
+            // Small u: cancellation-free forms; otherwise reuse sin and cos.
+            let (omc, ums) = if u.abs() < 0.25 {
+                (one_minus_cos(u), u_minus_sin(u))
+            } else {
+                (1.0 - cu, u - su)
+            };
+            let phi = (self.sin0 * omc + self.cos0 * ums) / (w * w);
             let dphi = (self.sin0 * su + self.cos0 * omc) / w;
             let ddphi = self.sin0 * cu + self.cos0 * su;
             (phi, dphi, ddphi)
@@ -215,7 +220,7 @@ impl Flight {
     }
 
     /// Position and velocity at absolute time `t` (x, y not wrapped).
-    #[inline]
+    #[inline(always)]
     pub fn state_at(&self, drive: &Drive, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         let dt = t - self.t0;
         let (z, vz) = self.vertical(drive).height_velocity(dt);

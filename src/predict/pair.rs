@@ -73,10 +73,18 @@ const MISS: PairImpact = PairImpact {
 const MAX_STEPS: usize = 200;
 
 /// The first approaching contact at distance `sigma` within `horizon` of now.
+#[inline]
 pub fn time_of_impact_grain_grain(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
     if rel.is_linear() {
-        return linear_impact(rel.dr, rel.dv, sigma, horizon);
+        linear_impact(rel.dr, rel.dv, sigma, horizon)
+    } else {
+        curved_impact(rel, sigma, horizon)
     }
+}
+
+/// Conservative advancement for curved relative motion.
+#[inline(never)]
+fn curved_impact(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
     let accel = rel.vertical.max_acceleration();
     // Contact within this distance of sigma counts as touching.
     let touch = 8.0 * f64::EPSILON * sigma;
