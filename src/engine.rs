@@ -335,9 +335,8 @@ impl Simulation {
         let mut grains = Vec::with_capacity(n);
         for g in init {
             let mass = 4.0 / 3.0 * PI * g.radius.powi(3) * g.density;
-            let resting = params.has_plates()
-                && g.velocity == Vector3::zeros()
-                && g.position.z == g.radius;
+            let resting =
+                params.has_plates() && g.velocity == Vector3::zeros() && g.position.z == g.radius;
             let charge = g.charge.unwrap_or(0.0);
             let flight = if resting {
                 Flight::at_rest(0.0, g.position)
@@ -355,7 +354,11 @@ impl Simulation {
                 radius: g.radius,
                 mass,
                 charge,
-                phase: if resting { Phase::Resting } else { Phase::Flying },
+                phase: if resting {
+                    Phase::Resting
+                } else {
+                    Phase::Flying
+                },
                 flight,
                 last_collision: f64::NEG_INFINITY,
                 version: 0,
@@ -738,7 +741,11 @@ impl Simulation {
             (Phase::Flying, Phase::Flying) => {
                 let mu = gi.mass * gj.mass / (gi.mass + gj.mass);
                 let impulse = (1.0 + e) * vn.max(0.0) * mu;
-                (vi + n * (impulse / gi.mass), vj - n * (impulse / gj.mass), impulse)
+                (
+                    vi + n * (impulse / gi.mass),
+                    vj - n * (impulse / gj.mass),
+                    impulse,
+                )
             }
             (Phase::Flying, Phase::Resting) => {
                 let dv = (1.0 + e) * vn.max(0.0);
@@ -985,9 +992,8 @@ impl Simulation {
             Some((axis, step)) => cells.for_each_entered_layer_cell(cell, axis, step, |nc| {
                 scan.cell(self, nc, &mut best_time, &mut pair)
             }),
-            None => cells.for_each_neighbor_cell(cell, |nc| {
-                scan.cell(self, nc, &mut best_time, &mut pair)
-            }),
+            None => cells
+                .for_each_neighbor_cell(cell, |nc| scan.cell(self, nc, &mut best_time, &mut pair)),
         }
         self.counters.pair_tests += scan.tests;
         pair.scanned_until = if partial.is_some() {

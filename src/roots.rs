@@ -67,7 +67,7 @@ pub fn earliest_crossing(
     t0: f64,
     tol: RootTolerance,
 ) -> Option<f64> {
-    if !(horizon >= 0.0) {
+    if horizon.is_nan() || horizon < 0.0 {
         return None;
     }
     if motion.is_parabolic() {
@@ -299,7 +299,11 @@ fn earliest_in_piece(
     let (h_end, v_end) = eval(end);
     if v_start * v_end >= 0.0 {
         // Monotone: h rises through 0 only if it rises and ends at >= 0.
-        let rising = if v_start != 0.0 { v_start > 0.0 } else { v_end > 0.0 };
+        let rising = if v_start != 0.0 {
+            v_start > 0.0
+        } else {
+            v_end > 0.0
+        };
         if !rising || h_end < 0.0 {
             return None;
         }
@@ -354,7 +358,7 @@ fn earliest_in_piece(
 #[inline]
 fn tangent_bound(s: f64, hs: f64, vs: f64, e: f64, he: f64, ve: f64) -> f64 {
     let dv = vs - ve;
-    if !(dv > 0.0) {
+    if dv.is_nan() || dv <= 0.0 {
         return f64::INFINITY;
     }
     let t = ((he - ve * e) - (hs - vs * s)) / dv;
@@ -491,7 +495,14 @@ mod tests {
         // Strong fast field: many wiggles before the fall.
         let m = ac(1e-3, 0.0, 400.0, 2000.0, 0.3);
         for &level in &[1e-3 - 1e-5, 0.9e-3, 0.5e-3] {
-            let got = earliest_crossing(&m, level, Direction::Down, 0.05, 0.0, RootTolerance::default());
+            let got = earliest_crossing(
+                &m,
+                level,
+                Direction::Down,
+                0.05,
+                0.0,
+                RootTolerance::default(),
+            );
             let want = brute(&m, level, Direction::Down, 0.05);
             match (got, want) {
                 (Some(g), Some(w)) => assert!((g - w).abs() < 0.05 / 2e6 * 1.01, "{g} vs {w}"),
@@ -507,8 +518,14 @@ mod tests {
         let t = earliest_crossing_quadratic(0.0, 1.0, -0.5 * 9.81, Direction::Down, 10.0).unwrap();
         assert!((t - 2.0 / 9.81).abs() < 1e-15);
         // On the level and moving up: an upward crossing now.
-        assert_eq!(earliest_crossing_quadratic(0.0, 1.0, -0.5 * 9.81, Direction::Up, 10.0), Some(0.0));
-        assert_eq!(earliest_crossing_quadratic(-0.5, 1.0, -0.5 * 9.81, Direction::Up, 10.0), None);
+        assert_eq!(
+            earliest_crossing_quadratic(0.0, 1.0, -0.5 * 9.81, Direction::Up, 10.0),
+            Some(0.0)
+        );
+        assert_eq!(
+            earliest_crossing_quadratic(-0.5, 1.0, -0.5 * 9.81, Direction::Up, 10.0),
+            None
+        );
         // Level 0.01 above: reached going up at the smaller root.
         let t = earliest_crossing_quadratic(-0.01, 1.0, -0.5 * 9.81, Direction::Up, 10.0).unwrap();
         let want = (1.0 - (1.0f64 - 2.0 * 9.81 * 0.01).sqrt()) / 9.81;
@@ -522,7 +539,13 @@ mod random_tests {
     use rand::{RngExt, SeedableRng};
 
     /// Brute force: first grid point past the level, moving the right way.
-    fn brute(m: &VerticalMotion, level: f64, dir: Direction, horizon: f64, n: usize) -> Option<f64> {
+    fn brute(
+        m: &VerticalMotion,
+        level: f64,
+        dir: Direction,
+        horizon: f64,
+        n: usize,
+    ) -> Option<f64> {
         let mut prev = m.height(0.0) - level;
         for k in 1..=n {
             let t = horizon * k as f64 / n as f64;
@@ -561,10 +584,17 @@ mod random_tests {
                 let got = earliest_crossing(&m, level, dir, horizon, 0.0, RootTolerance::default());
                 let want = brute(&m, level, dir, horizon, n);
                 if let Some(w) = want {
-                    let g = got.unwrap_or_else(|| panic!("case {case}: missed root near {w} ({m:?}, {dir:?})"));
-                    assert!(g <= w + 1e-12, "case {case}: found {g}, but crossed by {w} ({m:?})");
-                    assert!(g >= w - horizon / n as f64 * 1.001 || (m.height(g) - level).abs() < 1e-12,
-                        "case {case}: {g} is not a crossing ({w})");
+                    let g = got.unwrap_or_else(|| {
+                        panic!("case {case}: missed root near {w} ({m:?}, {dir:?})")
+                    });
+                    assert!(
+                        g <= w + 1e-12,
+                        "case {case}: found {g}, but crossed by {w} ({m:?})"
+                    );
+                    assert!(
+                        g >= w - horizon / n as f64 * 1.001 || (m.height(g) - level).abs() < 1e-12,
+                        "case {case}: {g} is not a crossing ({w})"
+                    );
                 }
             }
         }

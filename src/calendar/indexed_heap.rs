@@ -87,7 +87,7 @@ impl EventCalendar for IndexedHeap {
         } else {
             let old = self.times[grain];
             self.times[grain] = t;
-            if t < old || (t == old) {
+            if t <= old {
                 self.sift_up(pos as usize);
             } else {
                 self.sift_down(pos as usize);

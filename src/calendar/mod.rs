@@ -89,6 +89,9 @@ mod tests {
         let ops: Vec<(usize, f64)> = (0..5000)
             .map(|_| (rng.random_range(0..n), rng.random_range(0..20) as f64))
             .collect();
-        assert_eq!(drain::<IndexedHeap>(&ops, n), drain::<ReferenceCalendar>(&ops, n));
+        assert_eq!(
+            drain::<IndexedHeap>(&ops, n),
+            drain::<ReferenceCalendar>(&ops, n)
+        );
     }
 }

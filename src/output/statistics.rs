@@ -21,7 +21,9 @@ pub struct Histogram {
 impl Histogram {
     /// Eight bins a decade from 1e-6 to 1e2 m/s.
     pub fn speeds() -> Self {
-        let edges: Vec<f64> = (0..=64).map(|k| 10f64.powf(-6.0 + k as f64 / 8.0)).collect();
+        let edges: Vec<f64> = (0..=64)
+            .map(|k| 10f64.powf(-6.0 + k as f64 / 8.0))
+            .collect();
         Histogram {
             counts: vec![0; edges.len() - 1],
             edges,
@@ -236,7 +238,11 @@ impl Summary {
                 ""
             }
         ));
-        let kinds: Vec<String> = self.events.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        let kinds: Vec<String> = self
+            .events
+            .iter()
+            .map(|(k, v)| format!("{k} {v}"))
+            .collect();
         s.push_str(&format!("events: {}\n", kinds.join(", ")));
         s.push_str(&format!(
             "{} physical events, {:.4e} per second\n",
@@ -269,13 +275,17 @@ impl Summary {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"));
         if is_json {
-            let text = serde_json::to_string_pretty(self).map_err(|e| Error::Output(e.to_string()))?;
+            let text =
+                serde_json::to_string_pretty(self).map_err(|e| Error::Output(e.to_string()))?;
             std::fs::write(path, text + "\n").map_err(io)
         } else {
             let mut w = csv::Writer::from_path(path).map_err(|e| Error::Output(e.to_string()))?;
             let mut rows: Vec<(String, String)> = vec![
                 ("grains".into(), self.grains.to_string()),
-                ("simulated_time".into(), format!("{:?}", self.simulated_time)),
+                (
+                    "simulated_time".into(),
+                    format!("{:?}", self.simulated_time),
+                ),
                 ("wall_time".into(), format!("{:?}", self.wall_time)),
                 ("interrupted".into(), self.interrupted.to_string()),
             ];
@@ -284,20 +294,34 @@ impl Summary {
             }
             rows.extend([
                 ("physical_events".into(), self.physical_events.to_string()),
-                ("events_per_second".into(), format!("{:?}", self.events_per_second)),
+                (
+                    "events_per_second".into(),
+                    format!("{:?}", self.events_per_second),
+                ),
                 (
                     "collisions_per_grain_per_second".into(),
                     format!("{:?}", self.collisions_per_grain_per_second),
                 ),
-                ("mean_grain_impact_speed".into(), format!("{:?}", self.mean_grain_impact_speed)),
-                ("mean_plate_impact_speed".into(), format!("{:?}", self.mean_plate_impact_speed)),
-                ("bottom_pressure".into(), format!("{:?}", self.bottom_pressure)),
+                (
+                    "mean_grain_impact_speed".into(),
+                    format!("{:?}", self.mean_grain_impact_speed),
+                ),
+                (
+                    "mean_plate_impact_speed".into(),
+                    format!("{:?}", self.mean_plate_impact_speed),
+                ),
+                (
+                    "bottom_pressure".into(),
+                    format!("{:?}", self.bottom_pressure),
+                ),
                 ("top_pressure".into(), format!("{:?}", self.top_pressure)),
                 ("charge_to_top".into(), format!("{:?}", self.charge_to_top)),
                 ("mean_current".into(), format!("{:?}", self.mean_current)),
                 (
                     "compressibility".into(),
-                    self.compressibility.map(|z| format!("{z:?}")).unwrap_or_default(),
+                    self.compressibility
+                        .map(|z| format!("{z:?}"))
+                        .unwrap_or_default(),
                 ),
             ]);
             for (k, v) in &self.bookkeeping {
@@ -306,7 +330,8 @@ impl Summary {
             w.write_record(["quantity", "value"])
                 .map_err(|e| Error::Output(e.to_string()))?;
             for (k, v) in rows {
-                w.write_record([k, v]).map_err(|e| Error::Output(e.to_string()))?;
+                w.write_record([k, v])
+                    .map_err(|e| Error::Output(e.to_string()))?;
             }
             w.flush().map_err(io)
         }

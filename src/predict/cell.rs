@@ -46,7 +46,11 @@ pub fn time_of_exit_grain_cell(
         };
         let t = now + t.max(0.0);
         if t < best.time {
-            best = CellExit { time: t, axis, step };
+            best = CellExit {
+                time: t,
+                axis,
+                step,
+            };
         }
     }
     let limit = best.time.min(horizon);
@@ -67,7 +71,11 @@ pub fn time_of_exit_grain_cell(
         if let Some(dt) = earliest_crossing(&rebased, level, dir, span - dt_now, now, tol) {
             let t = now + dt;
             if t < best.time {
-                best = CellExit { time: t, axis: 2, step };
+                best = CellExit {
+                    time: t,
+                    axis: 2,
+                    step,
+                };
             }
         }
     }

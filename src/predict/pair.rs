@@ -117,7 +117,7 @@ fn curved_impact(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
             (radial + disc) / accel
         };
         // A step below round-off of s cannot make progress.
-        if !(step > f64::EPSILON * s.abs()) {
+        if step.is_nan() || step <= f64::EPSILON * s.abs() {
             if gap <= touch && radial >= 0.0 && step == 0.0 {
                 // Touching with no relative motion: nothing to find now.
                 return PairImpact {
@@ -225,6 +225,11 @@ mod tests {
         let hit = time_of_impact_grain_grain(&rel, sigma, 1.0);
         assert_eq!(hit.status, PairStatus::Impact);
         let want = (2.0 * (h - sigma) / 9.81).sqrt();
-        assert!((hit.time - want).abs() < 1e-12 * want, "{} vs {}", hit.time, want);
+        assert!(
+            (hit.time - want).abs() < 1e-12 * want,
+            "{} vs {}",
+            hit.time,
+            want
+        );
     }
 }
