@@ -817,9 +817,11 @@ impl Simulation {
         }
     }
 
-    /// The latest time a search looks to from now.
+    /// The latest time a search looks to from now. It does not depend on
+    /// the end of the run, so that a shorter run is an exact prefix of a
+    /// longer one (the polished roots do not depend on the run length).
     fn horizon(&self) -> f64 {
-        self.end.min(self.now + self.lookahead)
+        self.now + self.lookahead
     }
 
     /// Vertical relative-acceleration terms of a grain: (electric, gravity).
@@ -939,11 +941,7 @@ impl Simulation {
         }
         let horizon = self.horizon();
         let mut best_time = horizon;
-        let mut best = if horizon < self.end {
-            Pending::Recheck
-        } else {
-            Pending::Idle
-        };
+        let mut best = Pending::Recheck;
         if let Some((t, status)) = self.plate_event(i, horizon) {
             if t <= best_time {
                 best_time = t;

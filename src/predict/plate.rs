@@ -34,9 +34,11 @@ pub fn time_of_impact_grain_plates(
     t0: f64,
     tol: RootTolerance,
 ) -> PlateHit {
-    let bottom = earliest_crossing(motion, radius, Direction::Down, horizon, t0, tol);
-    let top_horizon = bottom.unwrap_or(horizon);
-    let top = earliest_crossing(motion, gap - radius, Direction::Up, top_horizon, t0, tol);
+    // The top first: its band window is usually empty, and when it is hit,
+    // the bottom search stops there.
+    let top = earliest_crossing(motion, gap - radius, Direction::Up, horizon, t0, tol);
+    let bottom_horizon = top.unwrap_or(horizon);
+    let bottom = earliest_crossing(motion, radius, Direction::Down, bottom_horizon, t0, tol);
     match (bottom, top) {
         (_, Some(t)) if bottom.is_none_or(|b| t < b) => PlateHit {
             status: PlateStatus::Top,
