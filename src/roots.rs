@@ -255,20 +255,60 @@ fn earliest_in_window(
             }
         }
     };
+    let piece = Piece {
+        motion,
+        level,
+        sign: match direction {
+            Direction::Up => 1.0,
+            Direction::Down => -1.0,
+        },
+        t0,
+        tol,
+    };
+    // Adjacent pieces share an end: it is evaluated once.
+    let mut at_start = piece.eval(start);
     while start < hi {
         let end = next_break(start).min(hi);
-        if let Some(t) = earliest_in_piece(motion, level, direction, start, end, t0, tol) {
+        let at_end = piece.eval(end);
+        if let Some(t) = piece.earliest((start, at_start), (end, at_end)) {
             return Some(t);
         }
         if end <= start {
             break;
         }
         start = end;
+        at_start = at_end;
     }
     if lo == hi {
-        return earliest_in_piece(motion, level, direction, lo, hi, t0, tol);
+        return piece.earliest((lo, at_start), (hi, at_start));
     }
     None
+}
+
+/// The crossing question on one window, for its convex or concave pieces.
+struct Piece<'a> {
+    motion: &'a VerticalMotion,
+    level: f64,
+    /// +1 for an upward crossing, -1 for a downward one: the crossing is
+    /// always `h = sign (z - level)` rising through 0.
+    sign: f64,
+    t0: f64,
+    tol: RootTolerance,
+}
+
+impl Piece<'_> {
+    /// `h` and `h'` at `t`.
+    #[inline]
+    fn eval(&self, t: f64) -> (f64, f64) {
+        let (z, v) = self.motion.height_velocity(t);
+        (self.sign * (z - self.level), self.sign * v)
+    }
+
+    /// See [`earliest_in_piece`].
+    #[inline]
+    fn earliest(&self, start: (f64, (f64, f64)), end: (f64, (f64, f64))) -> Option<f64> {
+        earliest_in_piece(self, start, end)
+    }
 }
 
 /// The earliest crossing on a piece where `z` is convex or concave.
@@ -277,26 +317,12 @@ fn earliest_in_window(
 /// extremum. Most pieces are decided from the end values alone; the
 /// extremum is located only when the answer depends on it.
 fn earliest_in_piece(
-    motion: &VerticalMotion,
-    level: f64,
-    direction: Direction,
-    start: f64,
-    end: f64,
-    t0: f64,
-    tol: RootTolerance,
+    piece: &Piece,
+    (start, (h_start, v_start)): (f64, (f64, f64)),
+    (end, (h_end, v_end)): (f64, (f64, f64)),
 ) -> Option<f64> {
-    // Work with h = +-(z - level), so that the crossing is always h rising
-    // through 0, in both directions.
-    let sign = match direction {
-        Direction::Up => 1.0,
-        Direction::Down => -1.0,
-    };
-    let eval = |t: f64| {
-        let (z, v) = motion.height_velocity(t);
-        (sign * (z - level), sign * v)
-    };
-    let (h_start, v_start) = eval(start);
-    let (h_end, v_end) = eval(end);
+    let (motion, sign, t0, tol) = (piece.motion, piece.sign, piece.t0, piece.tol);
+    let eval = |t: f64| piece.eval(t);
     if v_start * v_end >= 0.0 {
         // Monotone: h rises through 0 only if it rises and ends at >= 0.
         let rising = if v_start != 0.0 {
