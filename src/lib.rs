@@ -6,6 +6,7 @@ pub mod constants;
 pub mod engine;
 pub mod error;
 pub mod events;
+pub mod fastmath;
 pub mod field;
 pub mod grain;
 pub mod output;

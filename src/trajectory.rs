@@ -85,7 +85,7 @@ impl VerticalMotion {
         } else {
             let w = self.omega;
             let u = w * dt;
-            let (su, cu) = u.sin_cos();
+            let (su, cu) = crate::fastmath::sin_cos(u);
             // Small u: cancellation-free forms; otherwise reuse sin and cos.
             let (omc, ums) = if u.abs() < 0.25 {
                 (one_minus_cos(u), u_minus_sin(u))

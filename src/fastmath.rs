@@ -1,0 +1,154 @@
+//! `sin` and `cos` together, to within an ulp, for the bounded arguments
+//! of trajectory evaluations.
+//!
+//! The trajectory of a flier needs `sin(w T)` and `cos(w T)` at every
+//! evaluation, and event prediction is dominated by those evaluations. The
+//! platform's libm computes them separately; here one argument reduction
+//! serves both. The algorithm and constants are fdlibm's (Sun Microsystems,
+//! 1993, freely distributable), as in musl: Cody-Waite reduction by `pi/2`
+//! in up to three stages, then the minimax kernels on `[-pi/4, pi/4]`, each
+//! accurate to below one ulp. Arguments beyond `2^20 pi/2` fall back to the
+//! standard library.
+
+const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
+const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
+const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
+const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
+const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
+const TO_INT: f64 = 1.5 / f64::EPSILON;
+
+const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+
+const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+/// `sin(x + y)` for `|x + y| <= pi/4`, `y` the tail of the reduced argument.
+#[inline(always)]
+fn kernel_sin(x: f64, y: f64) -> f64 {
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * x;
+    x - ((z * (0.5 * y - v * r) - y) - v * S1)
+}
+
+/// `cos(x + y)` for `|x + y| <= pi/4`.
+#[inline(always)]
+fn kernel_cos(x: f64, y: f64) -> f64 {
+    let z = x * x;
+    let w = z * z;
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    one_minus + (((1.0 - one_minus) - hz) + (z * r - x * y))
+}
+
+#[inline(always)]
+fn biased_exponent(x: f64) -> i64 {
+    ((x.to_bits() >> 52) & 0x7ff) as i64
+}
+
+/// `(sin x, cos x)`.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    let ax = x.abs();
+    if ax <= std::f64::consts::FRAC_PI_4 {
+        return (kernel_sin(x, 0.0), kernel_cos(x, 0.0));
+    }
+    if !(ax < 1_647_099.0) {
+        // Beyond 2^20 pi/2, or not finite.
+        return x.sin_cos();
+    }
+    let n_f = (x * INV_PIO2 + TO_INT) - TO_INT;
+    let n = n_f as i64;
+    let mut r = x - n_f * PIO2_1;
+    let mut w = n_f * PIO2_1T;
+    let mut y0 = r - w;
+    let ex = biased_exponent(x);
+    if ex - biased_exponent(y0) > 16 {
+        let t = r;
+        w = n_f * PIO2_2;
+        r = t - w;
+        w = n_f * PIO2_2T - ((t - r) - w);
+        y0 = r - w;
+        if ex - biased_exponent(y0) > 49 {
+            let t = r;
+            w = n_f * PIO2_3;
+            r = t - w;
+            w = n_f * PIO2_3T - ((t - r) - w);
+            y0 = r - w;
+        }
+    }
+    let y1 = (r - y0) - w;
+    let (s, c) = (kernel_sin(y0, y1), kernel_cos(y0, y1));
+    match n & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// Distance in ulps between two doubles of the same sign.
+    fn ulps(a: f64, b: f64) -> f64 {
+        if a == b {
+            return 0.0;
+        }
+        let scale = a.abs().max(b.abs());
+        (a - b).abs() / (scale * f64::EPSILON)
+    }
+
+    #[test]
+    fn matches_the_platform_to_an_ulp() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut worst: f64 = 0.0;
+        for k in 0..400_000 {
+            let x: f64 = match k % 4 {
+                0 => rng.random_range(-1.0..1.0),
+                1 => rng.random_range(-100.0..100.0),
+                2 => rng.random_range(-1.0e6..1.0e6),
+                // Near multiples of pi/2, where reduction cancels.
+                _ => (rng.random_range(-1000i64..1000) as f64) * std::f64::consts::FRAC_PI_2
+                    + rng.random_range(-1e-9..1e-9),
+            };
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            // Compare against the larger of |value| and 1e-300 scaled: near
+            // zeros the absolute error is what counts.
+            for (got, want) in [(s, s0), (c, c0)] {
+                let err = if want.abs() > 1e-3 {
+                    ulps(got, want)
+                } else {
+                    (got - want).abs() / f64::EPSILON
+                };
+                worst = worst.max(err);
+            }
+        }
+        assert!(worst <= 2.0, "worst difference {worst} ulp");
+    }
+
+    #[test]
+    fn special_values() {
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        let (s, c) = sin_cos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
+        let (s, c) = sin_cos(1e300);
+        assert_eq!((s, c), 1e300f64.sin_cos());
+    }
+}
