@@ -10,6 +10,7 @@
 
 use crate::calendar::{event_time, CalendarKind, EventCalendar, IndexedHeap, ReferenceCalendar};
 use crate::cells::CellGrid;
+use crate::neighbors::RestingGrid;
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
@@ -309,6 +310,8 @@ pub struct Simulation {
     plate_cache: Vec<PlateCache>,
     calendar: Calendar,
     cells: Option<CellGrid>,
+    /// Resting grains by planar cell, when screening is on.
+    resting: Option<RestingGrid>,
     rng: Xoshiro256PlusPlus,
     now: f64,
     end: f64,
@@ -388,7 +391,21 @@ impl Simulation {
         } else {
             LOOKAHEAD_SECONDS.min(LOOKAHEAD_PERIODS / field.frequency)
         };
+        let resting = match params.charging.screening {
+            Some(s) if params.has_plates() => {
+                let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
+                let mut grid = RestingGrid::new(params.size, max_radius, s.reach, n);
+                for (i, g) in grains.iter().enumerate() {
+                    if !g.is_flying() {
+                        grid.insert(i, &g.flight.r0);
+                    }
+                }
+                Some(grid)
+            }
+            _ => None,
+        };
         let mut sim = Simulation {
+            resting,
             rng: dynamics_rng(params.seed),
             calendar: Calendar::new(params.calendar, n),
             end: params.duration,
@@ -407,6 +424,11 @@ impl Simulation {
             audit_countdown: 0,
             box_length,
         };
+        for i in 0..n {
+            if !sim.grains[i].is_flying() {
+                sim.grains[i].resting_neighbors = sim.count_resting_neighbors(i);
+            }
+        }
         for i in 0..n {
             sim.predict(i)?;
         }
@@ -608,10 +630,73 @@ impl Simulation {
         }
     }
 
+    /// The screening factor of grain `i` touching the bottom plate: from its
+    /// maintained count when it rests, counted now when it lands.
     fn screening_factor(&self, i: usize) -> f64 {
-        self.params
-            .charging
-            .screening_factor(self.grains[i].resting_neighbors)
+        if self.resting.is_none() {
+            return 1.0;
+        }
+        let n = if self.grains[i].is_flying() {
+            self.count_resting_neighbors(i)
+        } else {
+            self.grains[i].resting_neighbors
+        };
+        self.params.charging.screening_factor(n)
+    }
+
+    /// Resting neighbours of grain `i` at its current position.
+    fn count_resting_neighbors(&self, i: usize) -> u32 {
+        let Some(grid) = &self.resting else {
+            return 0;
+        };
+        let (r, _) = self.raw_state(i, self.now);
+        let mut n = 0;
+        grid.for_each_neighbor(
+            i,
+            &r,
+            self.grains[i].radius,
+            |k| (self.grains[k].flight.r0, self.grains[k].radius),
+            |_| n += 1,
+        );
+        n
+    }
+
+    /// Grain `i` came to rest (`arrives`) or left the plate: its resting
+    /// neighbours gain or lose a neighbour, and their lift-off instants are
+    /// predicted anew.
+    fn update_resting_neighbors(&mut self, i: usize, arrives: bool) -> Result<()> {
+        let Some(grid) = &self.resting else {
+            return Ok(());
+        };
+        let r = self.grains[i].flight.r0;
+        let mut around = Vec::new();
+        grid.for_each_neighbor(
+            i,
+            &r,
+            self.grains[i].radius,
+            |k| (self.grains[k].flight.r0, self.grains[k].radius),
+            |k| around.push(k),
+        );
+        let grid = self.resting.as_mut().expect("checked above");
+        if arrives {
+            grid.insert(i, &r);
+            self.grains[i].resting_neighbors = around.len() as u32;
+        } else {
+            grid.remove(i);
+            self.grains[i].resting_neighbors = 0;
+        }
+        for &k in &around {
+            let g = &mut self.grains[k];
+            g.resting_neighbors = if arrives {
+                g.resting_neighbors + 1
+            } else {
+                g.resting_neighbors.saturating_sub(1)
+            };
+        }
+        for k in around {
+            self.predict(k)?;
+        }
+        Ok(())
     }
 
     fn liftoff(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
@@ -622,6 +707,7 @@ impl Simulation {
         let q = self.params.charging.bottom_charge(g.radius, e, chi);
         let mut r = g.flight.r0;
         r.z = g.radius;
+        self.update_resting_neighbors(i, false)?;
         self.relaunch(i, r, Vector3::zeros(), q);
         self.counters.events[EventKind::Liftoff.index()] += 1;
         let mut rec = self.record(i, EventKind::Liftoff, None, 0.0, 0.0);
@@ -677,6 +763,9 @@ impl Simulation {
         let mut rec = self.record(i, kind, None, vn, g.mass * (vn + kept));
         rec.charge_delivered = g.charge - q;
         handler.on_event(&rec)?;
+        if settles {
+            self.update_resting_neighbors(i, true)?;
+        }
         self.predict(i)?;
         if settles {
             self.notify_fliers(i)?;

@@ -45,6 +45,9 @@ pub struct Scene {
     /// Accuracy and algorithm knobs.
     #[serde(default)]
     pub numerics: NumericsConfig,
+    /// Cluster analysis of the time series.
+    #[serde(default)]
+    pub analysis: AnalysisConfig,
     /// Folder of the scene file: relative paths resolve against it.
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -149,6 +152,10 @@ pub struct GrainsConfig {
     /// component, m/s (default 0).
     #[serde(default)]
     pub speed: f64,
+    /// Additional species, placed with the main one by `rest` and `gas`
+    /// (`[[grains.species]]`, each with count, radius, density).
+    #[serde(default)]
+    pub species: Vec<SpeciesConfig>,
 }
 
 /// Charge exchange between touching grains.
@@ -254,6 +261,54 @@ pub struct RunConfig {
     /// Seed of the run's random generator (default 0).
     #[serde(default)]
     pub seed: u64,
+    /// Interval between rows of the time series (`--series`), s (default:
+    /// a hundredth of the duration).
+    #[serde(default)]
+    pub sample_interval: Option<f64>,
+    /// Times at which snapshots are written (`--snapshots`), s.
+    #[serde(default)]
+    pub snapshots: Vec<f64>,
+}
+
+impl RunConfig {
+    /// The sampling interval of the time series, s.
+    pub fn series_interval(&self) -> f64 {
+        self.sample_interval.unwrap_or(self.duration / 100.0)
+    }
+}
+
+/// `[analysis]`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisConfig {
+    /// Smallest number of grains a cluster must have to be counted in the
+    /// time series (default 2).
+    #[serde(default = "default_min_cluster")]
+    pub min_cluster: usize,
+}
+
+impl Default for AnalysisConfig {
+    fn default() -> Self {
+        AnalysisConfig {
+            min_cluster: default_min_cluster(),
+        }
+    }
+}
+
+fn default_min_cluster() -> usize {
+    2
+}
+
+/// One additional species of grains, `[[grains.species]]`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SpeciesConfig {
+    /// Number of grains of this species.
+    pub count: usize,
+    /// Radius, m.
+    pub radius: f64,
+    /// Material density, kg/m^3.
+    pub density: f64,
 }
 
 /// `[numerics]`.
@@ -275,7 +330,7 @@ pub struct NumericsConfig {
 
 /// The sections of a scene file, in file order (the top-level keys of
 /// [`Scene`]).
-pub const SECTIONS: [&str; 8] = [
+pub const SECTIONS: [&str; 9] = [
     "cell",
     "field",
     "physics",
@@ -284,6 +339,7 @@ pub const SECTIONS: [&str; 8] = [
     "screening",
     "run",
     "numerics",
+    "analysis",
 ];
 
 /// Reads, overrides, checks and returns the scene in the file `path`.
@@ -638,6 +694,57 @@ impl Scene {
             }
         }
 
+        for (k, sp) in self.grains.species.iter().enumerate() {
+            for (name, value) in [("radius", sp.radius), ("density", sp.density)] {
+                let key = format!("grains.species[{k}].{name}");
+                if !value.is_finite() {
+                    return Err(Error::scene(&key, format!("must be a finite number, got {value}")));
+                }
+                positive(&key, value)?;
+            }
+            if sp.count == 0 {
+                return Err(Error::scene(&format!("grains.species[{k}].count"), "must be positive, got 0"));
+            }
+            let d = 2.0 * sp.radius;
+            if self.cell.walls == Walls::Plates && d >= self.cell.gap {
+                return Err(Error::scene(
+                    &format!("grains.species[{k}].radius"),
+                    format!("a grain of diameter {} m does not fit in the gap {} m", num(d), num(self.cell.gap)),
+                ));
+            }
+            if d > self.cell.size[0] || d > self.cell.size[1] {
+                return Err(Error::scene(
+                    &format!("grains.species[{k}].radius"),
+                    format!("a grain of diameter {} m does not fit in the box", num(d)),
+                ));
+            }
+        }
+        if !self.grains.species.is_empty() && matches!(self.grains.init, Init::File | Init::Lattice) {
+            return Err(Error::scene(
+                "grains.species",
+                format!(
+                    "additional species are placed by init = \"rest\" or \"gas\", not \"{}\" (an init file gives each grain its radius)",
+                    init_name(self.grains.init)
+                ),
+            ));
+        }
+        if let Some(dt) = self.run.sample_interval {
+            if !dt.is_finite() || dt <= 0.0 {
+                return Err(Error::scene("run.sample_interval", format!("must be a positive number, got {}", num(dt))));
+            }
+        }
+        for (k, &t) in self.run.snapshots.iter().enumerate() {
+            if !t.is_finite() || t < 0.0 || t > self.run.duration {
+                return Err(Error::scene(
+                    &format!("run.snapshots[{k}]"),
+                    format!("must lie in [0, run.duration] = [0, {}] s, got {}", num(self.run.duration), num(t)),
+                ));
+            }
+        }
+        if self.analysis.min_cluster == 0 {
+            return Err(Error::scene("analysis.min_cluster", "must be at least 1, got 0"));
+        }
+
         // [cell]
         positive("cell.gap", self.cell.gap)?;
         positive("cell.size[0]", self.cell.size[0])?;
@@ -848,7 +955,9 @@ const Z_SLACK: f64 = 1e-12;
 const OVERLAP_SLACK: f64 = 1e-9;
 
 /// The columns an init file may have; the first six are required.
-const INIT_COLUMNS: [&str; 8] = ["x", "y", "z", "vx", "vy", "vz", "radius", "q"];
+const INIT_COLUMNS: [&str; 9] = [
+    "x", "y", "z", "vx", "vy", "vz", "radius", "q", "density",
+];
 
 /// The fields of one CSV line: split at commas outside double quotes,
 /// trimmed, the quotes removed (`""` inside quotes is one quote).
@@ -1106,18 +1215,31 @@ impl Scene {
         }
     }
 
+    /// Radius and density of every grain, in order: the main species, then
+    /// each `[[grains.species]]`.
+    fn grain_kinds(&self) -> Result<Vec<(f64, f64)>> {
+        let n = self.count()?;
+        let total = n + self.grains.species.iter().map(|s| s.count).sum::<usize>();
+        let mut kinds: Vec<(f64, f64)> = reserve(total)?;
+        kinds.extend(std::iter::repeat_n((self.grains.radius, self.grains.density), n));
+        for sp in &self.grains.species {
+            kinds.extend(std::iter::repeat_n((sp.radius, sp.density), sp.count));
+        }
+        Ok(kinds)
+    }
+
     /// `init = "rest"`: random sequential placement on the bottom plate.
     fn place_rest(&self) -> Result<Vec<GrainInit>> {
-        let n = self.count()?;
-        let a = self.grains.radius;
+        let kinds = self.grain_kinds()?;
         let [lx, ly] = self.cell.size;
-        let coverage = n as f64 * PI * a * a / (lx * ly);
+        let coverage = kinds.iter().map(|&(a, _)| PI * a * a).sum::<f64>() / (lx * ly);
+        let n = kinds.len();
         let fail = || {
             Error::scene(
                 "grains.count",
                 format!(
                     "cannot place {n} grains of radius {} m on the plate (coverage {:.1}%)",
-                    num(a),
+                    num(self.grains.radius),
                     coverage * 100.0
                 ),
             )
@@ -1125,52 +1247,39 @@ impl Scene {
         if coverage > RSA_DISK_LIMIT {
             return Err(fail());
         }
-        let mut rng = self.placement_rng();
-        let mut grid = Grid::new(
-            [lx, ly, self.cell.gap],
-            [true, true, false],
-            true,
-            2.0 * a,
-            n,
-        )?;
-        let mut positions: Vec<Vector3<f64>> = reserve(n)?;
-        for _ in 0..n {
-            let mut placed = false;
-            for _ in 0..MAX_ATTEMPTS {
-                let x = uniform_below(&mut rng, lx);
-                let y = uniform_below(&mut rng, ly);
-                let p = Vector3::new(x, y, a);
-                if grid.overlap(&p, a, 1.0, |j| (positions[j], a)).is_none() {
-                    grid.insert(&p);
-                    positions.push(p);
-                    placed = true;
-                    break;
-                }
-            }
-            if !placed {
-                return Err(fail());
-            }
-        }
+        let (positions, _) = self
+            .place_sequential(&kinds, [true, true, false], true, |rng, a| {
+                Vector3::new(uniform_below(rng, lx), uniform_below(rng, ly), a)
+            })
+            .ok_or_else(fail)?;
         Ok(positions
             .into_iter()
-            .map(|p| self.grain(p, Vector3::zeros()))
+            .zip(&kinds)
+            .map(|(p, &(a, rho))| GrainInit {
+                position: p,
+                velocity: Vector3::zeros(),
+                radius: a,
+                density: rho,
+                charge: None,
+            })
             .collect())
     }
 
     /// `init = "gas"`: random sequential placement in the volume.
     fn place_gas(&self) -> Result<Vec<GrainInit>> {
-        let n = self.count()?;
-        let a = self.grains.radius;
+        let kinds = self.grain_kinds()?;
         let [lx, ly] = self.cell.size;
         let h = self.cell.gap;
         let periodic_z = self.cell.walls == Walls::Periodic;
-        let fraction = n as f64 * 4.0 / 3.0 * PI * a.powi(3) / (lx * ly * h);
+        let fraction =
+            kinds.iter().map(|&(a, _)| 4.0 / 3.0 * PI * a.powi(3)).sum::<f64>() / (lx * ly * h);
+        let n = kinds.len();
         let fail = || {
             Error::scene(
                 "grains.count",
                 format!(
                     "cannot place {n} grains of radius {} m in the volume (volume fraction {:.1}%)",
-                    num(a),
+                    num(self.grains.radius),
                     fraction * 100.0
                 ),
             )
@@ -1178,37 +1287,70 @@ impl Scene {
         if fraction > RSA_SPHERE_LIMIT {
             return Err(fail());
         }
-        let mut rng = self.placement_rng();
-        let mut grid = Grid::new([lx, ly, h], [true, true, periodic_z], false, 2.0 * a, n)?;
-        let mut positions: Vec<Vector3<f64>> = reserve(n)?;
-        for _ in 0..n {
-            let mut placed = false;
-            for _ in 0..MAX_ATTEMPTS {
-                let x = uniform_below(&mut rng, lx);
-                let y = uniform_below(&mut rng, ly);
+        let (positions, mut rng) = self
+            .place_sequential(&kinds, [true, true, periodic_z], false, |rng, a| {
                 let z = if periodic_z {
-                    uniform_below(&mut rng, h)
+                    uniform_below(rng, h)
                 } else {
-                    (a + uniform_below(&mut rng, h - 2.0 * a)).min(h - a)
+                    (a + uniform_below(rng, h - 2.0 * a)).min(h - a)
                 };
-                let p = Vector3::new(x, y, z);
-                if grid.overlap(&p, a, 1.0, |j| (positions[j], a)).is_none() {
-                    grid.insert(&p);
-                    positions.push(p);
-                    placed = true;
-                    break;
-                }
-            }
-            if !placed {
-                return Err(fail());
-            }
-        }
+                Vector3::new(uniform_below(rng, lx), uniform_below(rng, ly), z)
+            })
+            .ok_or_else(fail)?;
+        // Velocities continue the placement stream.
         let velocities = self.random_velocities(&mut rng, n)?;
         Ok(positions
             .into_iter()
             .zip(velocities)
-            .map(|(p, v)| self.grain(p, v))
+            .zip(&kinds)
+            .map(|((p, v), &(a, rho))| GrainInit {
+                position: p,
+                velocity: v,
+                radius: a,
+                density: rho,
+                charge: None,
+            })
             .collect())
+    }
+
+    /// Random sequential addition: the largest grains first, each at the
+    /// first trial position (`sample(rng, radius)`) that overlaps no grain
+    /// placed before. Returns positions in the order of `kinds` and the
+    /// generator after placement, or `None` when some grain found no place.
+    fn place_sequential(
+        &self,
+        kinds: &[(f64, f64)],
+        periodic: [bool; 3],
+        planar: bool,
+        mut sample: impl FnMut(&mut Xoshiro256PlusPlus, f64) -> Vector3<f64>,
+    ) -> Option<(Vec<Vector3<f64>>, Xoshiro256PlusPlus)> {
+        let [lx, ly] = self.cell.size;
+        let n = kinds.len();
+        let a_max = kinds.iter().map(|k| k.0).fold(0.0, f64::max);
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&i, &j| kinds[j].0.total_cmp(&kinds[i].0));
+        let mut rng = self.placement_rng();
+        let mut grid = Grid::new([lx, ly, self.cell.gap], periodic, planar, 2.0 * a_max, n).ok()?;
+        let mut placed: Vec<(Vector3<f64>, f64)> = Vec::with_capacity(n);
+        let mut positions = vec![Vector3::zeros(); n];
+        for &i in &order {
+            let a = kinds[i].0;
+            let mut ok = false;
+            for _ in 0..MAX_ATTEMPTS {
+                let p = sample(&mut rng, a);
+                if grid.overlap(&p, a, 1.0, |j| placed[j]).is_none() {
+                    grid.insert(&p);
+                    placed.push((p, a));
+                    positions[i] = p;
+                    ok = true;
+                    break;
+                }
+            }
+            if !ok {
+                return None;
+            }
+        }
+        Some((positions, rng))
     }
 
     /// `init = "lattice"`: the first `count` sites of an FCC lattice, layer
@@ -1364,7 +1506,7 @@ impl Scene {
         };
         let header = csv_fields(header_text)
             .map_err(|m| err(format!("line {header_line}: bad header: {m}")))?;
-        let mut index: [Option<usize>; 8] = [None; 8];
+        let mut index: [Option<usize>; 9] = [None; 9];
         for (i, name) in header.iter().enumerate() {
             match INIT_COLUMNS.iter().position(|c| c == name) {
                 Some(k) if index[k].is_some() => {
@@ -1375,7 +1517,7 @@ impl Scene {
                 Some(k) => index[k] = Some(i),
                 None => {
                     return Err(err(format!(
-                        "line {header_line}: bad header: unknown column `{name}` (expected x, y, z, vx, vy, vz and optionally radius, q)"
+                        "line {header_line}: bad header: unknown column `{name}` (expected x, y, z, vx, vy, vz and optionally radius, q, density)"
                     )))
                 }
             }
@@ -1384,7 +1526,7 @@ impl Scene {
         for k in 0..6 {
             required[k] = index[k].ok_or_else(|| {
                 err(format!(
-                    "line {header_line}: bad header: missing column `{}` (expected x, y, z, vx, vy, vz and optionally radius, q)",
+                    "line {header_line}: bad header: missing column `{}` (expected x, y, z, vx, vy, vz and optionally radius, q, density)",
                     INIT_COLUMNS[k]
                 ))
             })?;
@@ -1433,6 +1575,16 @@ impl Scene {
                 Some(i) => Some(value(7, i)?),
                 None => None,
             };
+            let density = match index[8] {
+                Some(i) => value(8, i)?,
+                None => self.grains.density,
+            };
+            if density <= 0.0 {
+                return Err(err(format!(
+                    "line {line}: density must be positive, got {}",
+                    num(density)
+                )));
+            }
             if radius <= 0.0 {
                 return Err(err(format!(
                     "line {line}: radius must be positive, got {}",
@@ -1481,7 +1633,7 @@ impl Scene {
                 position: Vector3::new(x, y, z),
                 velocity,
                 radius,
-                density: self.grains.density,
+                density,
                 charge,
             });
             lines.push(line);

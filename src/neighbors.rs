@@ -1,0 +1,140 @@
+//! Resting neighbours on the bottom plate (MODEL.md, "Screening in
+//! clusters").
+//!
+//! Owns a planar grid of the grains resting on the bottom plate, so that
+//! the resting neighbours of a position are found in `O(1)`: a neighbour is
+//! a resting grain whose centre lies within `(a_i + a_j)(1 + reach)` in the
+//! plane (periodic in `x` and `y`). It knows positions and radii, not
+//! charges or events.
+
+use nalgebra::Vector3;
+
+const NONE: u32 = u32::MAX;
+
+/// The grains resting on the bottom plate, bucketed by planar cell.
+#[derive(Debug, Clone)]
+pub struct RestingGrid {
+    dims: [usize; 2],
+    side: [f64; 2],
+    length: [f64; 2],
+    reach: f64,
+    head: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl RestingGrid {
+    /// An empty grid for `n` grains of radius at most `max_radius`.
+    pub fn new(length: [f64; 2], max_radius: f64, reach: f64, n: usize) -> Self {
+        let min_side = 2.0 * max_radius * (1.0 + reach) * (1.0 + 1e-9);
+        let mut dims = [1usize; 2];
+        let mut side = length;
+        for axis in 0..2 {
+            let k = ((length[axis] / min_side).floor() as usize).clamp(1, 1 << 16);
+            dims[axis] = k;
+            side[axis] = length[axis] / k as f64;
+        }
+        RestingGrid {
+            dims,
+            side,
+            length,
+            reach,
+            head: vec![NONE; dims[0] * dims[1]],
+            next: vec![NONE; n],
+            prev: vec![NONE; n],
+            cell_of: vec![NONE; n],
+        }
+    }
+
+    fn cell_at(&self, r: &Vector3<f64>) -> usize {
+        let c = |axis: usize| {
+            let k = (r[axis].rem_euclid(self.length[axis]) / self.side[axis]).floor();
+            (k.max(0.0) as usize).min(self.dims[axis] - 1)
+        };
+        c(0) + self.dims[0] * c(1)
+    }
+
+    /// True when `grain` is in the grid.
+    pub fn contains(&self, grain: usize) -> bool {
+        self.cell_of[grain] != NONE
+    }
+
+    /// Adds a resting grain at `r`.
+    pub fn insert(&mut self, grain: usize, r: &Vector3<f64>) {
+        let cell = self.cell_at(r);
+        let h = self.head[cell];
+        self.next[grain] = h;
+        self.prev[grain] = NONE;
+        if h != NONE {
+            self.prev[h as usize] = grain as u32;
+        }
+        self.head[cell] = grain as u32;
+        self.cell_of[grain] = cell as u32;
+    }
+
+    /// Removes `grain` (if present).
+    pub fn remove(&mut self, grain: usize) {
+        let cell = self.cell_of[grain];
+        if cell == NONE {
+            return;
+        }
+        let (p, n) = (self.prev[grain], self.next[grain]);
+        if p == NONE {
+            self.head[cell as usize] = n;
+        } else {
+            self.next[p as usize] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+        self.cell_of[grain] = NONE;
+    }
+
+    /// Calls `visit(j)` for every resting neighbour `j != grain` of a grain
+    /// of radius `radius` at `r`; `place(j)` gives the position and radius
+    /// of `j`.
+    pub fn for_each_neighbor(
+        &self,
+        grain: usize,
+        r: &Vector3<f64>,
+        radius: f64,
+        place: impl Fn(usize) -> (Vector3<f64>, f64),
+        mut visit: impl FnMut(usize),
+    ) {
+        let cell = self.cell_at(r);
+        let (cx, cy) = (cell % self.dims[0], cell / self.dims[0]);
+        // Fewer than three cells on an axis: visit each cell once.
+        let offsets = |n: usize| -> &'static [i64] {
+            match n {
+                1 => &[0],
+                2 => &[0, 1],
+                _ => &[-1, 0, 1],
+            }
+        };
+        for &dy in offsets(self.dims[1]) {
+            let y = (cy as i64 + dy).rem_euclid(self.dims[1] as i64) as usize;
+            for &dx in offsets(self.dims[0]) {
+                let x = (cx as i64 + dx).rem_euclid(self.dims[0] as i64) as usize;
+                let mut j = self.head[x + self.dims[0] * y];
+                while j != NONE {
+                    let k = j as usize;
+                    j = self.next[k];
+                    if k == grain {
+                        continue;
+                    }
+                    let (rk, ak) = place(k);
+                    let mut d = [rk.x - r.x, rk.y - r.y];
+                    for (axis, di) in d.iter_mut().enumerate() {
+                        let l = self.length[axis];
+                        *di -= l * (*di / l).round();
+                    }
+                    let reach = (radius + ak) * (1.0 + self.reach);
+                    if d[0] * d[0] + d[1] * d[1] < reach * reach {
+                        visit(k);
+                    }
+                }
+            }
+        }
+    }
+}
