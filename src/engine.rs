@@ -143,15 +143,52 @@ impl PairScan {
             }
             self.tests += 1;
             let gk = &sim.grains[k];
-            let (rk, vk, ek, gravity_k) = if gk.is_flying() {
-                let (r, v) = gk.flight.state_at(&sim.drive, self.now);
-                (r, v, gk.flight.electric, sim.drive.gravity)
+            let (ek, gravity_k) = if gk.is_flying() {
+                (gk.flight.electric, sim.drive.gravity)
             } else {
-                (gk.flight.r0, Vector3::zeros(), 0.0, 0.0)
+                (0.0, 0.0)
+            };
+            let linear = ek == self.electric && gravity_k == self.gravity;
+            // A straight-line test costs the same whatever its horizon, so
+            // it looks to the global horizon and the result stays useful
+            // after cell exits; a curved search stops at the current best.
+            let limit = if linear {
+                self.horizon
+            } else {
+                self.scanned_until = self.scanned_until.min(*best_time);
+                *best_time
+            };
+            let sigma = self.radius + gk.radius;
+            // In the plane both move in straight lines: a planar closest
+            // approach beyond sigma rules the pair out before its height
+            // (the costly part) is evaluated.
+            let dt_k = self.now - gk.flight.t0;
+            let (vkx, vky) = if gk.is_flying() {
+                (gk.flight.v0.x, gk.flight.v0.y)
+            } else {
+                (0.0, 0.0)
+            };
+            let dx = gk.flight.r0.x + vkx * dt_k + shift.x - self.r.x;
+            let dy = gk.flight.r0.y + vky * dt_k + shift.y - self.r.y;
+            let (dvx, dvy) = (vkx - self.v.x, vky - self.v.y);
+            let span = limit - self.now;
+            let vv = dvx * dvx + dvy * dvy;
+            let s_min = if vv > 0.0 {
+                (-(dx * dvx + dy * dvy) / vv).clamp(0.0, span.max(0.0))
+            } else {
+                0.0
+            };
+            let (px, py) = (dx + dvx * s_min, dy + dvy * s_min);
+            if px * px + py * py > sigma * sigma * (1.0 + 1e-12) {
+                return;
+            }
+            let (rk, vk) = if gk.is_flying() {
+                gk.flight.state_at(&sim.drive, self.now)
+            } else {
+                (gk.flight.r0, Vector3::zeros())
             };
             let dr = rk + shift - self.r;
             let dv = vk - self.v;
-            let sigma = self.radius + gk.radius;
             let rel = RelativeMotion {
                 dr,
                 dv,
@@ -164,15 +201,6 @@ impl PairScan {
                     sin0: self.phase.0,
                     cos0: self.phase.1,
                 },
-            };
-            // A straight-line test costs the same whatever its horizon, so
-            // it looks to the global horizon and the result stays useful
-            // after cell exits; a curved search stops at the current best.
-            let limit = if rel.is_linear() {
-                self.horizon
-            } else {
-                self.scanned_until = self.scanned_until.min(*best_time);
-                *best_time
             };
             let hit = time_of_impact_grain_grain(&rel, sigma, limit - self.now);
             let t = self.now + hit.time;
@@ -372,7 +400,12 @@ impl Simulation {
         let cells = (n > 1).then(|| {
             let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
             let volume = box_length.x * box_length.y * box_length.z;
-            let spacing = (volume / n as f64).cbrt();
+            // About one grain per cell. Between plates grains gather on the
+            // bottom plate, so the planar spacing counts there.
+            let mut spacing = (volume / n as f64).cbrt();
+            if params.has_plates() {
+                spacing = spacing.min((box_length.x * box_length.y / n as f64).sqrt());
+            }
             let mut grid = CellGrid::new(
                 box_length,
                 !params.has_plates(),

@@ -1,3 +1,4 @@
+pub mod analysis;
 pub mod calendar;
 pub mod cells;
 pub mod charge;
@@ -10,8 +11,10 @@ pub mod fastmath;
 pub mod field;
 pub mod grain;
 pub mod output;
+pub mod neighbors;
 pub mod params;
 pub mod predict;
 pub mod roots;
 pub mod scene;
+pub mod timestep;
 pub mod trajectory;

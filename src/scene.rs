@@ -734,10 +734,11 @@ impl Scene {
             }
         }
         for (k, &t) in self.run.snapshots.iter().enumerate() {
-            if !t.is_finite() || t < 0.0 || t > self.run.duration {
+            // Times past the duration are allowed (a shortened run skips them).
+            if !t.is_finite() || t < 0.0 {
                 return Err(Error::scene(
                     &format!("run.snapshots[{k}]"),
-                    format!("must lie in [0, run.duration] = [0, {}] s, got {}", num(self.run.duration), num(t)),
+                    format!("must be a time >= 0 s, got {}", num(t)),
                 ));
             }
         }

@@ -3,6 +3,8 @@
 //! Owns argument parsing, files, progress and Ctrl-C; every command is a
 //! thin shell around the library.
 
+mod clusters;
+mod coarsening;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +24,10 @@ pub struct Cli {
 pub enum Command {
     /// Run a scene and stream its events.
     Run(run::RunArgs),
+    /// Print the clusters of resting grains in a state CSV.
+    Clusters(clusters::ClustersArgs),
+    /// Fit N(t) and <R>(t) of a time series to power laws and plot them.
+    Coarsening(coarsening::CoarseningArgs),
 }
 
 /// Parses the arguments, runs the command, and maps errors to exit code 1
@@ -30,6 +36,8 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Clusters(args) => clusters::run(args),
+        Command::Coarsening(args) => coarsening::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

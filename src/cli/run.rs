@@ -1,10 +1,11 @@
 //! `edgran run SCENE.toml`.
 
-use crate::engine::{Counters, RunEnd, RunMonitor, Simulation};
+use crate::engine::{Counters, RunEnd, RunMonitor};
 use crate::error::{Error, Result};
 use crate::events::EventHandler;
 use crate::output::{EventCsvWriter, RunFacts, Statistics};
 use crate::scene::{self, Walls};
+use crate::timestep::{build_integrator, IntegratorKind};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -35,6 +36,16 @@ pub struct RunArgs {
     /// gap (slower).
     #[arg(long)]
     pub audit: bool,
+    /// `event` (exact, default) or `timestep` (fixed-step soft-contact
+    /// reference for comparisons; needs `--dt`).
+    #[arg(long, value_enum, default_value_t = IntegratorKind::Event)]
+    pub integrator: IntegratorKind,
+    /// Time step of `--integrator timestep`, s.
+    #[arg(long, value_name = "DT")]
+    pub dt: Option<f64>,
+    /// Contact duration of `--integrator timestep` in steps (default 20).
+    #[arg(long, value_name = "N")]
+    pub contact_steps: Option<f64>,
 }
 
 /// Progress bar and Ctrl-C flag.
@@ -90,8 +101,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         overrides.push(format!("run.seed={s}"));
     }
     let scene = scene::load(&args.scene, &overrides)?;
-    let mut sim = Simulation::new(&scene)?;
-    sim.set_audit(args.audit);
+    let mut sim = build_integrator(
+        &scene,
+        args.integrator,
+        args.dt,
+        args.contact_steps,
+        args.audit,
+    )?;
     let mut sink = match &args.events {
         None => Sink::None,
         Some(p) if p.as_os_str() == "-" => Sink::Stdout(EventCsvWriter::new(
@@ -134,7 +150,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     };
     let mut stats = Statistics::default();
     let periodic = scene.cell.walls == Walls::Periodic;
-    let ke_start = sim.kinetic_energy(0.0);
+    let ke_start = sim.kinetic_energy_now();
     let started = Instant::now();
     let outcome = {
         let mut both = (&mut sink, &mut stats);
@@ -155,9 +171,9 @@ pub fn run(args: RunArgs) -> Result<()> {
     };
     flushed?;
     let t = sim.time();
-    let ke_end = sim.kinetic_energy(t);
+    let ke_end = sim.kinetic_energy_now();
     let facts = RunFacts {
-        grains: sim.grains().len(),
+        grains: sim.grain_count(),
         simulated_time: t,
         wall_time: wall,
         interrupted: end == RunEnd::Interrupted,

@@ -4,10 +4,18 @@
 //! change the simulation.
 
 mod events_csv;
+pub mod picture;
+pub mod plot;
+pub mod state;
 mod statistics;
+pub mod xyz;
 
 pub use events_csv::EventCsvWriter;
+pub use picture::{write_top_view, PictureOptions};
+pub use plot::write_coarsening_plot;
+pub use state::{read_state_csv, GrainState, State, StateFile};
 pub use statistics::{Histogram, RunFacts, Statistics, Summary};
+pub use xyz::{append_xyz_frame, XyzWriter};
 
 use std::io::Write;
 

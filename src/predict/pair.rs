@@ -103,9 +103,14 @@ fn curved_impact(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
                 time: s,
             };
         }
-        // Whole remaining interval excluded by the straight-line bound?
+        // Whole remaining interval excluded? In the plane the motion is
+        // exactly linear, so a planar closest approach beyond sigma rules
+        // out contact whatever z does; otherwise the straight-line bound.
         let rest = horizon - s;
-        if line_distance_min(r, v, rest) - 0.5 * accel * rest * rest > sigma + touch {
+        let planar = |w: Vector3<f64>| Vector3::new(w.x, w.y, 0.0);
+        if line_distance_min(planar(r), planar(v), rest) > sigma + touch
+            || line_distance_min(r, v, rest) - 0.5 * accel * rest * rest > sigma + touch
+        {
             return MISS;
         }
         // gap(s + h) >= gap + radial h - accel h^2 / 2: step to its root.

@@ -1,0 +1,19 @@
+//! Analysis of snapshots and time series: clusters of resting grains and
+//! the power laws of their coarsening.
+//!
+//! Owns no simulation state: every function here reads a
+//! [`crate::output::State`], plain disks or a time series, so the engine,
+//! the output sinks and the `edgran clusters` / `edgran coarsening`
+//! commands share one definition of a cluster.
+
+pub mod clusters;
+pub mod coarsening;
+
+pub use clusters::{
+    cluster_radius, find_clusters, resting_neighbor_counts, state_clusters, summarize, Cluster,
+    ClusterSummary, PlaneDisk, HEXAGONAL_FRACTION,
+};
+pub use coarsening::{
+    fit_coarsening, fit_power_law, parse_series_csv, read_series_csv, CoarseningFit,
+    CoarseningSeries, PowerLawFit,
+};

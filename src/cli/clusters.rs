@@ -1,0 +1,129 @@
+//! `edgran clusters STATE.csv`: the cluster table of a state file.
+
+use crate::analysis::{state_clusters, summarize};
+use crate::error::{Error, Result};
+use crate::output::{read_state_csv, GrainState, State};
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Arguments of `edgran clusters`.
+#[derive(Debug, clap::Args)]
+pub struct ClustersArgs {
+    /// The state CSV (a snapshot, or any init file with a `radius` column).
+    pub state: PathBuf,
+    /// Neighbour reach: resting grains are connected when their centres lie
+    /// within (a_i + a_j)(1 + reach) in the plane.
+    #[arg(long, value_name = "R", default_value_t = 0.1)]
+    pub reach: f64,
+    /// Smallest cluster (grains) listed and counted in the summary.
+    #[arg(long = "min-cluster", value_name = "N", default_value_t = 2)]
+    pub min_cluster: usize,
+    /// The periodic box, m (overrides the file's `# box = Lx Ly H` line;
+    /// needed when the file has none).
+    #[arg(long = "box", value_name = "LX,LY", value_parser = parse_box)]
+    pub cell: Option<[f64; 2]>,
+}
+
+/// `LX,LY`: two positive finite numbers.
+fn parse_box(text: &str) -> std::result::Result<[f64; 2], String> {
+    let bad = || format!("expected LX,LY (two positive sizes in m), got `{text}`");
+    let (a, b) = text.split_once(',').ok_or_else(bad)?;
+    let lx: f64 = a.trim().parse().map_err(|_| bad())?;
+    let ly: f64 = b.trim().parse().map_err(|_| bad())?;
+    if lx > 0.0 && ly > 0.0 && lx.is_finite() && ly.is_finite() {
+        Ok([lx, ly])
+    } else {
+        Err(bad())
+    }
+}
+
+/// The text `edgran clusters` prints: a CSV table `id,size,radius,x,y`
+/// of the clusters of at least `min_cluster` grains (largest first), with
+/// `#` lines before (the file, time, grain counts, settings) and after (the
+/// summary).
+pub fn clusters_report(state: &State, origin: &str, reach: f64, min_cluster: usize) -> String {
+    let clusters = state_clusters(state, reach);
+    let summary = summarize(&clusters, min_cluster);
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# {origin}: t = {:?} s, {} grains, {} resting; box {:?} x {:?} m; reach {reach:?}, min cluster {min_cluster}",
+        state.time,
+        state.grains.len(),
+        summary.resting,
+        state.cell[0],
+        state.cell[1],
+    );
+    out.push_str("id,size,radius,x,y\n");
+    for (k, c) in clusters
+        .iter()
+        .filter(|c| c.size() >= min_cluster)
+        .enumerate()
+    {
+        let _ = writeln!(
+            out,
+            "{},{},{:?},{:?},{:?}",
+            k + 1,
+            c.size(),
+            c.radius,
+            c.centre[0],
+            c.centre[1]
+        );
+    }
+    let _ = writeln!(
+        out,
+        "# clusters of at least {min_cluster} grains: {}; mean radius {:?} m; largest {} grains; {} of {} resting grains in them",
+        summary.clusters, summary.mean_radius, summary.largest, summary.in_clusters, summary.resting
+    );
+    out
+}
+
+/// Runs `edgran clusters`.
+pub fn run(args: ClustersArgs) -> Result<()> {
+    if !(args.reach >= 0.0 && args.reach.is_finite()) {
+        return Err(Error::Output(format!(
+            "--reach must be a non-negative number, got {}",
+            args.reach
+        )));
+    }
+    let file = read_state_csv(&args.state)?;
+    let cell = match (&args.cell, file.cell) {
+        (Some([lx, ly]), file_cell) => [*lx, *ly, file_cell.map_or(f64::NAN, |c| c[2])],
+        (None, Some(c)) => c,
+        (None, None) => {
+            return Err(Error::Output(format!(
+                "{}: no `# box = Lx Ly H` line: give the box with --box LX,LY",
+                args.state.display()
+            )))
+        }
+    };
+    let outside = |g: &GrainState| {
+        !(0.0..cell[0]).contains(&g.position.x) || !(0.0..cell[1]).contains(&g.position.y)
+    };
+    if let Some(k) = file.grains.iter().position(outside) {
+        eprintln!(
+            "warning: grain {} lies outside the box [0, {:?}) x [0, {:?}); wrapping it",
+            k + 1,
+            cell[0],
+            cell[1]
+        );
+    }
+    let state = State {
+        time: file.time.unwrap_or(f64::NAN),
+        field: file.field.unwrap_or(f64::NAN),
+        cell,
+        grains: file.grains,
+    };
+    let text = clusters_report(
+        &state,
+        &args.state.display().to_string(),
+        args.reach,
+        args.min_cluster,
+    );
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+        .map_err(|e| Error::Output(format!("standard output: {e}")))
+}

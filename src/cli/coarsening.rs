@@ -1,0 +1,97 @@
+//! `edgran coarsening SERIES.csv`: power-law fits of `N(t)` and `<R>(t)`.
+
+use crate::analysis::{fit_coarsening, read_series_csv, CoarseningFit, PowerLawFit};
+use crate::error::{Error, Result};
+use crate::output::write_coarsening_plot;
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Arguments of `edgran coarsening`.
+#[derive(Debug, clap::Args)]
+pub struct CoarseningArgs {
+    /// The time-series CSV of a run (columns `t`, `clusters`,
+    /// `mean_radius`, found by name).
+    pub series: PathBuf,
+    /// Start of the fit window, s (default: the first row).
+    #[arg(long, value_name = "T1")]
+    pub from: Option<f64>,
+    /// End of the fit window, s (default: the last row).
+    #[arg(long, value_name = "T2")]
+    pub to: Option<f64>,
+    /// Draw both series on log-log axes with the fits (`.png` or `.svg`).
+    #[arg(short = 'o', long = "output", value_name = "PLOT")]
+    pub output: Option<PathBuf>,
+}
+
+/// One line of the report, e.g.
+/// `N(t)   ~ t^(-0.981 +- 0.031)   (42 points, t in [1, 10] s)`.
+fn fit_line(out: &mut String, name: &str, fit: Option<&PowerLawFit>) {
+    match fit {
+        Some(f) => {
+            let _ = writeln!(
+                out,
+                "{name} ~ t^({:.4} +- {:.4})   prefactor {:.4e}   ({} points, t in [{:?}, {:?}] s)",
+                f.exponent,
+                f.exponent_error,
+                f.prefactor(),
+                f.points,
+                f.span[0],
+                f.span[1]
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "{name}: no fit (fewer than two rows with clusters at distinct t > 0 in the window)"
+            );
+        }
+    }
+}
+
+/// The text `edgran coarsening` prints for `fit`.
+pub fn coarsening_report(origin: &str, window: [f64; 2], fit: &CoarseningFit) -> String {
+    let mut out = String::new();
+    let bound = |t: f64| {
+        if t.is_finite() {
+            format!("{t:?}")
+        } else {
+            "-".to_string()
+        }
+    };
+    let _ = writeln!(
+        out,
+        "# {origin}: power-law fits over t in [{}, {}] s (rows with N = 0 or <R> = 0 skipped; errors are standard errors)",
+        bound(window[0]),
+        bound(window[1])
+    );
+    fit_line(&mut out, "N(t)  ", fit.clusters.as_ref());
+    fit_line(&mut out, "<R>(t)", fit.mean_radius.as_ref());
+    out.push_str(
+        "# the letter: <R> ~ t^(1/2); N ~ t^(-1) in vacuum, N ~ t^(-1/2) in an open cell\n",
+    );
+    out
+}
+
+/// Runs `edgran coarsening`.
+pub fn run(args: CoarseningArgs) -> Result<()> {
+    let series = read_series_csv(&args.series)?;
+    let from = args.from.unwrap_or(f64::NEG_INFINITY);
+    let to = args.to.unwrap_or(f64::INFINITY);
+    if from.is_nan() || to.is_nan() || from > to {
+        return Err(Error::Output(format!(
+            "the fit window [--from, --to] is empty: [{from}, {to}]"
+        )));
+    }
+    let fit = fit_coarsening(&series, from, to);
+    let text = coarsening_report(&args.series.display().to_string(), [from, to], &fit);
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+        .map_err(|e| Error::Output(format!("standard output: {e}")))?;
+    if let Some(path) = &args.output {
+        write_coarsening_plot(path, &series, &fit, [from, to])?;
+    }
+    Ok(())
+}

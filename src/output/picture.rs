@@ -1,0 +1,269 @@
+//! Top-view pictures of a state, like the letter's Fig. 5, as PNG or SVG.
+//!
+//! Owns the picture layout and the embedded font. Resting grains are filled
+//! black discs, fliers open circles, both at true scale in the box (a grain
+//! across a periodic edge shows on both sides); the box outline, a scale bar
+//! and a caption with the time, the field and the grain counts sit below.
+//! Text is rendered with DejaVu Sans, embedded in the binary
+//! (`assets/DejaVuSans.ttf`, licence beside it), so no system font is
+//! needed.
+
+use crate::error::{Error, Result};
+use crate::output::state::State;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// DejaVu Sans, registered with plotters as `sans-serif`.
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// Registers the embedded font (once) as plotters' `sans-serif`, which
+/// every text of this crate's pictures and plots uses.
+pub fn register_embedded_font() -> Result<()> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::Output(
+            "the embedded font could not be loaded".into(),
+        ))
+    }
+}
+
+/// Image format, from a file name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// Portable Network Graphics (raster).
+    Png,
+    /// Scalable Vector Graphics.
+    Svg,
+}
+
+impl ImageFormat {
+    /// The format named by the extension of `path` (`.png` or `.svg`, any
+    /// case).
+    pub fn from_path(path: &Path) -> Result<ImageFormat> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("png") => Ok(ImageFormat::Png),
+            Some("svg") => Ok(ImageFormat::Svg),
+            _ => Err(Error::Output(format!(
+                "{}: unknown picture format (use a .png or .svg file name)",
+                path.display()
+            ))),
+        }
+    }
+}
+
+/// How a top view is drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PictureOptions {
+    /// Width of the box in pixels (the image adds margins and a caption).
+    pub width: u32,
+    /// The field amplitude `E0`, V/m: the caption shows it as `E0`; when
+    /// `None` it shows the state's instantaneous field `E(t)`.
+    pub amplitude: Option<f64>,
+    /// The lift-off field `E1`, V/m: when given, the caption gives the
+    /// field in units of `E1`, else in V/m.
+    pub e1: Option<f64>,
+    /// A first line of the caption (e.g. the scene name).
+    pub title: Option<String>,
+}
+
+impl Default for PictureOptions {
+    fn default() -> Self {
+        PictureOptions {
+            width: 1600,
+            amplitude: None,
+            e1: None,
+            title: None,
+        }
+    }
+}
+
+/// Margin around the box, px.
+const MARGIN: u32 = 24;
+/// Font size of the caption, px, for a box `width` px wide.
+fn font_size(width: u32) -> u32 {
+    (width / 64).clamp(14, 40)
+}
+
+/// Height of one caption line, px.
+fn line_height(width: u32) -> u32 {
+    font_size(width) * 3 / 2
+}
+
+/// The caption's field text, e.g. `E0 = 1.100 E1` or `E = 2.262e5 V/m`.
+fn field_text(state: &State, options: &PictureOptions) -> String {
+    let (name, value) = match options.amplitude {
+        Some(e0) => ("E0", e0),
+        None => ("E", state.field),
+    };
+    match options.e1 {
+        Some(e1) if e1 > 0.0 => format!("{name} = {:.3} E1", value / e1),
+        _ if value == 0.0 => format!("{name} = 0 V/m"),
+        _ => format!("{name} = {value:.4e} V/m"),
+    }
+}
+
+/// A round length (1, 2 or 5 times a power of ten) near a quarter of `l`,
+/// and its label.
+fn scale_bar(l: f64) -> (f64, String) {
+    let target = l / 4.0;
+    let p = 10f64.powf(target.log10().floor());
+    let len = [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|k| k * p)
+        .find(|&x| x <= target)
+        .unwrap_or(p);
+    let label = if len >= 1e-3 {
+        format!("{} mm", len * 1e3)
+    } else {
+        format!("{} \u{b5}m", (len * 1e6).round())
+    };
+    (len, label)
+}
+
+/// Draws the top view on `root`, whose size is the one [`picture_size`]
+/// gives.
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    state: &State,
+    options: &PictureOptions,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let [lx, ly, _] = state.cell;
+    let (w, h) = root.dim_in_pixel();
+    let bw = options.width.max(1) as f64;
+    let s = bw / lx;
+    let bh = (ly * s).round();
+    let m = MARGIN as f64;
+    let line = line_height(options.width.max(1)) as i32;
+    root.fill(&WHITE)?;
+    // Grains, with images across the periodic edges.
+    let px = |x: f64| (m + x * s).round() as i32;
+    let py = |y: f64| (m + bh - y * s).round() as i32;
+    let draw_grain = |x: f64, y: f64, a: f64, resting: bool| {
+        let r = (a * s).round().max(1.0) as i32;
+        let xs = [x - lx, x, x + lx];
+        let ys = [y - ly, y, y + ly];
+        for &xi in &xs {
+            if xi + a < 0.0 || xi - a > lx {
+                continue;
+            }
+            for &yi in &ys {
+                if yi + a < 0.0 || yi - a > ly {
+                    continue;
+                }
+                let c = (px(xi), py(yi));
+                if resting {
+                    root.draw(&Circle::new(c, r, BLACK.filled()))?;
+                } else {
+                    root.draw(&Circle::new(c, r, BLACK.stroke_width(1)))?;
+                }
+            }
+        }
+        Ok(())
+    };
+    // Fliers first, so resting grains (the clusters) stay visible.
+    for g in state.grains.iter().filter(|g| !g.resting) {
+        draw_grain(g.position.x, g.position.y, g.radius, false)?;
+    }
+    for g in state.grains.iter().filter(|g| g.resting) {
+        draw_grain(g.position.x, g.position.y, g.radius, true)?;
+    }
+    // Mask what lies outside the box, then the outline.
+    let (x0, y0) = (MARGIN as i32, MARGIN as i32);
+    let (x1, y1) = (x0 + bw as i32, y0 + bh as i32);
+    let (wi, hi) = (w as i32, h as i32);
+    for rect in [
+        [(0, 0), (wi, y0)],
+        [(0, y1), (wi, hi)],
+        [(0, 0), (x0, hi)],
+        [(x1, 0), (wi, hi)],
+    ] {
+        root.draw(&Rectangle::new(rect, WHITE.filled()))?;
+    }
+    root.draw(&Rectangle::new([(x0, y0), (x1, y1)], BLACK.stroke_width(2)))?;
+    // Scale bar at the right below the box.
+    let (len, label) = scale_bar(lx);
+    let bar_y = y1 + line / 2 + 4;
+    let bar_x1 = x1;
+    let bar_x0 = x1 - (len * s).round() as i32;
+    root.draw(&PathElement::new(
+        vec![(bar_x0, bar_y), (bar_x1, bar_y)],
+        BLACK.stroke_width(4),
+    ))?;
+    let size = font_size(options.width.max(1));
+    let font = ("sans-serif", size).into_font().color(&BLACK);
+    let label_width = root.estimate_text_size(&label, &font)?.0 as i32;
+    root.draw(&Text::new(
+        label.clone(),
+        (bar_x0 - label_width - 10, bar_y - size as i32 / 2),
+        font.clone(),
+    ))?;
+    // Caption.
+    let resting = state.resting_count();
+    let mut lines = Vec::new();
+    if let Some(title) = &options.title {
+        lines.push(title.clone());
+    }
+    lines.push(format!(
+        "t = {:.3} s    {}",
+        state.time,
+        field_text(state, options)
+    ));
+    lines.push(format!(
+        "{resting} resting (filled), {} flying (open)",
+        state.grains.len() - resting
+    ));
+    for (k, text) in lines.into_iter().enumerate() {
+        let y = y1 + 8 + (k as i32) * line;
+        root.draw(&Text::new(text, (x0, y), font.clone()))?;
+    }
+    Ok(())
+}
+
+/// Pixel size of the picture of `state` drawn with `options`.
+pub fn picture_size(state: &State, options: &PictureOptions) -> (u32, u32) {
+    let [lx, ly, _] = state.cell;
+    let bw = options.width.max(1);
+    let bh = (ly * bw as f64 / lx).round() as u32;
+    let lines = 2 + u32::from(options.title.is_some());
+    (bw + 2 * MARGIN, bh + 2 * MARGIN + lines * line_height(bw))
+}
+
+/// Writes the top view of `state` to `path`, as PNG or SVG by its
+/// extension (`.png`, `.svg`).
+pub fn write_top_view(state: &State, path: &Path, options: &PictureOptions) -> Result<()> {
+    let [lx, ly, _] = state.cell;
+    if !(lx > 0.0 && ly > 0.0 && lx.is_finite() && ly.is_finite()) {
+        return Err(Error::Output(format!(
+            "{}: the box must have a positive size",
+            path.display()
+        )));
+    }
+    let format = ImageFormat::from_path(path)?;
+    register_embedded_font()?;
+    let size = picture_size(state, options);
+    let fail = |e: String| Error::Output(format!("{}: {e}", path.display()));
+    match format {
+        ImageFormat::Png => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            draw(&root, state, options).map_err(|e| fail(e.to_string()))?;
+            root.present().map_err(|e| fail(e.to_string()))
+        }
+        ImageFormat::Svg => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            draw(&root, state, options).map_err(|e| fail(e.to_string()))?;
+            root.present().map_err(|e| fail(e.to_string()))
+        }
+    }
+}

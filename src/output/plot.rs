@@ -1,0 +1,247 @@
+//! Log-log plots of the coarsening series `N(t)` and `<R>(t)` with their
+//! fitted power laws, as PNG or SVG.
+//!
+//! Owns the plot layout: two panels side by side, the data as dots (filled
+//! inside the fit window, open outside it) and each fit as a line over the
+//! points it used, with its exponent in the legend. Text uses the embedded
+//! font of [`crate::output::picture`].
+
+use crate::analysis::coarsening::{CoarseningFit, CoarseningSeries, PowerLawFit};
+use crate::error::{Error, Result};
+use crate::output::picture::{register_embedded_font, ImageFormat};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Plot size, px.
+const SIZE: (u32, u32) = (1400, 620);
+
+/// A compact axis label: `0.01`, `2.5`, `300`, `1e-4`.
+fn tick(x: &f64) -> String {
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if (1e-2..1e4).contains(&a) {
+        let s = format!("{x:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        let s = format!("{x:.1e}");
+        s.replace(".0e", "e")
+    }
+}
+
+/// A range around `[lo, hi]` with some room on a log axis.
+fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
+    if lo < hi {
+        let f = (hi / lo).powf(0.05);
+        lo / f..hi * f
+    } else {
+        lo / 1.5..hi * 1.5
+    }
+}
+
+/// Tick values on a log axis over `range`: the decades, with 2 and 5
+/// times them (or every digit) when the range holds few decades.
+fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
+    let (lo, hi) = (range.start, range.end);
+    let ticks = |mantissas: &[f64]| -> Vec<f64> {
+        let mut v = Vec::new();
+        let k0 = lo.log10().floor() as i32;
+        let k1 = hi.log10().ceil() as i32;
+        for k in k0..=k1 {
+            for &m in mantissas {
+                let x = m * 10f64.powi(k);
+                if x >= lo && x <= hi {
+                    v.push(x);
+                }
+            }
+        }
+        v
+    };
+    let decades = ticks(&[1.0]);
+    if decades.len() >= 3 {
+        return decades;
+    }
+    let coarse = ticks(&[1.0, 2.0, 5.0]);
+    if coarse.len() >= 3 {
+        return coarse;
+    }
+    ticks(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
+}
+
+/// One panel: `y(t)` with its fit.
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    y_name: &str,
+    points: &[(f64, f64)],
+    window: [f64; 2],
+    fit: Option<&PowerLawFit>,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (tmin, tmax) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let (ymin, ymax) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 26))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(
+            {
+                let r = log_range(tmin, tmax);
+                let ticks = log_ticks(&r);
+                r.log_scale().with_key_points(ticks)
+            },
+            {
+                let r = log_range(ymin, ymax);
+                let ticks = log_ticks(&r);
+                r.log_scale().with_key_points(ticks)
+            },
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(y_name)
+        .light_line_style(TRANSPARENT)
+        .bold_line_style(BLACK.mix(0.15))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    let inside = |t: f64| t >= window[0] && t <= window[1];
+    chart
+        .draw_series(
+            points
+                .iter()
+                .filter(|p| inside(p.0))
+                .map(|&p| Circle::new(p, 3, BLUE.filled())),
+        )?
+        .label("data (in fit window)")
+        .legend(|(x, y)| Circle::new((x + 10, y), 3, BLUE.filled()));
+    if points.iter().any(|p| !inside(p.0)) {
+        chart
+            .draw_series(
+                points
+                    .iter()
+                    .filter(|p| !inside(p.0))
+                    .map(|&p| Circle::new(p, 3, BLUE.stroke_width(1))),
+            )?
+            .label("data (outside)")
+            .legend(|(x, y)| Circle::new((x + 10, y), 3, BLUE.stroke_width(1)));
+    }
+    if let Some(f) = fit {
+        let [t0, t1] = f.span;
+        let n = 50;
+        let line = (0..=n).map(|k| {
+            let t = t0 * (t1 / t0).powf(k as f64 / n as f64);
+            (t, f.value(t))
+        });
+        chart
+            .draw_series(LineSeries::new(line, RED.stroke_width(2)))?
+            .label(format!(
+                "fit: t^({:.3} \u{b1} {:.3}), {} points",
+                f.exponent, f.exponent_error, f.points
+            ))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+/// Draws both panels on `root`.
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    series: &CoarseningSeries,
+    fit: &CoarseningFit,
+    window: [f64; 2],
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let usable = |y: &[f64]| -> Vec<(f64, f64)> {
+        series
+            .t
+            .iter()
+            .zip(y)
+            .zip(series.clusters.iter().zip(&series.mean_radius))
+            .filter(|((t, y), (n, r))| {
+                t.is_finite() && y.is_finite() && **t > 0.0 && **y > 0.0 && **n > 0.0 && **r > 0.0
+            })
+            .map(|((&t, &y), _)| (t, y))
+            .collect()
+    };
+    let panels = root.split_evenly((1, 2));
+    panel(
+        &panels[0],
+        "number of clusters N(t)",
+        "N",
+        &usable(&series.clusters),
+        window,
+        fit.clusters.as_ref(),
+    )?;
+    panel(
+        &panels[1],
+        "mean cluster radius <R>(t)",
+        "<R> (m)",
+        &usable(&series.mean_radius),
+        window,
+        fit.mean_radius.as_ref(),
+    )?;
+    Ok(())
+}
+
+/// Writes the log-log plot of `N(t)` and `<R>(t)` with their fits to
+/// `path` (PNG or SVG by the extension). `window = [from, to]` is the fit
+/// window (points inside it are filled). Rows with `t <= 0`, `N = 0` or
+/// `<R> = 0` are not drawn; with no row left, this is an error.
+pub fn write_coarsening_plot(
+    path: &Path,
+    series: &CoarseningSeries,
+    fit: &CoarseningFit,
+    window: [f64; 2],
+) -> Result<()> {
+    let format = ImageFormat::from_path(path)?;
+    let any = (0..series.t.len()).any(|k| {
+        series.t[k] > 0.0
+            && series
+                .clusters
+                .get(k)
+                .is_some_and(|&n| n > 0.0 && n.is_finite())
+            && series
+                .mean_radius
+                .get(k)
+                .is_some_and(|&r| r > 0.0 && r.is_finite())
+    });
+    if !any {
+        return Err(Error::Output(format!(
+            "{}: nothing to plot: no row with t > 0 and clusters",
+            path.display()
+        )));
+    }
+    register_embedded_font()?;
+    let fail = |e: String| Error::Output(format!("{}: {e}", path.display()));
+    match format {
+        ImageFormat::Png => {
+            let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+            draw(&root, series, fit, window).map_err(|e| fail(e.to_string()))?;
+            root.present().map_err(|e| fail(e.to_string()))
+        }
+        ImageFormat::Svg => {
+            let root = SVGBackend::new(path, SIZE).into_drawing_area();
+            draw(&root, series, fit, window).map_err(|e| fail(e.to_string()))?;
+            root.present().map_err(|e| fail(e.to_string()))
+        }
+    }
+}
