@@ -10,6 +10,10 @@
 //! accurate to below one ulp. Arguments beyond `2^20 pi/2` fall back to the
 //! standard library.
 
+// The constants are fdlibm's, digit for digit as published (more digits
+// than a double holds, and pi/2 split in parts that look like pi/2).
+#![allow(clippy::excessive_precision, clippy::approx_constant)]
+
 const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
 const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
@@ -66,7 +70,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if ax <= std::f64::consts::FRAC_PI_4 {
         return (kernel_sin(x, 0.0), kernel_cos(x, 0.0));
     }
-    if !(ax < 1_647_099.0) {
+    if ax.is_nan() || ax >= 1_647_099.0 {
         // Beyond 2^20 pi/2, or not finite.
         return x.sin_cos();
     }
