@@ -645,8 +645,19 @@ impl Simulation {
         normal_speed: f64,
         impulse: f64,
     ) -> EventRecord {
-        let (position, velocity) = self.state_of(i, self.now);
+        // Every event re-anchors the grains it records: the anchor is the
+        // state just after it.
         let g = &self.grains[i];
+        let (mut position, velocity) = if g.is_flying() && g.flight.t0 == self.now {
+            (g.flight.r0, g.flight.v0)
+        } else {
+            self.raw_state(i, self.now)
+        };
+        position.x = position.x.rem_euclid(self.box_length.x);
+        position.y = position.y.rem_euclid(self.box_length.y);
+        if !self.params.has_plates() {
+            position.z = position.z.rem_euclid(self.box_length.z);
+        }
         EventRecord {
             time: self.now,
             kind,

@@ -52,11 +52,15 @@ impl Field {
 
     /// `sin` and `cos` of the phase at `t` (DC: the field is `E0 * 1`, so
     /// `(1, 0)`).
+    #[inline]
     pub fn sin_cos_at(&self, t: f64) -> (f64, f64) {
         if self.is_dc() {
             (1.0, 0.0)
         } else {
-            self.phase_at(t).sin_cos()
+            // The fraction of the cycle keeps full precision on long runs;
+            // no reduction to [0, 2 pi) is needed for sin and cos.
+            let cycles = self.frequency * t;
+            crate::fastmath::sin_cos(TAU * (cycles - cycles.floor()) + self.phase)
         }
     }
 

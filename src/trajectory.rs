@@ -92,8 +92,9 @@ impl VerticalMotion {
             } else {
                 (1.0 - cu, u - su)
             };
-            let phi = (self.sin0 * omc + self.cos0 * ums) / (w * w);
-            let dphi = (self.sin0 * su + self.cos0 * omc) / w;
+            let inv_w = 1.0 / w;
+            let phi = (self.sin0 * omc + self.cos0 * ums) * (inv_w * inv_w);
+            let dphi = (self.sin0 * su + self.cos0 * omc) * inv_w;
             let ddphi = self.sin0 * cu + self.cos0 * su;
             (phi, dphi, ddphi)
         }

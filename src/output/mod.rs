@@ -1,11 +1,15 @@
-//! Output sinks: the event CSV stream and the run statistics.
+//! Output: the event CSV stream, the run statistics and summary, the time
+//! series, grain states (CSV, extended XYZ), snapshots, top-view pictures
+//! and coarsening plots.
 //!
-//! Each sink implements [`crate::events::EventHandler`]; none of them can
+//! Stream sinks implement [`crate::events::EventHandler`]; nothing here can
 //! change the simulation.
 
 mod events_csv;
 pub mod picture;
 pub mod plot;
+mod series;
+mod snapshots;
 pub mod state;
 mod statistics;
 pub mod xyz;
@@ -13,6 +17,8 @@ pub mod xyz;
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, PictureOptions};
 pub use plot::write_coarsening_plot;
+pub use series::{SeriesWriter, SERIES_HEADER};
+pub use snapshots::SnapshotWriter;
 pub use state::{read_state_csv, GrainState, State, StateFile};
 pub use statistics::{Histogram, RunFacts, Statistics, Summary};
 pub use xyz::{append_xyz_frame, XyzWriter};
