@@ -6,6 +6,7 @@
 mod clusters;
 mod coarsening;
 mod run;
+mod sampling;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

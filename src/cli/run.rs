@@ -3,7 +3,7 @@
 use crate::engine::{Counters, RunEnd, RunMonitor};
 use crate::error::{Error, Result};
 use crate::events::EventHandler;
-use crate::output::{EventCsvWriter, RunFacts, Statistics};
+use crate::output::{EventCsvWriter, RunFacts, SeriesWriter, SnapshotWriter, Statistics};
 use crate::scene::{self, Walls};
 use crate::timestep::{build_integrator, IntegratorKind};
 use std::io::{IsTerminal, Write};
@@ -32,6 +32,14 @@ pub struct RunArgs {
     /// Also write the summary to this file (`.json`, else CSV).
     #[arg(long, value_name = "PATH")]
     pub summary: Option<PathBuf>,
+    /// Write the time series to this CSV: a row every `run.sample_interval`
+    /// (clusters, resting and flying grains, current, energy, collisions).
+    #[arg(long, value_name = "PATH")]
+    pub series: Option<PathBuf>,
+    /// Folder for the snapshots at `run.snapshots` (state CSV, XYZ frame,
+    /// PNG and SVG top views); default `snapshots`.
+    #[arg(long, value_name = "DIR")]
+    pub snapshots: Option<PathBuf>,
     /// Check after every event that no grains overlap and all are inside the
     /// gap (slower).
     #[arg(long)]
@@ -89,6 +97,15 @@ impl Sink {
             Sink::Stdout(w) => w.flush(),
         }
     }
+}
+
+/// `E1` of the scene's main species, `sqrt(m g / (kF a^2))`, to label
+/// pictures (none without gravity).
+fn isolated_liftoff_field(scene: &scene::Scene) -> Option<f64> {
+    let g = scene.physics.gravity;
+    let a = scene.grains.radius;
+    let m = 4.0 / 3.0 * std::f64::consts::PI * a.powi(3) * scene.grains.density;
+    (g > 0.0).then(|| (m * g / (crate::constants::contact_force_coefficient() * a * a)).sqrt())
 }
 
 /// Runs a scene: events to the CSV, summary to stderr (and a file).
@@ -152,7 +169,59 @@ pub fn run(args: RunArgs) -> Result<()> {
     let periodic = scene.cell.walls == Walls::Periodic;
     let ke_start = sim.kinetic_energy_now();
     let started = Instant::now();
-    let outcome = {
+    let mut series = match &args.series {
+        Some(p) => {
+            let file = std::fs::File::create(p).map_err(|e| Error::Io {
+                path: p.clone(),
+                source: e,
+            })?;
+            Some(SeriesWriter::new(
+                std::io::BufWriter::new(file),
+                scene.screening.reach,
+                scene.analysis.min_cluster,
+            )?)
+        }
+        None => None,
+    };
+    let snapshot_times: Vec<f64> = scene
+        .run
+        .snapshots
+        .iter()
+        .copied()
+        .filter(|&t| t <= duration)
+        .collect();
+    let snapshot_writer = if snapshot_times.is_empty() {
+        None
+    } else {
+        let dir = args
+            .snapshots
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("snapshots"));
+        Some(SnapshotWriter::new(
+            &dir,
+            scene.field.amplitude,
+            isolated_liftoff_field(&scene),
+        )?)
+    };
+    let outcome = if series.is_some() || snapshot_writer.is_some() {
+        let Some(engine) = sim.as_event_engine() else {
+            return Err(Error::scene(
+                "--series",
+                "series and snapshots are written by the event integrator only",
+            ));
+        };
+        let interval = series.is_some().then(|| scene.run.series_interval());
+        super::sampling::run_with_samples(
+            engine,
+            duration,
+            interval,
+            &snapshot_times,
+            series.as_mut(),
+            snapshot_writer.as_ref(),
+            &mut (&mut sink, &mut stats),
+            &mut monitor,
+        )
+    } else {
         let mut both = (&mut sink, &mut stats);
         sim.run(&mut both, &mut monitor)
     };

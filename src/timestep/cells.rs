@@ -123,22 +123,37 @@ impl CellList {
     /// Calls `f(i, j)` with `i < j` once for every pair of grains in the
     /// same or adjacent cells.
     pub fn for_each_candidate_pair(&self, mut f: impl FnMut(usize, usize)) {
-        let [nx, ny, _] = self.dims;
-        for (i, &cell) in self.cell_of.iter().enumerate() {
-            let c = cell as usize;
-            let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
-            let (xs, kx) = self.neighbours(0, cx);
-            let (ys, ky) = self.neighbours(1, cy);
+        let [nx, ny, nz] = self.dims;
+        let mut near = [0usize; 27];
+        for cz in 0..nz {
             let (zs, kz) = self.neighbours(2, cz);
-            for &z in &zs[..kz] {
-                for &y in &ys[..ky] {
-                    for &x in &xs[..kx] {
-                        let nc = (z * ny + y) * nx + x;
-                        let (lo, hi) = (self.start[nc] as usize, self.start[nc + 1] as usize);
-                        for &j in &self.items[lo..hi] {
-                            let j = j as usize;
-                            if j > i {
-                                f(i, j);
+            for cy in 0..ny {
+                let (ys, ky) = self.neighbours(1, cy);
+                for cx in 0..nx {
+                    let c = (cz * ny + cy) * nx + cx;
+                    let (lo, hi) = (self.start[c] as usize, self.start[c + 1] as usize);
+                    if lo == hi {
+                        continue;
+                    }
+                    let (xs, kx) = self.neighbours(0, cx);
+                    let mut count = 0;
+                    for &z in &zs[..kz] {
+                        for &y in &ys[..ky] {
+                            for &x in &xs[..kx] {
+                                near[count] = (z * ny + y) * nx + x;
+                                count += 1;
+                            }
+                        }
+                    }
+                    for &i in &self.items[lo..hi] {
+                        let i = i as usize;
+                        for &nc in &near[..count] {
+                            let (a, b) = (self.start[nc] as usize, self.start[nc + 1] as usize);
+                            for &j in &self.items[a..b] {
+                                let j = j as usize;
+                                if j > i {
+                                    f(i, j);
+                                }
                             }
                         }
                     }

@@ -139,6 +139,10 @@ pub trait Integrator {
     fn grain_count(&self) -> usize;
     /// Counters so far.
     fn counters(&self) -> &Counters;
+    /// The event engine, when this is it (series and snapshots need it).
+    fn as_event_engine(&mut self) -> Option<&mut Simulation> {
+        None
+    }
 }
 
 impl Integrator for Simulation {
@@ -160,6 +164,9 @@ impl Integrator for Simulation {
     }
     fn counters(&self) -> &Counters {
         Simulation::counters(self)
+    }
+    fn as_event_engine(&mut self) -> Option<&mut Simulation> {
+        Some(self)
     }
 }
 

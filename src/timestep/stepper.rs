@@ -34,6 +34,11 @@ pub const KNOCK_FACTOR: f64 = 2.0;
 /// error (the centres nearly meet and the contact normal is lost).
 pub const MAX_PAIR_OVERLAP: f64 = 0.9;
 
+/// Skin of the Verlet list, in largest radii: pairs closer than their
+/// contact distance plus the skin are listed, and the list is rebuilt from
+/// the cell list when a grain has drifted half the skin.
+pub const SKIN: f64 = 1.0;
+
 /// Grain-steps between two calls of the run monitor.
 const TICK_WORK: u64 = 1 << 16;
 
@@ -198,6 +203,16 @@ pub struct TimeStepper {
     counters: Counters,
     field_now: f64,
     max_overlap: f64,
+    periodic_z: bool,
+    /// Verlet list: pairs `(i, j)`, `i < j`, within contact distance plus
+    /// `skin` at the last rebuild, sorted.
+    neighbors: Vec<(u32, u32)>,
+    skin: f64,
+    /// Displacement of each grain since the last rebuild, m.
+    drift: Vec<Vector3<f64>>,
+    /// Largest squared drift, m^2.
+    max_drift: f64,
+    rebuilds: u64,
 }
 
 impl TimeStepper {
@@ -287,11 +302,19 @@ impl TimeStepper {
             bodies.push(body);
         }
         let box_length = Vector3::new(params.size[0], params.size[1], params.gap);
+        let params_plates = params.has_plates();
+        let max_radius = bodies.iter().map(|b| b.radius).fold(0.0, f64::max);
+        let skin = SKIN * max_radius;
         let cells = (n > 1).then(|| {
-            let max_radius = bodies.iter().map(|b| b.radius).fold(0.0, f64::max);
             let volume = box_length.x * box_length.y * box_length.z;
             let spacing = (volume / n as f64).cbrt();
-            CellList::new(box_length, !params.has_plates(), 2.0 * max_radius, spacing, n)
+            CellList::new(
+                box_length,
+                !params.has_plates(),
+                2.0 * max_radius + skin,
+                spacing,
+                n,
+            )
         });
         let mut sim = TimeStepper {
             rng: dynamics_rng(params.seed),
@@ -320,6 +343,12 @@ impl TimeStepper {
             counters: Counters::default(),
             field_now: e0,
             max_overlap: 0.0,
+            periodic_z: !params_plates,
+            neighbors: Vec::new(),
+            skin,
+            drift: vec![Vector3::zeros(); n],
+            max_drift: 0.0,
+            rebuilds: 0,
         };
         for k in 0..n {
             let mut r = sim.bodies[k].r;
@@ -388,6 +417,11 @@ impl TimeStepper {
     /// for the scene's speeds.
     pub fn max_relative_overlap(&self) -> f64 {
         self.max_overlap
+    }
+
+    /// Rebuilds of the Verlet list so far.
+    pub fn neighbor_rebuilds(&self) -> u64 {
+        self.rebuilds
     }
 
     /// Number of grains.
@@ -485,15 +519,18 @@ impl TimeStepper {
         }
     }
 
-    /// Minimum-image displacement `a - b`.
+    /// Minimum-image displacement `a - b` of two positions wrapped into
+    /// the box.
     #[inline]
     fn separation(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
         let mut d = a - b;
-        let periodic_z = !self.params.has_plates();
-        for axis in 0..3 {
-            if axis < 2 || periodic_z {
-                let l = self.box_length[axis];
-                d[axis] -= l * (d[axis] / l).round();
+        let axes = if self.periodic_z { 3 } else { 2 };
+        for axis in 0..axes {
+            let l = self.box_length[axis];
+            if d[axis] > 0.5 * l {
+                d[axis] -= l;
+            } else if d[axis] < -0.5 * l {
+                d[axis] += l;
             }
         }
         d
@@ -504,6 +541,7 @@ impl TimeStepper {
     fn advance(&mut self, handler: &mut dyn EventHandler) -> Result<()> {
         let dt = self.dt;
         let h = 0.5 * dt;
+        let mut max_drift: f64 = self.max_drift;
         for k in 0..self.bodies.len() {
             let b = &self.bodies[k];
             let vh = b.v + b.a * h;
@@ -513,7 +551,10 @@ impl TimeStepper {
             let mut r = b.r + vh * dt;
             self.wrap(&mut r);
             self.bodies[k].r = r;
+            self.drift[k] += vh * dt;
+            max_drift = max_drift.max(self.drift[k].norm_squared());
         }
+        self.max_drift = max_drift;
         self.step += 1;
         let t = self.time();
         self.evaluate(t, false)?;
@@ -632,39 +673,34 @@ impl TimeStepper {
     fn find_pairs(&mut self, t: f64, initial: bool) -> Result<()> {
         let mut next = std::mem::take(&mut self.scratch_pairs);
         next.clear();
-        if let Some(cells) = self.cells.as_mut() {
-            cells.rebuild(self.bodies.iter().map(|b| &b.r));
+        if self.cells.is_some() && (initial || 2.0 * self.max_drift.sqrt() >= self.skin) {
+            self.rebuild_neighbors();
         }
         let mut tests = 0u64;
-        if let Some(cells) = &self.cells {
-            let bodies = &self.bodies;
-            let this = &*self;
-            cells.for_each_candidate_pair(|i, j| {
-                tests += 1;
-                let (bi, bj) = (&bodies[i], &bodies[j]);
-                let d = this.separation(&bi.r, &bj.r);
-                let sigma = bi.radius + bj.radius;
-                let dist2 = d.norm_squared();
-                if dist2 < sigma * sigma {
-                    let dist = dist2.sqrt();
-                    next.push(Pair {
-                        i: i as u32,
-                        j: j as u32,
-                        n: d / dist,
-                        overlap: sigma - dist,
-                        sigma,
-                        reduced_mass: bi.mass * bj.mass / (bi.mass + bj.mass),
-                        law: this.grain_law,
-                        spring: 0.0,
-                        lambda: 0.0,
-                        force: 0.0,
-                        new: !initial,
-                    });
-                }
-            });
+        for &(i, j) in &self.neighbors {
+            tests += 1;
+            let (bi, bj) = (&self.bodies[i as usize], &self.bodies[j as usize]);
+            let d = self.separation(&bi.r, &bj.r);
+            let sigma = bi.radius + bj.radius;
+            let dist2 = d.norm_squared();
+            if dist2 < sigma * sigma {
+                let dist = dist2.sqrt();
+                next.push(Pair {
+                    i,
+                    j,
+                    n: d / dist,
+                    overlap: sigma - dist,
+                    sigma,
+                    reduced_mass: bi.mass * bj.mass / (bi.mass + bj.mass),
+                    law: self.grain_law,
+                    spring: 0.0,
+                    lambda: 0.0,
+                    force: 0.0,
+                    new: !initial,
+                });
+            }
         }
         self.counters.pair_tests += tests;
-        next.sort_unstable_by_key(|p| (p.i, p.j));
         // Merge with the previous contacts.
         self.exits.clear();
         let tc = self.params.tc;
@@ -704,6 +740,36 @@ impl TimeStepper {
         self.exits.extend_from_slice(&self.pairs[old..]);
         self.scratch_pairs = std::mem::replace(&mut self.pairs, next);
         Ok(())
+    }
+
+    /// The Verlet list: every pair closer than the contact distance plus
+    /// the skin, from the cell list at the current positions (sorted, so
+    /// the contacts found from it come sorted too).
+    fn rebuild_neighbors(&mut self) {
+        let Some(cells) = self.cells.as_mut() else {
+            return;
+        };
+        cells.rebuild(self.bodies.iter().map(|b| &b.r));
+        let mut list = std::mem::take(&mut self.neighbors);
+        list.clear();
+        let mut tests = 0u64;
+        let skin = self.skin;
+        if let Some(cells) = &self.cells {
+            cells.for_each_candidate_pair(|i, j| {
+                tests += 1;
+                let (bi, bj) = (&self.bodies[i], &self.bodies[j]);
+                let reach = bi.radius + bj.radius + skin;
+                if self.separation(&bi.r, &bj.r).norm_squared() < reach * reach {
+                    list.push((i as u32, j as u32));
+                }
+            });
+        }
+        list.sort_unstable();
+        self.neighbors = list;
+        self.counters.pair_tests += tests;
+        self.drift.iter_mut().for_each(|d| *d = Vector3::zeros());
+        self.max_drift = 0.0;
+        self.rebuilds += 1;
     }
 
     /// Solves `v = v0 + sum of dashpot impulses (dt / 2) f_d(v)` by
