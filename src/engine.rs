@@ -10,10 +10,10 @@
 
 use crate::calendar::{event_time, CalendarKind, EventCalendar, IndexedHeap, ReferenceCalendar};
 use crate::cells::CellGrid;
-use crate::neighbors::RestingGrid;
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
+use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{
     time_of_exit_grain_cell, time_of_impact_grain_grain, time_of_impact_grain_plates, PairStatus,

@@ -128,8 +128,10 @@ mod tests {
                 1 => rng.random_range(-100.0..100.0),
                 2 => rng.random_range(-1.0e6..1.0e6),
                 // Near multiples of pi/2, where reduction cancels.
-                _ => (rng.random_range(-1000i64..1000) as f64) * std::f64::consts::FRAC_PI_2
-                    + rng.random_range(-1e-9..1e-9),
+                _ => {
+                    (rng.random_range(-1000i64..1000) as f64) * std::f64::consts::FRAC_PI_2
+                        + rng.random_range(-1e-9..1e-9)
+                }
             };
             let (s, c) = sin_cos(x);
             let (s0, c0) = x.sin_cos();

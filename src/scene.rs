@@ -698,18 +698,28 @@ impl Scene {
             for (name, value) in [("radius", sp.radius), ("density", sp.density)] {
                 let key = format!("grains.species[{k}].{name}");
                 if !value.is_finite() {
-                    return Err(Error::scene(&key, format!("must be a finite number, got {value}")));
+                    return Err(Error::scene(
+                        &key,
+                        format!("must be a finite number, got {value}"),
+                    ));
                 }
                 positive(&key, value)?;
             }
             if sp.count == 0 {
-                return Err(Error::scene(&format!("grains.species[{k}].count"), "must be positive, got 0"));
+                return Err(Error::scene(
+                    &format!("grains.species[{k}].count"),
+                    "must be positive, got 0",
+                ));
             }
             let d = 2.0 * sp.radius;
             if self.cell.walls == Walls::Plates && d >= self.cell.gap {
                 return Err(Error::scene(
                     &format!("grains.species[{k}].radius"),
-                    format!("a grain of diameter {} m does not fit in the gap {} m", num(d), num(self.cell.gap)),
+                    format!(
+                        "a grain of diameter {} m does not fit in the gap {} m",
+                        num(d),
+                        num(self.cell.gap)
+                    ),
                 ));
             }
             if d > self.cell.size[0] || d > self.cell.size[1] {
@@ -719,7 +729,8 @@ impl Scene {
                 ));
             }
         }
-        if !self.grains.species.is_empty() && matches!(self.grains.init, Init::File | Init::Lattice) {
+        if !self.grains.species.is_empty() && matches!(self.grains.init, Init::File | Init::Lattice)
+        {
             return Err(Error::scene(
                 "grains.species",
                 format!(
@@ -730,7 +741,10 @@ impl Scene {
         }
         if let Some(dt) = self.run.sample_interval {
             if !dt.is_finite() || dt <= 0.0 {
-                return Err(Error::scene("run.sample_interval", format!("must be a positive number, got {}", num(dt))));
+                return Err(Error::scene(
+                    "run.sample_interval",
+                    format!("must be a positive number, got {}", num(dt)),
+                ));
             }
         }
         for (k, &t) in self.run.snapshots.iter().enumerate() {
@@ -743,7 +757,10 @@ impl Scene {
             }
         }
         if self.analysis.min_cluster == 0 {
-            return Err(Error::scene("analysis.min_cluster", "must be at least 1, got 0"));
+            return Err(Error::scene(
+                "analysis.min_cluster",
+                "must be at least 1, got 0",
+            ));
         }
 
         // [cell]
@@ -956,9 +973,7 @@ const Z_SLACK: f64 = 1e-12;
 const OVERLAP_SLACK: f64 = 1e-9;
 
 /// The columns an init file may have; the first six are required.
-const INIT_COLUMNS: [&str; 9] = [
-    "x", "y", "z", "vx", "vy", "vz", "radius", "q", "density",
-];
+const INIT_COLUMNS: [&str; 9] = ["x", "y", "z", "vx", "vy", "vz", "radius", "q", "density"];
 
 /// The fields of one CSV line: split at commas outside double quotes,
 /// trimmed, the quotes removed (`""` inside quotes is one quote).
@@ -1222,7 +1237,10 @@ impl Scene {
         let n = self.count()?;
         let total = n + self.grains.species.iter().map(|s| s.count).sum::<usize>();
         let mut kinds: Vec<(f64, f64)> = reserve(total)?;
-        kinds.extend(std::iter::repeat_n((self.grains.radius, self.grains.density), n));
+        kinds.extend(std::iter::repeat_n(
+            (self.grains.radius, self.grains.density),
+            n,
+        ));
         for sp in &self.grains.species {
             kinds.extend(std::iter::repeat_n((sp.radius, sp.density), sp.count));
         }
@@ -1272,8 +1290,11 @@ impl Scene {
         let [lx, ly] = self.cell.size;
         let h = self.cell.gap;
         let periodic_z = self.cell.walls == Walls::Periodic;
-        let fraction =
-            kinds.iter().map(|&(a, _)| 4.0 / 3.0 * PI * a.powi(3)).sum::<f64>() / (lx * ly * h);
+        let fraction = kinds
+            .iter()
+            .map(|&(a, _)| 4.0 / 3.0 * PI * a.powi(3))
+            .sum::<f64>()
+            / (lx * ly * h);
         let n = kinds.len();
         let fail = || {
             Error::scene(

@@ -86,7 +86,8 @@ fn liftoff_threshold_is_e1_over_sqrt_chi() {
         for (x, y) in ring(1e-3, 1e-3, 2.1 * A, n as usize) {
             rows.push((x, y, A, 0.0, HEAVY));
         }
-        let extra = format!("[field]\namplitude = {e0:?}\nfrequency = {f:?}\n[run]\nduration = 0.02\n");
+        let extra =
+            format!("[field]\namplitude = {e0:?}\nfrequency = {f:?}\n[run]\nduration = 0.02\n");
         let events = run(&format!("threshold{n}"), &rows, &extra);
         let lift = events
             .iter()
@@ -101,9 +102,15 @@ fn liftoff_threshold_is_e1_over_sqrt_chi() {
         // Its charge is chi kq a^2 E at that instant.
         let kq = 2.0 * PI.powi(3) / 3.0 * EPS0;
         let q = chi(n) * kq * A * A * e0 * (2.0 * PI * f * lift.time).sin();
-        assert!((lift.charge - q).abs() <= 1e-9 * q.abs(), "n = {n}: charge {} vs {q}", lift.charge);
+        assert!(
+            (lift.charge - q).abs() <= 1e-9 * q.abs(),
+            "n = {n}: charge {} vs {q}",
+            lift.charge
+        );
         // No heavy grain ever moves.
-        assert!(events.iter().all(|e| e.grain == 0 || e.kind == EventKind::Collision));
+        assert!(events
+            .iter()
+            .all(|e| e.grain == 0 || e.kind == EventKind::Collision));
     }
 }
 
@@ -146,7 +153,11 @@ fn grain_landing_in_a_cluster_stays_while_an_isolated_one_lifts() {
         .find(|e| e.grain == 1 && e.kind == EventKind::Liftoff)
         .expect("the isolated grain lifts");
     let want = (e1() / e0).asin() / (2.0 * PI * f);
-    assert!((lift.time - want).abs() <= 1e-12 * want, "{} vs {want}", lift.time);
+    assert!(
+        (lift.time - want).abs() <= 1e-12 * want,
+        "{} vs {want}",
+        lift.time
+    );
 }
 
 #[test]
@@ -180,4 +191,51 @@ fn leaving_neighbours_lower_the_threshold_of_those_left() {
     // Grain 0 then has one neighbour left (the heavy one), threshold
     // E1 / sqrt(chi(1)), already exceeded: it lifts at the same instant.
     assert!((lift(0) - t1).abs() <= 1e-12 * t1, "{} vs {t1}", lift(0));
+}
+
+#[test]
+fn number_of_clusters_decreases_when_small_clusters_evaporate() {
+    // Ten resting pairs of copper grains (n = 1 each: threshold
+    // E1 sqrt(12/11) = 1.044 E1) and one seven-grain heavy patch. At
+    // E0 = 1.2 E1 every pair evaporates within the first half period, the
+    // patch stays: the number of clusters of at least two grains falls from
+    // eleven.
+    use edgran::analysis::{state_clusters, summarize};
+    use edgran::output::State;
+    let e0 = 1.2 * e1();
+    let mut rows = Vec::new();
+    for k in 0..10 {
+        let x = 0.1e-3 + 0.18e-3 * k as f64;
+        rows.push((x, 0.3e-3, A, 0.0, RHO));
+        rows.push((x + 2.05 * A, 0.3e-3, A, 0.0, RHO));
+    }
+    rows.push((1e-3, 1.5e-3, A, 0.0, HEAVY));
+    for (x, y) in ring(1e-3, 1.5e-3, 2.05 * A, 6) {
+        rows.push((x, y, A, 0.0, HEAVY));
+    }
+    let dir = folder("evaporate");
+    let mut csv = String::from("x,y,z,vx,vy,vz,density\n");
+    for (x, y, z, vz, rho) in &rows {
+        csv.push_str(&format!("{x:?},{y:?},{z:?},0,0,{vz:?},{rho:?}\n"));
+    }
+    std::fs::write(dir.join("grains.csv"), csv).unwrap();
+    let text = format!(
+        "[cell]\ngap = 1.5e-3\nsize = [2e-3, 2e-3]\n\
+         [field]\namplitude = {e0:?}\nfrequency = 40.0\n\
+         [grains]\nradius = {A:?}\ndensity = {RHO:?}\ninit = \"file\"\nfile = \"grains.csv\"\n\
+         [contact]\nplate_restitution = 0.5\nsettle_speed = 1e-3\n\
+         [screening]\nenabled = true\n[run]\nduration = 0.01\n"
+    );
+    let scene = edgran::scene::from_toml_str(&text, "evaporate", &dir, &[]).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
+    let count = |sim: &Simulation| {
+        summarize(&state_clusters(&State::from_simulation(sim), 0.1), 2).clusters
+    };
+    assert_eq!(count(&sim), 11);
+    sim.run(&mut Events::default(), &mut Unmonitored).unwrap();
+    let after = count(&sim);
+    assert_eq!(
+        after, 1,
+        "only the heavy patch is left, found {after} clusters"
+    );
 }

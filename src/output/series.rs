@@ -75,11 +75,7 @@ impl<W: Write> SeriesWriter<W> {
         write_float(r, t);
         r.push(b',');
         write_float(r, state.field);
-        let _ = write!(
-            r,
-            ",{resting},{flying},{},",
-            summary.clusters
-        );
+        let _ = write!(r, ",{resting},{flying},{},", summary.clusters);
         write_float(r, summary.mean_radius);
         let _ = write!(r, ",{},", summary.largest);
         write_float(r, self.charge_to_top);

@@ -108,10 +108,7 @@ impl ContactLaw {
         let decay = (-self.gamma * t).exp();
         if wd > 0.0 {
             let (s, c) = (wd * t).sin_cos();
-            (
-                v / wd * decay * s,
-                v * decay * (c - self.gamma / wd * s),
-            )
+            (v / wd * decay * s, v * decay * (c - self.gamma / wd * s))
         } else {
             (v * t * decay, v * decay * (1.0 - self.gamma * t))
         }

@@ -934,13 +934,9 @@ impl TimeStepper {
         if !b.resting || on_bottom {
             return None;
         }
-        let lifts = self.charging.lifts(
-            b.radius,
-            b.mass,
-            self.params.gravity,
-            1.0,
-            self.field_now,
-        );
+        let lifts = self
+            .charging
+            .lifts(b.radius, b.mass, self.params.gravity, 1.0, self.field_now);
         let knocked = b.v.norm() > KNOCK_FACTOR * self.params.settle_speed;
         let off_top = self.touch_now[k] != u32::MAX;
         if !(lifts || knocked || off_top) {
@@ -997,13 +993,9 @@ impl TimeStepper {
                 }
             } else {
                 let vn = -plate.sign() * self.v_half[k].z;
-                let lifts = self.charging.lifts(
-                    b.radius,
-                    b.mass,
-                    self.params.gravity,
-                    1.0,
-                    self.field_now,
-                );
+                let lifts =
+                    self.charging
+                        .lifts(b.radius, b.mass, self.params.gravity, 1.0, self.field_now);
                 let settles = plate == Plate::Bottom && e_w * vn < settle_speed && !lifts;
                 let (kind, impulse) = match plate {
                     Plate::Bottom if settles => (EventKind::Settle, b.mass * vn),
