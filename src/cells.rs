@@ -60,6 +60,18 @@ impl CellGrid {
             }
             dims[axis] = k;
         }
+        // At most about two cells per grain: empty cells cost memory.
+        // Between plates the emptiness is in z (grains gather on the
+        // bottom plate), so z cells are merged first.
+        let max_cells = (2 * n).max(27);
+        while dims.iter().product::<usize>() > max_cells {
+            let axis = if !periodic_z && dims[2] > 1 {
+                2
+            } else {
+                (0..3).max_by_key(|&a| dims[a]).expect("three axes")
+            };
+            dims[axis] -= 1;
+        }
         let side = Vector3::new(
             length.x / dims[0] as f64,
             length.y / dims[1] as f64,

@@ -499,6 +499,27 @@ impl Simulation {
         &self.counters
     }
 
+    /// Memory held per grain by the engine's tables, bytes: grain states,
+    /// pending events, caches, calendar and cell lists (the cell heads
+    /// shared out over the grains).
+    pub fn bytes_per_grain(&self) -> f64 {
+        use std::mem::size_of;
+        let n = self.grains.len().max(1) as f64;
+        let per_grain = size_of::<Grain>()
+            + size_of::<Pending>()
+            + size_of::<f64>()
+            + size_of::<PairCandidate>()
+            + size_of::<PlateCache>()
+            // indexed heap: slot, time and heap entry
+            + size_of::<u32>() * 2
+            + size_of::<f64>()
+            // cell lists: next, prev, cell_of
+            + if self.cells.is_some() { 3 * size_of::<u32>() } else { 0 }
+            + if self.resting.is_some() { 3 * size_of::<u32>() } else { 0 };
+        let shared = self.cells.as_ref().map_or(0, |c| c.len() * size_of::<u32>());
+        per_grain as f64 + shared as f64 / n
+    }
+
     /// Position (wrapped into the box) and velocity of grain `i` at `t`.
     pub fn state_of(&self, i: usize, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         let (mut r, v) = self.raw_state(i, t);

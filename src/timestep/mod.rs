@@ -38,8 +38,11 @@
 //!   at every step; a grain leaves with the charge of its last step in
 //!   contact. Between grains charges are kept (`charge_exchange = "none"`).
 //! - Boxes: `x, y` periodic; `z` between the plates, or periodic for
-//!   `cell.walls = "periodic"`. Contacts are found through an O(N) cell list
-//!   (cells at least one largest diameter wide) rebuilt at every step.
+//!   `cell.walls = "periodic"`. Contacts are found in O(N) per step from a
+//!   Verlet list (pairs closer than their contact distance plus a skin of
+//!   [`SKIN`] largest radii), rebuilt from an O(N) cell list (cells at
+//!   least one largest diameter plus the skin wide) whenever some grain has
+//!   drifted half the skin since the last rebuild.
 //! - Rough plates (`contact.plate_roughness = r`): when a contact that was a
 //!   `bottom` or `top` record ends, the tangential velocity gets
 //!   `r |vz| (xi_x, xi_y)` from the run's seeded generator (other draws
@@ -105,7 +108,7 @@ pub use cells::CellList;
 pub use contact::ContactLaw;
 pub use stepper::{
     TimeStepOptions, TimeStepper, BOUND_CONTACT_DURATIONS, DEFAULT_CONTACT_STEPS, KNOCK_FACTOR,
-    MIN_CONTACT_STEPS,
+    MAX_PAIR_OVERLAP, MIN_CONTACT_STEPS, SKIN,
 };
 
 use crate::engine::{Counters, RunEnd, RunMonitor, Simulation};

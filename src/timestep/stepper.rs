@@ -457,6 +457,19 @@ impl TimeStepper {
             .sum()
     }
 
+    /// Elastic energy stored in the contact springs now, `k x^2 / 2`
+    /// summed over the contacts, J (the total mechanical energy of an
+    /// elastic system is this plus the kinetic energy).
+    pub fn contact_energy(&self) -> f64 {
+        let plates: f64 = self
+            .plates_now
+            .iter()
+            .map(|pc| 0.5 * pc.spring * pc.overlap)
+            .sum();
+        let pairs: f64 = self.pairs.iter().map(|p| 0.5 * p.spring * p.overlap).sum();
+        plates + pairs
+    }
+
     /// Counters so far: events by kind (collisions once per pair) and
     /// `pair_tests`, the candidate pairs whose distance was computed.
     pub fn counters(&self) -> &Counters {
@@ -749,21 +762,12 @@ impl TimeStepper {
         let Some(cells) = self.cells.as_mut() else {
             return;
         };
-        cells.rebuild(self.bodies.iter().map(|b| &b.r));
+        cells.rebuild(self.bodies.iter().map(|b| (&b.r, b.radius)));
         let mut list = std::mem::take(&mut self.neighbors);
         list.clear();
-        let mut tests = 0u64;
-        let skin = self.skin;
-        if let Some(cells) = &self.cells {
-            cells.for_each_candidate_pair(|i, j| {
-                tests += 1;
-                let (bi, bj) = (&self.bodies[i], &self.bodies[j]);
-                let reach = bi.radius + bj.radius + skin;
-                if self.separation(&bi.r, &bj.r).norm_squared() < reach * reach {
-                    list.push((i as u32, j as u32));
-                }
-            });
-        }
+        let tests = cells.for_each_near_pair(self.skin, |i, j, _| {
+            list.push((i as u32, j as u32));
+        });
         list.sort_unstable();
         self.neighbors = list;
         self.counters.pair_tests += tests;
