@@ -27,7 +27,7 @@ pub enum Command {
     Run(run::RunArgs),
     /// Print the clusters of resting grains in a state CSV.
     Clusters(clusters::ClustersArgs),
-    /// Fit N(t) and <R>(t) of a time series to power laws and plot them.
+    /// Fit N(t) and `<R>(t)` of a time series to power laws and plot them.
     Coarsening(coarsening::CoarseningArgs),
 }
 
