@@ -1187,12 +1187,14 @@ impl Simulation {
         let cell = cells.cell_of(i);
         let phase = self.params.field.sin_cos_at(now);
         let mut updates = Vec::new();
+        let mut nearby = Vec::new();
         cells.for_each_neighbor_cell(cell, |nc| {
             let shift = self.image_shift(nc.image);
             cells.for_each_in_cell(nc.cell, |k| {
                 if k == i || !self.grains[k].is_flying() {
                     return;
                 }
+                nearby.push(k);
                 // Seen from k, i sits at -shift.
                 let rel = self.relative_motion(k, i, -shift, phase);
                 let sigma = self.grains[i].radius + self.grains[k].radius;
@@ -1216,6 +1218,11 @@ impl Simulation {
             });
         });
         self.counters.pair_tests += updates.len() as u64;
+        // What these fliers knew of i's pairs was about its flight: their
+        // next cell exit must scan everything again.
+        for k in nearby {
+            self.pair_best[k].scanned_until = f64::NEG_INFINITY;
+        }
         for (k, what, t) in updates {
             self.set_pending(k, what, t)?;
         }
