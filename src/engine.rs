@@ -516,7 +516,10 @@ impl Simulation {
             // cell lists: next, prev, cell_of
             + if self.cells.is_some() { 3 * size_of::<u32>() } else { 0 }
             + if self.resting.is_some() { 3 * size_of::<u32>() } else { 0 };
-        let shared = self.cells.as_ref().map_or(0, |c| c.len() * size_of::<u32>());
+        let shared = self
+            .cells
+            .as_ref()
+            .map_or(0, |c| c.len() * size_of::<u32>());
         per_grain as f64 + shared as f64 / n
     }
 
