@@ -1,3 +1,36 @@
+//! edgran: an exact, event-driven simulator of electrostatically driven
+//! granular media (Aranson et al., PRL 84, 3306, 2000), following the model
+//! of `MODEL.md`.
+//!
+//! Conducting grains between capacitor plates driven by `E0 sin(2 pi f t)`
+//! charge at the plates, lift off, fly on analytic trajectories, deliver
+//! their charge to the other plate, collide, and rest in screened clusters.
+//! There is no time step: every event is the earliest root of an analytic
+//! function, found by a search that cannot skip a root.
+//!
+//! The crate is split by stage:
+//!
+//! - physics: [`constants`], [`field`], [`charge`], [`trajectory`],
+//!   [`fastmath`];
+//! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbors`];
+//! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
+//! - input and output: [`scene`], [`events`], [`output`], [`analysis`],
+//!   [`cli`];
+//! - the comparison integrator: [`timestep`].
+//!
+//! A run in a few lines:
+//!
+//! ```no_run
+//! use edgran::engine::{Simulation, Unmonitored};
+//! use edgran::output::Statistics;
+//! let scene = edgran::scene::load("data/scenes/letter-single-grain.toml".as_ref(), &[])?;
+//! let mut sim = Simulation::new(&scene)?;
+//! let mut stats = Statistics::default();
+//! sim.run(&mut stats, &mut Unmonitored)?;
+//! # Ok::<(), edgran::error::Error>(())
+//! ```
+#![warn(missing_docs)]
+
 pub mod analysis;
 pub mod calendar;
 pub mod cells;
