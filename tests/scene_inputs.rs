@@ -44,7 +44,25 @@ fn distance(scene: &Scene, a: &GrainInit, b: &GrainInit) -> f64 {
 fn check_grains(path: &Path, scene: &Scene, grains: &[GrainInit]) -> Vec<String> {
     let name = path.display();
     let mut problems = Vec::new();
-    if let Some(count) = scene.grains.count {
+    // `grains.count` counts the main species; `[[grains.species]]` add theirs.
+    if let Some(main) = scene.grains.count {
+        let count = main + scene.grains.species.iter().map(|s| s.count).sum::<usize>();
+        let big = grains
+            .iter()
+            .filter(|g| g.radius != scene.grains.radius)
+            .count();
+        let want_big: usize = scene
+            .grains
+            .species
+            .iter()
+            .filter(|s| s.radius != scene.grains.radius)
+            .map(|s| s.count)
+            .sum();
+        if scene.grains.init != Init::File && big != want_big {
+            problems.push(format!(
+                "{name}: {big} grains of other species, expected {want_big}"
+            ));
+        }
         if grains.len() != count {
             problems.push(format!("{name}: {} grains, expected {count}", grains.len()));
         }
