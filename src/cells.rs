@@ -33,10 +33,7 @@ pub struct CellGrid {
     pub length: Vector3<f64>,
     /// Whether `z` is periodic.
     pub periodic_z: bool,
-    head: Vec<u32>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
-    cell_of: Vec<u32>,
+    lists: CellLists,
 }
 
 impl CellGrid {
@@ -83,21 +80,18 @@ impl CellGrid {
             side,
             length,
             periodic_z,
-            head: vec![NONE; cells],
-            next: vec![NONE; n],
-            prev: vec![NONE; n],
-            cell_of: vec![NONE; n],
+            lists: CellLists::new(cells, n),
         }
     }
 
     /// Number of cells.
     pub fn len(&self) -> usize {
-        self.head.len()
+        self.lists.head.len()
     }
 
     /// True when there are no cells.
     pub fn is_empty(&self) -> bool {
-        self.head.is_empty()
+        self.lists.head.is_empty()
     }
 
     /// Integer coordinates of a cell.
@@ -231,21 +225,68 @@ impl CellGrid {
 
     /// Calls `visit` for each grain in `cell`.
     #[inline]
-    pub fn for_each_in_cell(&self, cell: usize, mut visit: impl FnMut(usize)) {
-        let mut g = self.head[cell];
-        while g != NONE {
-            visit(g as usize);
-            g = self.next[g as usize];
-        }
+    pub fn for_each_in_cell(&self, cell: usize, visit: impl FnMut(usize)) {
+        self.lists.for_each_in_cell(cell, visit);
     }
 
     /// The cell `grain` is registered in.
     #[inline]
     pub fn cell_of(&self, grain: usize) -> usize {
-        self.cell_of[grain] as usize
+        self.lists.cell_of[grain] as usize
     }
 
     /// Registers `grain` in `cell`.
+    pub fn insert(&mut self, grain: usize, cell: usize) {
+        self.lists.insert(grain, cell);
+    }
+
+    /// Unregisters `grain` from its cell.
+    pub fn remove(&mut self, grain: usize) {
+        self.lists.remove(grain);
+    }
+}
+
+/// Intrusive doubly linked lists of grains, one per cell: insertion and
+/// removal in `O(1)` without allocation. Shared by the cell grid and the
+/// grid of resting grains.
+#[derive(Debug, Clone)]
+pub struct CellLists {
+    head: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl CellLists {
+    /// Empty lists for `cells` cells and grains `0..n`.
+    pub fn new(cells: usize, n: usize) -> Self {
+        CellLists {
+            head: vec![NONE; cells],
+            next: vec![NONE; n],
+            prev: vec![NONE; n],
+            cell_of: vec![NONE; n],
+        }
+    }
+
+    /// True when `grain` is in some list.
+    pub fn contains(&self, grain: usize) -> bool {
+        self.cell_of[grain] != NONE
+    }
+
+    /// Calls `visit` for each grain in `cell`.
+    #[inline]
+    pub fn for_each_in_cell(&self, cell: usize, mut visit: impl FnMut(usize)) {
+        let mut g = self.head[cell];
+        while g != NONE {
+            // Read the successor first: `visit` may not remove, but this
+            // keeps the walk valid if a caller ever does.
+            let next = self.next[g as usize];
+            visit(g as usize);
+            g = next;
+        }
+    }
+
+    /// Puts `grain` at the head of the list of `cell`.
     pub fn insert(&mut self, grain: usize, cell: usize) {
         let h = self.head[cell];
         self.next[grain] = h;
@@ -257,12 +298,15 @@ impl CellGrid {
         self.cell_of[grain] = cell as u32;
     }
 
-    /// Unregisters `grain` from its cell.
+    /// Takes `grain` out of its list (nothing if it is in none).
     pub fn remove(&mut self, grain: usize) {
-        let cell = self.cell_of[grain] as usize;
+        let cell = self.cell_of[grain];
+        if cell == NONE {
+            return;
+        }
         let (p, n) = (self.prev[grain], self.next[grain]);
         if p == NONE {
-            self.head[cell] = n;
+            self.head[cell as usize] = n;
         } else {
             self.next[p as usize] = n;
         }

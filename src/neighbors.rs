@@ -7,9 +7,8 @@
 //! plane (periodic in `x` and `y`). It knows positions and radii, not
 //! charges or events.
 
+use crate::cells::CellLists;
 use nalgebra::Vector3;
-
-const NONE: u32 = u32::MAX;
 
 /// The grains resting on the bottom plate, bucketed by planar cell.
 #[derive(Debug, Clone)]
@@ -18,10 +17,7 @@ pub struct RestingGrid {
     side: [f64; 2],
     length: [f64; 2],
     reach: f64,
-    head: Vec<u32>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
-    cell_of: Vec<u32>,
+    lists: CellLists,
 }
 
 impl RestingGrid {
@@ -40,10 +36,7 @@ impl RestingGrid {
             side,
             length,
             reach,
-            head: vec![NONE; dims[0] * dims[1]],
-            next: vec![NONE; n],
-            prev: vec![NONE; n],
-            cell_of: vec![NONE; n],
+            lists: CellLists::new(dims[0] * dims[1], n),
         }
     }
 
@@ -57,38 +50,18 @@ impl RestingGrid {
 
     /// True when `grain` is in the grid.
     pub fn contains(&self, grain: usize) -> bool {
-        self.cell_of[grain] != NONE
+        self.lists.contains(grain)
     }
 
     /// Adds a resting grain at `r`.
     pub fn insert(&mut self, grain: usize, r: &Vector3<f64>) {
         let cell = self.cell_at(r);
-        let h = self.head[cell];
-        self.next[grain] = h;
-        self.prev[grain] = NONE;
-        if h != NONE {
-            self.prev[h as usize] = grain as u32;
-        }
-        self.head[cell] = grain as u32;
-        self.cell_of[grain] = cell as u32;
+        self.lists.insert(grain, cell);
     }
 
     /// Removes `grain` (if present).
     pub fn remove(&mut self, grain: usize) {
-        let cell = self.cell_of[grain];
-        if cell == NONE {
-            return;
-        }
-        let (p, n) = (self.prev[grain], self.next[grain]);
-        if p == NONE {
-            self.head[cell as usize] = n;
-        } else {
-            self.next[p as usize] = n;
-        }
-        if n != NONE {
-            self.prev[n as usize] = p;
-        }
-        self.cell_of[grain] = NONE;
+        self.lists.remove(grain);
     }
 
     /// Calls `visit(j)` for every resting neighbour `j != grain` of a grain
@@ -116,12 +89,9 @@ impl RestingGrid {
             let y = (cy as i64 + dy).rem_euclid(self.dims[1] as i64) as usize;
             for &dx in offsets(self.dims[0]) {
                 let x = (cx as i64 + dx).rem_euclid(self.dims[0] as i64) as usize;
-                let mut j = self.head[x + self.dims[0] * y];
-                while j != NONE {
-                    let k = j as usize;
-                    j = self.next[k];
+                self.lists.for_each_in_cell(x + self.dims[0] * y, |k| {
                     if k == grain {
-                        continue;
+                        return;
                     }
                     let (rk, ak) = place(k);
                     let mut d = [rk.x - r.x, rk.y - r.y];
@@ -133,7 +103,7 @@ impl RestingGrid {
                     if d[0] * d[0] + d[1] * d[1] < reach * reach {
                         visit(k);
                     }
-                }
+                });
             }
         }
     }

@@ -497,9 +497,15 @@ mod tests {
         }
     }
 
-    /// Brute force: the first sign change on a very fine grid.
-    fn brute(m: &VerticalMotion, level: f64, dir: Direction, horizon: f64) -> Option<f64> {
-        let n = 2_000_000;
+    /// Brute force: the first grid point past the level, moving the right
+    /// way, on `n` steps.
+    pub(super) fn brute(
+        m: &VerticalMotion,
+        level: f64,
+        dir: Direction,
+        horizon: f64,
+        n: usize,
+    ) -> Option<f64> {
         let mut prev = m.height(0.0) - level;
         for k in 1..=n {
             let t = horizon * k as f64 / n as f64;
@@ -529,7 +535,7 @@ mod tests {
                 0.0,
                 RootTolerance::default(),
             );
-            let want = brute(&m, level, Direction::Down, 0.05);
+            let want = brute(&m, level, Direction::Down, 0.05, 2_000_000);
             match (got, want) {
                 (Some(g), Some(w)) => assert!((g - w).abs() < 0.05 / 2e6 * 1.01, "{g} vs {w}"),
                 (None, None) => {}
@@ -561,32 +567,9 @@ mod tests {
 
 #[cfg(test)]
 mod random_tests {
+    use super::tests::brute;
     use super::*;
     use rand::{RngExt, SeedableRng};
-
-    /// Brute force: first grid point past the level, moving the right way.
-    fn brute(
-        m: &VerticalMotion,
-        level: f64,
-        dir: Direction,
-        horizon: f64,
-        n: usize,
-    ) -> Option<f64> {
-        let mut prev = m.height(0.0) - level;
-        for k in 1..=n {
-            let t = horizon * k as f64 / n as f64;
-            let cur = m.height(t) - level;
-            let crossed = match dir {
-                Direction::Down => prev > 0.0 && cur <= 0.0,
-                Direction::Up => prev < 0.0 && cur >= 0.0,
-            };
-            if crossed {
-                return Some(t);
-            }
-            prev = cur;
-        }
-        None
-    }
 
     #[test]
     fn never_later_than_brute_force() {
