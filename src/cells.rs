@@ -46,17 +46,7 @@ impl CellGrid {
         target_side: f64,
         n: usize,
     ) -> Self {
-        let want = min_side.max(target_side);
-        let mut dims = [1usize; 3];
-        for axis in 0..3 {
-            let k = (length[axis] / want).floor();
-            // Sides at least min_side (with a margin for round-off).
-            let mut k = k.max(1.0) as usize;
-            while k > 1 && length[axis] / (k as f64) < min_side * (1.0 + 1e-9) {
-                k -= 1;
-            }
-            dims[axis] = k;
-        }
+        let mut dims = cells_per_axis(length, min_side, target_side);
         // At most about two cells per grain: empty cells cost memory.
         // Between plates the emptiness is in z (grains gather on the
         // bottom plate), so z cells are merged first.
@@ -315,6 +305,22 @@ impl CellLists {
         }
         self.cell_of[grain] = NONE;
     }
+}
+
+/// Cells per axis for a box of `length`: sides near `target_side` where that
+/// exceeds `min_side`, and never below `min_side` (with a margin for
+/// round-off), at least one cell per axis.
+pub fn cells_per_axis(length: Vector3<f64>, min_side: f64, target_side: f64) -> [usize; 3] {
+    let want = min_side.max(target_side);
+    let mut dims = [1usize; 3];
+    for axis in 0..3 {
+        let mut k = (length[axis] / want).floor().max(1.0) as usize;
+        while k > 1 && length[axis] / (k as f64) < min_side * (1.0 + 1e-9) {
+            k -= 1;
+        }
+        dims[axis] = k;
+    }
+    dims
 }
 
 /// Neighbour coordinate `c + d` with its image count (`-1, 0, +1`), or

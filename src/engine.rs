@@ -20,7 +20,7 @@ use crate::predict::{
     PlateStatus, RelativeMotion,
 };
 use crate::scene::{ChargeExchange, GrainInit, Scene};
-use crate::trajectory::{Drive, Flight, VerticalMotion};
+use crate::trajectory::{Drive, Flight};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
@@ -143,11 +143,7 @@ impl PairScan {
             }
             self.tests += 1;
             let gk = &sim.grains[k];
-            let (ek, gravity_k) = if gk.is_flying() {
-                (gk.flight.electric, sim.drive.gravity)
-            } else {
-                (0.0, 0.0)
-            };
+            let (ek, gravity_k) = sim.vertical_terms(k);
             let linear = ek == self.electric && gravity_k == self.gravity;
             // A straight-line test costs the same whatever its horizon, so
             // it looks to the global horizon and the result stays useful
@@ -189,19 +185,14 @@ impl PairScan {
             };
             let dr = rk + shift - self.r;
             let dv = vk - self.v;
-            let rel = RelativeMotion {
+            let rel = RelativeMotion::new(
                 dr,
                 dv,
-                vertical: VerticalMotion {
-                    z0: dr.z,
-                    vz0: dv.z,
-                    gravity: gravity_k - self.gravity,
-                    electric: ek - self.electric,
-                    omega: sim.drive.omega,
-                    sin0: self.phase.0,
-                    cos0: self.phase.1,
-                },
-            };
+                ek - self.electric,
+                gravity_k - self.gravity,
+                sim.drive.omega,
+                self.phase,
+            );
             let hit = time_of_impact_grain_grain(&rel, sigma, limit - self.now);
             let t = self.now + hit.time;
             match hit.status {
@@ -1007,23 +998,7 @@ impl Simulation {
         let dv = vk - vi;
         let (ei, gi) = self.vertical_terms(i);
         let (ek, gk) = self.vertical_terms(k);
-        RelativeMotion {
-            dr,
-            dv,
-            vertical: VerticalMotion {
-                z0: dr.z,
-                vz0: dv.z,
-                gravity: gk - gi,
-                electric: if self.drive.omega == 0.0 && self.params.field.is_off() {
-                    0.0
-                } else {
-                    ek - ei
-                },
-                omega: self.drive.omega,
-                sin0: phase.0,
-                cos0: phase.1,
-            },
-        }
+        RelativeMotion::new(dr, dv, ek - ei, gk - gi, self.drive.omega, phase)
     }
 
     fn set_pending(&mut self, i: usize, what: Pending, time: f64) -> Result<()> {

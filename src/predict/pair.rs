@@ -26,6 +26,34 @@ pub struct RelativeMotion {
 }
 
 impl RelativeMotion {
+    /// The motion of `j` relative to `i` from now: separation `dr`, velocity
+    /// difference `dv`, and the differences of the electric accelerations
+    /// `de = b_j - b_i` and of gravity `dg = g_j - g_i` (a resting grain
+    /// feels neither); `phase` is `(sin, cos)` of the field phase now.
+    #[inline]
+    pub fn new(
+        dr: Vector3<f64>,
+        dv: Vector3<f64>,
+        de: f64,
+        dg: f64,
+        omega: f64,
+        phase: (f64, f64),
+    ) -> Self {
+        RelativeMotion {
+            dr,
+            dv,
+            vertical: VerticalMotion {
+                z0: dr.z,
+                vz0: dv.z,
+                gravity: dg,
+                electric: de,
+                omega,
+                sin0: phase.0,
+                cos0: phase.1,
+            },
+        }
+    }
+
     /// True when the relative motion is a straight line.
     #[inline]
     pub fn is_linear(&self) -> bool {

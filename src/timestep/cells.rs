@@ -38,17 +38,8 @@ impl CellList {
         target_side: f64,
         n: usize,
     ) -> Self {
-        let want = min_side.max(target_side);
-        let mut dims = [1usize; 3];
-        let mut inv_side = [0.0; 3];
-        for axis in 0..3 {
-            let mut k = ((length[axis] / want).floor()).max(1.0) as usize;
-            while k > 1 && length[axis] / (k as f64) < min_side * (1.0 + 1e-9) {
-                k -= 1;
-            }
-            dims[axis] = k;
-            inv_side[axis] = k as f64 / length[axis];
-        }
+        let dims = crate::cells::cells_per_axis(length, min_side, target_side);
+        let inv_side = [0, 1, 2].map(|axis| dims[axis] as f64 / length[axis]);
         let cells = dims[0] * dims[1] * dims[2];
         CellList {
             dims,
