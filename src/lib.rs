@@ -16,7 +16,8 @@
 //! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
 //! - input and output: [`scene`], [`events`], [`output`], [`analysis`],
 //!   [`cli`];
-//! - the comparison integrator: [`timestep`].
+//! - the comparison integrator: [`timestep`];
+//! - parameter sweeps over many runs: [`sweep`].
 //!
 //! A run in a few lines:
 //!
@@ -49,5 +50,6 @@ pub mod params;
 pub mod predict;
 pub mod roots;
 pub mod scene;
+pub mod sweep;
 pub mod timestep;
 pub mod trajectory;

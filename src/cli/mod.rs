@@ -5,8 +5,10 @@
 
 mod clusters;
 mod coarsening;
+mod progress;
 mod run;
 mod sampling;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -29,6 +31,10 @@ pub enum Command {
     Clusters(clusters::ClustersArgs),
     /// Fit N(t) and `<R>(t)` of a time series to power laws and plot them.
     Coarsening(coarsening::CoarseningArgs),
+    /// Run a scene over a grid of parameters and seeds, one CSV row per run.
+    Sweep(sweep::SweepArgs),
+    /// Join the results files of the shards of a sweep.
+    Merge(sweep::MergeArgs),
 }
 
 /// Parses the arguments, runs the command, and maps errors to exit code 1
@@ -39,6 +45,8 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(args),
         Command::Clusters(args) => clusters::run(args),
         Command::Coarsening(args) => coarsening::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Merge(args) => sweep::merge(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -6,7 +6,7 @@ use crate::events::EventHandler;
 use crate::output::{EventCsvWriter, RunFacts, SeriesWriter, SnapshotWriter, Statistics};
 use crate::scene::{self, Walls};
 use crate::timestep::{build_integrator, IntegratorKind};
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -141,25 +141,12 @@ pub fn run(args: RunArgs) -> Result<()> {
             ))?)
         }
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second handler cannot be installed in the same process (tests
-        // run several runs): then Ctrl-C keeps its default meaning.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
-    }
+    let stop = super::progress::interrupt_flag();
     let duration = scene.run.duration;
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let bar = indicatif::ProgressBar::new(1000);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:40}] {percent}% of simulated time, eta {eta}",
-            )
-            .expect("static template")
-            .progress_chars("=> "),
-        );
-        bar
-    });
+    let bar = super::progress::progress_bar(
+        1000,
+        "{elapsed_precise} [{bar:40}] {percent}% of simulated time, eta {eta}",
+    );
     let mut monitor = Monitor {
         stop,
         bar,

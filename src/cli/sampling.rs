@@ -3,7 +3,7 @@
 use crate::engine::{RunEnd, RunMonitor, Simulation};
 use crate::error::Result;
 use crate::events::EventHandler;
-use crate::output::{SeriesWriter, SnapshotWriter};
+use crate::output::{sample_times, SeriesWriter, SnapshotWriter};
 use std::io::Write;
 
 /// One instant at which the run pauses.
@@ -19,9 +19,8 @@ struct Stop {
 fn stops(duration: f64, interval: Option<f64>, snapshots: &[f64]) -> Vec<Stop> {
     let mut out: Vec<Stop> = Vec::new();
     if let Some(dt) = interval {
-        let n = (duration / dt * (1.0 + 1e-12)).floor() as u64;
-        out.extend((0..=n).map(|k| Stop {
-            time: (k as f64 * dt).min(duration),
+        out.extend(sample_times(duration, dt).into_iter().map(|time| Stop {
+            time,
             sample: true,
             snapshot: false,
         }));

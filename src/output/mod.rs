@@ -17,7 +17,7 @@ pub mod xyz;
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, PictureOptions};
 pub use plot::write_coarsening_plot;
-pub use series::{SeriesWriter, SERIES_HEADER};
+pub use series::{sample_times, SeriesWriter, SERIES_HEADER};
 pub use snapshots::SnapshotWriter;
 pub use state::{read_state_csv, GrainState, State, StateFile};
 pub use statistics::{Histogram, RunFacts, Statistics, Summary};

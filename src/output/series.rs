@@ -16,6 +16,16 @@ use std::io::Write;
 /// The header of the time series.
 pub const SERIES_HEADER: &str = "t,field,resting,flying,clusters,mean_radius,largest,charge_to_top,current,flier_kinetic_energy,collisions";
 
+/// The sample instants of a run of `duration`: `k interval` for
+/// `k = 0, 1, ...` up to the duration (a last instant within round-off of
+/// the duration is the duration itself).
+pub fn sample_times(duration: f64, interval: f64) -> Vec<f64> {
+    let n = (duration / interval * (1.0 + 1e-12)).floor() as u64;
+    (0..=n)
+        .map(|k| (k as f64 * interval).min(duration))
+        .collect()
+}
+
 /// Writes the time series; as an [`EventHandler`] it sums what happens
 /// between rows.
 pub struct SeriesWriter<W: Write> {
