@@ -1,0 +1,416 @@
+//! `edgran sweep` and `edgran merge` on tiny scenes: reproducibility across
+//! thread counts, shards merged into the unsharded file, the errors of bad
+//! specifications and of bad shard files, and the lift-off threshold E1 of
+//! MODEL.md seen in the gas fraction.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A few copper grains (a = 17.5 um) resting in a 2 x 2 mm cell of the
+/// letter's gap, 50 Hz, rough plates so that seeds matter, screening off.
+const SCENE: &str = r#"
+[cell]
+gap = 1.5e-3
+size = [2e-3, 2e-3]
+
+[field]
+amplitude = 2.3e5
+frequency = 50.0
+
+[grains]
+count = 12
+radius = 17.5e-6
+density = 8960.0
+
+[contact]
+plate_restitution = 0.5
+plate_roughness = 0.3
+settle_speed = 1e-3
+
+[run]
+duration = 0.1
+seed = 7
+sample_interval = 1e-3
+"#;
+
+/// A fresh folder per test holding the scene, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("edgran-sweep-{test}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("scratch folder");
+        std::fs::write(dir.join("scene.toml"), SCENE).expect("scene file");
+        Scratch(dir)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+
+    fn scene(&self) -> String {
+        self.path("scene.toml").display().to_string()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn edgran<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_edgran"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn ok(out: Output) {
+    assert!(
+        out.status.success(),
+        "exit {:?}, stderr:\n{}",
+        out.status.code(),
+        stderr(&out)
+    );
+}
+
+/// Asserts exit code 1 with an `error: ...` naming every needle.
+fn fails_with(out: Output, needles: &[&str]) {
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{err}");
+    assert!(err.starts_with("error: "), "stderr:\n{err}");
+    for needle in needles {
+        assert!(err.contains(needle), "`{needle}` not in stderr:\n{err}");
+    }
+}
+
+/// Runs a sweep of the scratch scene with `args`, writing `name`.
+fn sweep(dir: &Scratch, name: &str, args: &[&str]) -> Vec<u8> {
+    let out = dir.path(name);
+    let mut all: Vec<String> = vec!["sweep".into(), dir.scene()];
+    all.extend(args.iter().map(|a| a.to_string()));
+    all.extend(["-o".into(), out.display().to_string()]);
+    ok(edgran(&all));
+    std::fs::read(out).expect("results file")
+}
+
+/// The header and the rows (as fields) of a results file.
+fn table(bytes: &[u8]) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = String::from_utf8(bytes.to_vec()).expect("UTF-8");
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+}
+
+const GRID: [&str; 6] = [
+    "--vary",
+    "field.amplitude=2.2e5:2.6e5:3",
+    "--vary",
+    "field.frequency=40,60",
+    "--seeds",
+    "2",
+];
+
+#[test]
+fn sweeps_are_reproducible_and_independent_of_threads() {
+    let dir = Scratch::new("repro");
+    let two = sweep(&dir, "two.csv", &[&GRID[..], &["--jobs", "2"]].concat());
+    let again = sweep(&dir, "again.csv", &[&GRID[..], &["--jobs", "2"]].concat());
+    let one = sweep(&dir, "one.csv", &[&GRID[..], &["--jobs", "1"]].concat());
+    assert_eq!(two, again, "two sweeps differ");
+    assert_eq!(two, one, "--jobs 1 and --jobs 2 differ");
+
+    let (header, rows) = table(&two);
+    assert_eq!(
+        header[..5],
+        [
+            "run",
+            "replica",
+            "seed",
+            "field.amplitude",
+            "field.frequency"
+        ]
+    );
+    assert_eq!(rows.len(), 3 * 2 * 2);
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row.len(), header.len());
+        assert_eq!(row[0], k.to_string(), "rows in run order");
+        assert_eq!(row[1], (k % 2).to_string());
+        // The first option varies slowest, seeds fastest.
+        let amplitude: f64 = row[3].parse().unwrap();
+        assert_eq!(amplitude, [2.2e5, 2.4e5, 2.6e5][k / 4]);
+        assert_eq!(row[4], ["40", "60"][(k / 2) % 2]);
+    }
+    let mut seeds: Vec<&str> = rows.iter().map(|r| r[2].as_str()).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    assert_eq!(seeds.len(), rows.len(), "every run has its own seed");
+    // Rough plates make the replicas of a point differ.
+    let events = column(&header, "events");
+    assert!(
+        rows.chunks(2)
+            .any(|pair| pair[0][events] != pair[1][events]),
+        "replicas are identical: the seed is not used"
+    );
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_sweep() {
+    let dir = Scratch::new("shards");
+    let whole = sweep(&dir, "whole.csv", &GRID);
+    for n in [2usize, 5] {
+        let mut files = Vec::new();
+        for i in 0..n {
+            let name = format!("shard-{i}-of-{n}.csv");
+            let shard = format!("{i}/{n}");
+            let bytes = sweep(&dir, &name, &[&GRID[..], &["--shard", &shard]].concat());
+            // A shard holds the runs k with k % n == i.
+            let (_, rows) = table(&bytes);
+            let runs: Vec<usize> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
+            let expected: Vec<usize> = (0..12).filter(|k| k % n == i).collect();
+            assert_eq!(runs, expected);
+            files.push(dir.path(&name).display().to_string());
+        }
+        // Merge in reverse order: the order of the files does not matter.
+        files.reverse();
+        let merged = dir.path("merged.csv");
+        let mut args = vec!["merge".to_string()];
+        args.extend(files);
+        args.extend(["-o".into(), merged.display().to_string()]);
+        ok(edgran(&args));
+        assert_eq!(std::fs::read(&merged).unwrap(), whole, "{n} shards");
+    }
+}
+
+fn merge_args(files: &[&Path], out: &Path) -> Vec<String> {
+    let mut args = vec!["merge".to_string()];
+    args.extend(files.iter().map(|f| f.display().to_string()));
+    args.extend(["-o".into(), out.display().to_string()]);
+    args
+}
+
+#[test]
+fn merge_rejects_missing_duplicate_and_foreign_runs() {
+    let dir = Scratch::new("merge");
+    let short = ["--duration", "0.02"];
+    sweep(
+        &dir,
+        "s0.csv",
+        &[&GRID[..], &short, &["--shard", "0/2"]].concat(),
+    );
+    sweep(
+        &dir,
+        "s1.csv",
+        &[&GRID[..], &short, &["--shard", "1/2"]].concat(),
+    );
+    let (s0, s1, out) = (dir.path("s0.csv"), dir.path("s1.csv"), dir.path("m.csv"));
+    // Shard 1 is missing: run 1 is the first run none of the files holds.
+    fails_with(
+        edgran(&merge_args(&[&s0], &out)),
+        &["run 1 is in none of", "s0.csv", "6 of 12 runs missing"],
+    );
+    // A shard given twice.
+    fails_with(
+        edgran(&merge_args(&[&s0, &s1, &s0], &out)),
+        &["s0.csv: line 9: run 0 is also in", "s0.csv (line 9)"],
+    );
+    // A shard of another sweep (a different grid).
+    let other = [
+        "--vary",
+        "field.amplitude=2.2e5:2.6e5:3",
+        "--vary",
+        "field.frequency=40,70",
+        "--seeds",
+        "2",
+        "--duration",
+        "0.02",
+        "--shard",
+        "1/2",
+    ];
+    sweep(&dir, "other.csv", &other);
+    let foreign = dir.path("other.csv");
+    fails_with(
+        edgran(&merge_args(&[&s0, &foreign], &out)),
+        &["other.csv: line 5: heading differs from", "s0.csv", "40,70"],
+    );
+    // A file cut in the middle of a row (a killed sweep).
+    let text = std::fs::read_to_string(&s1).unwrap();
+    let cut = dir.path("cut.csv");
+    std::fs::write(&cut, &text[..text.len() - 3]).unwrap();
+    fails_with(
+        edgran(&merge_args(&[&s0, &cut], &out)),
+        &["cut.csv: line 14", "incomplete"],
+    );
+    // Not a results file.
+    fails_with(
+        edgran(&merge_args(&[&s0, &dir.path("scene.toml")], &out)),
+        &["scene.toml: line", "run,replica,seed"],
+    );
+    assert!(!out.exists(), "no merged file after an error");
+}
+
+#[test]
+fn bad_specifications_fail_before_any_run() {
+    let dir = Scratch::new("bad");
+    let out = dir.path("r.csv");
+    let run = |args: &[&str]| {
+        let mut all: Vec<String> = vec!["sweep".into(), dir.scene()];
+        all.extend(args.iter().map(|a| a.to_string()));
+        all.extend(["-o".into(), out.display().to_string()]);
+        edgran(&all)
+    };
+    let cases: [(&[&str], &[&str]); 11] = [
+        (
+            &["--vary", "field.amplitud=1:2:3"],
+            &["--vary field.amplitud", "unknown key", "amplitude"],
+        ),
+        (
+            &["--vary", "fields.amplitude=1:2:3"],
+            &["--vary fields.amplitude", "unknown section"],
+        ),
+        (
+            &["--vary", "field.amplitude=1:2:0"],
+            &["field.amplitude=1:2:0", "N must be at least 1"],
+        ),
+        (
+            &["--vary", "field.amplitude=3e5:2e5:4"],
+            &["field.amplitude=3e5:2e5:4", "A must be less than B"],
+        ),
+        (
+            &["--vary", "field.amplitude=2e5:3e5"],
+            &["A:B:N, got 2 fields"],
+        ),
+        (
+            &["--vary", "field.amplitude=abc:3e5:2"],
+            &["A is not a number: `abc`"],
+        ),
+        (&["--vary", "field.amplitude"], &["expected section.key="]),
+        (
+            &["--vary", "field.frequency=50,-10"],
+            &[
+                "--vary field.frequency=-10",
+                "field.frequency: must be >= 0",
+            ],
+        ),
+        (
+            &["--vary", "grains.count=10,abc"],
+            &["--vary grains.count=abc", "invalid type"],
+        ),
+        (
+            &["--vary", "field.frequency=40", "--seeds", "0"],
+            &["--seeds: must be at least 1"],
+        ),
+        (
+            &["--vary", "field.frequency=40", "--shard", "2/2"],
+            &["--shard 2/2", "0..1"],
+        ),
+    ];
+    for (args, needles) in cases {
+        fails_with(run(args), needles);
+        assert!(!out.exists(), "{args:?}: a results file was started");
+    }
+    // Usage errors exit with 2.
+    assert_eq!(run(&["--jobs", "0"]).status.code(), Some(2));
+}
+
+#[test]
+fn a_failing_run_leaves_the_rows_before_it() {
+    let dir = Scratch::new("fail");
+    let out = dir.path("r.csv");
+    // 100000 grains do not fit on the plate: run 2 fails when it places them.
+    let args = [
+        "sweep".to_string(),
+        dir.scene(),
+        "--vary".into(),
+        "grains.count=3,100000".into(),
+        "--seeds".into(),
+        "2".into(),
+        "--duration".into(),
+        "0.02".into(),
+        "--jobs".into(),
+        "1".into(),
+        "-o".into(),
+        out.display().to_string(),
+    ];
+    fails_with(
+        edgran(&args),
+        &["run 2 (grains.count=100000, run.seed=", "cannot place"],
+    );
+    let (_, rows) = table(&std::fs::read(&out).unwrap());
+    assert_eq!(rows.len(), 2, "runs 0 and 1 are written");
+}
+
+/// E1 of MODEL.md for a copper grain of radius a = 17.5 um.
+fn isolated_liftoff_field() -> f64 {
+    let (eps0, zeta3): (f64, f64) = (8.854_187_812_8e-12, 1.202_056_903_159_594_2);
+    let (rho, g, a): (f64, f64, f64) = (8960.0, 9.81, 17.5e-6);
+    (rho * g * a / (3.0 * eps0 * (zeta3 + 1.0 / 6.0))).sqrt()
+}
+
+#[test]
+fn the_gas_appears_above_the_liftoff_field() {
+    let dir = Scratch::new("e1");
+    let e1 = isolated_liftoff_field();
+    assert!((e1 / 2.0569e5 - 1.0).abs() < 1e-4, "E1 = {e1}");
+    let ratios = [0.8, 0.95, 0.99, 1.01, 1.05, 1.2];
+    let amplitudes: Vec<String> = ratios.iter().map(|r| format!("{:?}", r * e1)).collect();
+    let vary = format!("field.amplitude={}", amplitudes.join(","));
+    let bytes = sweep(
+        &dir,
+        "e1.csv",
+        &[
+            "--vary",
+            &vary,
+            "--seeds",
+            "2",
+            "--set",
+            "screening.enabled=false",
+        ],
+    );
+    let (header, rows) = table(&bytes);
+    let gas = column(&header, "gas_fraction");
+    let events = column(&header, "events");
+    for (k, row) in rows.iter().enumerate() {
+        let ratio = ratios[k / 2];
+        let fraction: f64 = row[gas].parse().unwrap();
+        assert!((0.0..=1.0).contains(&fraction));
+        if ratio < 1.0 {
+            // Below E1 no grain can leave the plate: nothing happens at all.
+            assert_eq!(fraction, 0.0, "E0 = {ratio} E1");
+            assert_eq!(row[events], "0", "E0 = {ratio} E1");
+        } else {
+            assert!(fraction > 0.0, "E0 = {ratio} E1: no gas");
+        }
+    }
+    // More field, more gas: at 1.2 E1 grains leave earlier in each half
+    // period and fly longer than at 1.01 E1.
+    let mean = |ratio_index: usize| -> f64 {
+        rows[2 * ratio_index..2 * ratio_index + 2]
+            .iter()
+            .map(|r| r[gas].parse::<f64>().unwrap())
+            .sum::<f64>()
+            / 2.0
+    };
+    assert!(mean(5) > mean(3), "{} <= {}", mean(5), mean(3));
+}
