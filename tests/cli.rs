@@ -4,7 +4,9 @@
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+mod common;
+use common::{edgran, fails_with, ok, stderr, Scratch};
 
 const HEADER: &str = "t,kind,i,j,x,y,z,vx,vy,vz,q,vn";
 const KINDS: [&str; 5] = ["liftoff", "bottom", "settle", "top", "collision"];
@@ -14,61 +16,6 @@ fn scene(name: &str) -> PathBuf {
         .join("data")
         .join("scenes")
         .join(name)
-}
-
-/// A fresh folder per test, removed when dropped.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("edgran-cli-{test}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("scratch folder");
-        Scratch(dir)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-/// Runs `edgran` with `args`.
-fn edgran<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgran"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Asserts success and returns stdout.
-fn ok(out: Output) -> Vec<u8> {
-    assert!(
-        out.status.success(),
-        "exit {:?}, stderr:\n{}",
-        out.status.code(),
-        stderr(&out)
-    );
-    out.stdout
-}
-
-/// Asserts exit code 1 with a one-line `error: ...` naming every `needle`.
-fn fails_with(out: Output, needles: &[&str]) {
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{err}");
-    assert!(err.starts_with("error: "), "stderr:\n{err}");
-    for needle in needles {
-        assert!(err.contains(needle), "`{needle}` not in stderr:\n{err}");
-    }
 }
 
 /// One parsed row of the event CSV.

@@ -3,8 +3,9 @@
 //! specifications and of bad shard files, and the lift-off threshold E1 of
 //! MODEL.md seen in the gas fraction.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{edgran, fails_with, ok, Scratch};
+use std::path::Path;
 
 /// A few copper grains (a = 17.5 um) resting in a 2 x 2 mm cell of the
 /// letter's gap, 50 Hz, rough plates so that seeds matter, screening off.
@@ -33,67 +34,22 @@ seed = 7
 sample_interval = 1e-3
 "#;
 
-/// A fresh folder per test holding the scene, removed when dropped.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("edgran-sweep-{test}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("scratch folder");
-        std::fs::write(dir.join("scene.toml"), SCENE).expect("scene file");
-        Scratch(dir)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-
-    fn scene(&self) -> String {
-        self.path("scene.toml").display().to_string()
-    }
+/// A scratch folder holding `scene.toml` with [`SCENE`].
+fn scratch(test: &str) -> Scratch {
+    let dir = Scratch::new(test);
+    std::fs::write(dir.path("scene.toml"), SCENE).expect("scene file");
+    dir
 }
 
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn edgran<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgran"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn ok(out: Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}, stderr:\n{}",
-        out.status.code(),
-        stderr(&out)
-    );
-}
-
-/// Asserts exit code 1 with an `error: ...` naming every needle.
-fn fails_with(out: Output, needles: &[&str]) {
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{err}");
-    assert!(err.starts_with("error: "), "stderr:\n{err}");
-    for needle in needles {
-        assert!(err.contains(needle), "`{needle}` not in stderr:\n{err}");
-    }
+/// The scratch scene's path as an argument.
+fn scene_arg(dir: &Scratch) -> String {
+    dir.path("scene.toml").display().to_string()
 }
 
 /// Runs a sweep of the scratch scene with `args`, writing `name`.
 fn sweep(dir: &Scratch, name: &str, args: &[&str]) -> Vec<u8> {
     let out = dir.path(name);
-    let mut all: Vec<String> = vec!["sweep".into(), dir.scene()];
+    let mut all: Vec<String> = vec!["sweep".into(), scene_arg(dir)];
     all.extend(args.iter().map(|a| a.to_string()));
     all.extend(["-o".into(), out.display().to_string()]);
     ok(edgran(&all));
@@ -134,7 +90,7 @@ const GRID: [&str; 6] = [
 
 #[test]
 fn sweeps_are_reproducible_and_independent_of_threads() {
-    let dir = Scratch::new("repro");
+    let dir = scratch("repro");
     let two = sweep(&dir, "two.csv", &[&GRID[..], &["--jobs", "2"]].concat());
     let again = sweep(&dir, "again.csv", &[&GRID[..], &["--jobs", "2"]].concat());
     let one = sweep(&dir, "one.csv", &[&GRID[..], &["--jobs", "1"]].concat());
@@ -177,7 +133,7 @@ fn sweeps_are_reproducible_and_independent_of_threads() {
 
 #[test]
 fn merged_shards_equal_the_unsharded_sweep() {
-    let dir = Scratch::new("shards");
+    let dir = scratch("shards");
     let whole = sweep(&dir, "whole.csv", &GRID);
     for n in [2usize, 5] {
         let mut files = Vec::new();
@@ -212,7 +168,7 @@ fn merge_args(files: &[&Path], out: &Path) -> Vec<String> {
 
 #[test]
 fn merge_rejects_missing_duplicate_and_foreign_runs() {
-    let dir = Scratch::new("merge");
+    let dir = scratch("merge");
     let short = ["--duration", "0.02"];
     sweep(
         &dir,
@@ -272,10 +228,10 @@ fn merge_rejects_missing_duplicate_and_foreign_runs() {
 
 #[test]
 fn bad_specifications_fail_before_any_run() {
-    let dir = Scratch::new("bad");
+    let dir = scratch("bad");
     let out = dir.path("r.csv");
     let run = |args: &[&str]| {
-        let mut all: Vec<String> = vec!["sweep".into(), dir.scene()];
+        let mut all: Vec<String> = vec!["sweep".into(), scene_arg(&dir)];
         all.extend(args.iter().map(|a| a.to_string()));
         all.extend(["-o".into(), out.display().to_string()]);
         edgran(&all)
@@ -336,12 +292,12 @@ fn bad_specifications_fail_before_any_run() {
 
 #[test]
 fn a_failing_run_leaves_the_rows_before_it() {
-    let dir = Scratch::new("fail");
+    let dir = scratch("fail");
     let out = dir.path("r.csv");
     // 100000 grains do not fit on the plate: run 2 fails when it places them.
     let args = [
         "sweep".to_string(),
-        dir.scene(),
+        scene_arg(&dir),
         "--vary".into(),
         "grains.count=3,100000".into(),
         "--seeds".into(),
@@ -370,7 +326,7 @@ fn isolated_liftoff_field() -> f64 {
 
 #[test]
 fn the_gas_appears_above_the_liftoff_field() {
-    let dir = Scratch::new("e1");
+    let dir = scratch("e1");
     let e1 = isolated_liftoff_field();
     assert!((e1 / 2.0569e5 - 1.0).abs() < 1e-4, "E1 = {e1}");
     let ratios = [0.8, 0.95, 0.99, 1.01, 1.05, 1.2];
