@@ -370,3 +370,71 @@ fn the_gas_appears_above_the_liftoff_field() {
     };
     assert!(mean(5) > mean(3), "{} <= {}", mean(5), mean(3));
 }
+
+/// A stand-in for `sbatch` that runs each job at once, in submission
+/// order: the tasks of `--array=0-M` one after the other with the variables
+/// Slurm sets, a `--wrap` command with `bash -c`. It prints a job id.
+const FAKE_SBATCH: &str = r#"#!/usr/bin/env bash
+set -eu
+array= wrap= script=
+for a in "$@"; do
+    case $a in
+        --array=*) array=${a#--array=} ;;
+        --wrap=*) wrap=${a#--wrap=} ;;
+        --*) ;;
+        *) script=$a ;;
+    esac
+done
+if [[ -n $wrap ]]; then
+    bash -c "$wrap" >&2
+    echo 2
+    exit 0
+fi
+max=${array#0-}
+for i in $(seq 0 "$max"); do
+    SLURM_ARRAY_TASK_ID=$i SLURM_ARRAY_TASK_MIN=0 SLURM_ARRAY_TASK_MAX=$max \
+        SLURM_ARRAY_TASK_COUNT=$((max + 1)) SLURM_CPUS_PER_TASK=2 bash "$script" >&2
+done
+echo 1
+"#;
+
+#[cfg(unix)]
+#[test]
+fn the_slurm_script_gives_the_unsharded_sweep() {
+    let dir = scratch("slurm");
+    let short = ["--duration", "0.02"];
+    let whole = sweep(&dir, "whole.csv", &[&GRID[..], &short].concat());
+    let bin = dir.path("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let sbatch = bin.join("sbatch");
+    std::fs::write(&sbatch, FAKE_SBATCH).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&sbatch, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let out = dir.path("results");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm-sweep.sh");
+    let status = std::process::Command::new("bash")
+        .arg(&script)
+        .arg("submit")
+        .env("PATH", path)
+        .env("SCENE", scene_arg(&dir))
+        .env("SWEEP_ARGS", [&GRID[..], &short].concat().join(" "))
+        .env("SHARDS", "3")
+        .env("OUT", &out)
+        .env("EDGRAN", env!("CARGO_BIN_EXE_edgran"))
+        .output()
+        .expect("bash runs");
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    for i in 0..3 {
+        assert!(out.join(format!("shard-{i}.csv")).exists());
+    }
+    assert_eq!(std::fs::read(out.join("sweep.csv")).unwrap(), whole);
+}

@@ -293,6 +293,14 @@ mod tests {
         assert_eq!(splitmix64_output(0, 1), 0xE220_A839_7B1D_CDAF);
         assert_eq!(splitmix64_output(0, 2), 0x6E78_9E6A_A1B9_65F4);
         assert_eq!(run_seed(0, 0), 0xE220_A839_7B1D_CDAF >> 1);
+        // And the rand_xoshiro implementation, for other seeds.
+        use rand::{Rng, SeedableRng};
+        for seed in [1u64, 42, u64::MAX / 3] {
+            let mut reference = rand_xoshiro::SplitMix64::seed_from_u64(seed);
+            for n in 1..=5 {
+                assert_eq!(splitmix64_output(seed, n), reference.next_u64());
+            }
+        }
     }
 
     #[test]
