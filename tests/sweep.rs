@@ -236,7 +236,7 @@ fn bad_specifications_fail_before_any_run() {
         all.extend(["-o".into(), out.display().to_string()]);
         edgran(&all)
     };
-    let cases: [(&[&str], &[&str]); 11] = [
+    let cases: [(&[&str], &[&str]); 12] = [
         (
             &["--vary", "field.amplitud=1:2:3"],
             &["--vary field.amplitud", "unknown key", "amplitude"],
@@ -272,6 +272,18 @@ fn bad_specifications_fail_before_any_run() {
         (
             &["--vary", "grains.count=10,abc"],
             &["--vary grains.count=abc", "invalid type"],
+        ),
+        (
+            &[
+                "--vary",
+                "run.duration=0.1,0.01",
+                "--set",
+                "run.sample_interval=0.012",
+            ],
+            &[
+                "--vary run.duration=0.01",
+                "run.sample_interval: 0.012 s leaves no gas-fraction sample",
+            ],
         ),
         (
             &["--vary", "field.frequency=40", "--seeds", "0"],

@@ -8,7 +8,7 @@
 
 use crate::analysis::{state_clusters, summarize};
 use crate::engine::{RunEnd, RunMonitor, Simulation};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::events::NoOutput;
 use crate::output::{sample_times, RunFacts, State, Statistics};
 use crate::scene::Scene;
@@ -46,6 +46,34 @@ pub fn measuring_window(duration: f64) -> [f64; 2] {
     [0.5 * duration, duration]
 }
 
+/// The instants at which the gas fraction is sampled: the time-series
+/// instants `k dt` (`dt = run.sample_interval`, default a hundredth of the
+/// duration) inside the measuring window.
+pub fn window_samples(scene: &Scene) -> Vec<f64> {
+    let [window_start, _] = measuring_window(scene.run.duration);
+    sample_times(scene.run.duration, scene.run.series_interval())
+        .into_iter()
+        .filter(|&t| t >= window_start)
+        .collect()
+}
+
+/// Checks that the measuring window of `scene` holds a gas-fraction sample.
+pub fn check_window(scene: &Scene) -> Result<()> {
+    if window_samples(scene).is_empty() {
+        let [a, b] = measuring_window(scene.run.duration);
+        return Err(Error::scene(
+            "run.sample_interval",
+            format!(
+                "{:?} s leaves no gas-fraction sample in the measuring window [{a:?}, {b:?}] s: \
+                 set a smaller one (e.g. --set run.sample_interval={:?})",
+                scene.run.series_interval(),
+                (b - a) / 50.0
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Runs the event engine on `scene` to `run.duration` and measures it.
 ///
 /// The gas fraction is sampled at the time-series instants `k dt`
@@ -57,10 +85,7 @@ pub fn measure_run(scene: &Scene, monitor: &mut dyn RunMonitor) -> Result<RunSta
     let mut sim = Simulation::new(scene)?;
     let duration = scene.run.duration;
     let [window_start, window_end] = measuring_window(duration);
-    let samples: Vec<f64> = sample_times(duration, scene.run.series_interval())
-        .into_iter()
-        .filter(|&t| t >= window_start)
-        .collect();
+    let samples = window_samples(scene);
 
     sim.set_end(window_start);
     if sim.run(&mut NoOutput, monitor)? == RunEnd::Interrupted {
@@ -98,11 +123,8 @@ pub fn measure_run(scene: &Scene, monitor: &mut dyn RunMonitor) -> Result<RunSta
     };
     let window = window_stats.summary(facts, sim.counters());
     Ok(RunStatus::Completed(RunMeasurement {
-        gas_fraction: if samples.is_empty() {
-            0.0
-        } else {
-            flying_sum / samples.len() as f64
-        },
+        // `check_window` guarantees a sample; a window without one gives NaN.
+        gas_fraction: flying_sum / samples.len() as f64,
         clusters: clusters.clusters,
         mean_radius: clusters.mean_radius,
         current: window.mean_current,

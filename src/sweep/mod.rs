@@ -18,7 +18,9 @@ pub mod measure;
 pub mod table;
 
 pub use grid::{run_seed, PlannedRun, Shard, SweepGrid, Vary};
-pub use measure::{measure_run, measuring_window, RunMeasurement, RunStatus};
+pub use measure::{
+    check_window, measure_run, measuring_window, window_samples, RunMeasurement, RunStatus,
+};
 pub use table::{merge_results, parse_results, results_row, RowOrder, SweepDescription};
 
 use crate::engine::{Counters, RunMonitor};
@@ -54,12 +56,19 @@ pub fn prepare_sweep(path: &Path, sets: &[String], grid: SweepGrid) -> Result<Pr
     })?;
     let origin = path.display().to_string();
     let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    scene::from_toml_str(&text, &origin, &base_dir, sets)?;
+    // A scene of the sweep: read, overridden, validated, with a sample in
+    // its measuring window.
+    let load = |overrides: &[String]| {
+        let scene = scene::from_toml_str(&text, &origin, &base_dir, overrides)?;
+        check_window(&scene).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
+        Ok::<Scene, Error>(scene)
+    };
+    load(sets)?;
     let scenes = (0..grid.point_count())
         .map(|point| {
             let point_sets = grid.point_overrides(point);
             let overrides: Vec<String> = sets.iter().chain(&point_sets).cloned().collect();
-            scene::from_toml_str(&text, &origin, &base_dir, &overrides).map_err(|e| {
+            load(&overrides).map_err(|e| {
                 let message = e.to_string();
                 // Only the varied keys can fail here: `sets` passed above.
                 match message.strip_prefix("--set ") {
