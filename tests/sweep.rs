@@ -450,3 +450,65 @@ fn the_slurm_script_gives_the_unsharded_sweep() {
     }
     assert_eq!(std::fs::read(out.join("sweep.csv")).unwrap(), whole);
 }
+
+/// The steady current of the DC shuttle of MODEL.md ("Exact checks"): one
+/// grain of radius `a` between plates `h` apart, restitution `e` at both,
+/// in a constant field `e0`. The grain carries `q = kq a^2 E0` up and `-q`
+/// down, so each top hit delivers `2q`; the period-2 orbit has rebound
+/// speeds `u` (bottom) and `w` (top) with `w^2 = e^2 (u^2 + 2 up L)`,
+/// `u^2 = e^2 (w^2 + 2 down L)`, `L = h - 2a`.
+fn dc_shuttle_current(e0: f64, e: f64) -> f64 {
+    let (eps0, g, a, rho, h): (f64, f64, f64, f64, f64) =
+        (8.854_187_812_8e-12, 9.81, 17.5e-6, 8960.0, 1.5e-3);
+    let kq = 2.0 * std::f64::consts::PI.powi(3) / 3.0 * eps0;
+    let m = 4.0 / 3.0 * std::f64::consts::PI * a.powi(3) * rho;
+    let q = kq * a * a * e0;
+    let (up, down) = (q * e0 / m - g, q * e0 / m + g);
+    let l = h - 2.0 * a;
+    let e2 = e * e;
+    let u = (2.0 * e2 * l * (down + e2 * up) / (1.0 - e2 * e2)).sqrt();
+    let w = (2.0 * e2 * l * (up + e2 * down) / (1.0 - e2 * e2)).sqrt();
+    // Time over `l` from speed `v0` at constant acceleration `acc`.
+    let flight = |v0: f64, acc: f64| 2.0 * l / (v0 + (v0 * v0 + 2.0 * acc * l).sqrt());
+    2.0 * q / (flight(u, up) + flight(w, down))
+}
+
+#[test]
+fn the_current_column_is_the_dc_shuttle_current() {
+    let dir = scratch("dc");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/dc-shuttle.toml");
+    let out = dir.path("dc.csv");
+    ok(edgran(&[
+        "sweep",
+        scene.to_str().unwrap(),
+        "--vary",
+        "field.amplitude=3e5,4.1138e5,6e5",
+        "--vary",
+        "contact.plate_restitution=0.5,0.8",
+        "-o",
+        out.to_str().unwrap(),
+    ]));
+    let (header, rows) = table(&std::fs::read(&out).unwrap());
+    let (current, gas, collisions) = (
+        column(&header, "current"),
+        column(&header, "current") - 3,
+        column(&header, "collisions_per_grain_per_second"),
+    );
+    assert_eq!(header[gas], "gas_fraction");
+    assert_eq!(rows.len(), 6);
+    for row in &rows {
+        let e0: f64 = row[3].parse().unwrap();
+        let e: f64 = row[4].parse().unwrap();
+        let want = dc_shuttle_current(e0, e);
+        let got: f64 = row[current].parse().unwrap();
+        // The 1 s window holds about 100 periods: the top hits counted in
+        // it are the steady ones within one hit.
+        assert!(
+            (got / want - 1.0).abs() < 0.02,
+            "E0 = {e0}, e = {e}: current {got} A, closed form {want} A"
+        );
+        // Above E1 in DC the grain never rests.
+        assert_eq!(row[gas], "1.0");
+        assert_eq!(row[collisions], "0.0");
+    }
+}
