@@ -39,6 +39,9 @@ pub enum Error {
     /// Writing output failed.
     #[error("output: {0}")]
     Output(String),
+    /// Ctrl-C stopped a command before its end; what it wrote is valid.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
 }
 
 impl Error {

@@ -110,8 +110,8 @@ pub fn run(args: SweepArgs) -> Result<()> {
     );
     match report.end {
         SweepEnd::Completed => Ok(()),
-        SweepEnd::Interrupted => Err(Error::Output(format!(
-            "interrupted: {} holds the first {} of {} rows",
+        SweepEnd::Interrupted => Err(Error::Interrupted(format!(
+            "{} holds the first {} of {} rows",
             args.output.display(),
             report.written,
             report.planned

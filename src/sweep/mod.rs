@@ -6,8 +6,9 @@
 //! seed) and its execution on a rayon thread pool. It changes scenes only
 //! through the `--set` override path of [`crate::scene`], so every key can be
 //! varied and every bad key or value is reported before any run starts; the
+//! one key it sets itself is `run.seed` of each run ([`run_seed`]). The
 //! physics and the observables stay where they are (engine, output,
-//! analysis).
+//! analysis); nothing here changes a simulation while it runs.
 //!
 //! - [`grid`]: `--vary` specifications, run numbering, seeds, shards;
 //! - [`measure`]: one run and its measurement;
