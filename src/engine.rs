@@ -310,6 +310,15 @@ const LOOKAHEAD_PERIODS: f64 = 1000.0;
 /// The same bound, in seconds.
 const LOOKAHEAD_SECONDS: f64 = 1.0;
 
+/// The search look-ahead of a field, s.
+fn lookahead(field: &crate::field::Field) -> f64 {
+    if field.is_dc() || field.is_off() {
+        LOOKAHEAD_SECONDS
+    } else {
+        LOOKAHEAD_SECONDS.min(LOOKAHEAD_PERIODS / field.frequency)
+    }
+}
+
 /// The dynamics' random stream: the seed's generator jumped 2^128 steps
 /// ahead, so it never overlaps the placement stream of the same seed.
 fn dynamics_rng(seed: u64) -> Xoshiro256PlusPlus {
@@ -336,6 +345,10 @@ pub struct Simulation {
     end: f64,
     lookahead: f64,
     counters: Counters,
+    /// The next change of the field schedule, s (infinite when none is
+    /// left), and its index in `params.schedule.changes`.
+    next_change: f64,
+    change_index: usize,
     audit: bool,
     audit_countdown: usize,
     box_length: Vector3<f64>,
@@ -410,11 +423,12 @@ impl Simulation {
             }
             grid
         });
-        let lookahead = if field.is_dc() || field.is_off() {
-            LOOKAHEAD_SECONDS
-        } else {
-            LOOKAHEAD_SECONDS.min(LOOKAHEAD_PERIODS / field.frequency)
-        };
+        let lookahead = lookahead(&field);
+        let next_change = params
+            .schedule
+            .changes
+            .first()
+            .map_or(f64::INFINITY, |c| c.start);
         let resting = match params.charging.screening {
             Some(s) if params.has_plates() => {
                 let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
@@ -444,6 +458,8 @@ impl Simulation {
             now: 0.0,
             lookahead,
             counters: Counters::default(),
+            next_change,
+            change_index: 0,
             audit: false,
             audit_countdown: 0,
             box_length,
@@ -565,7 +581,15 @@ impl Simulation {
 
     /// Processes the next calendar entry; false when the run is over.
     pub fn step(&mut self, handler: &mut dyn EventHandler) -> Result<bool> {
-        let (i, t) = match self.calendar.peek() {
+        let next = self.calendar.peek();
+        // A field change comes before every event at or after its instant.
+        if self.next_change <= self.end
+            && next.is_none_or(|(_, t)| t.into_inner() >= self.next_change)
+        {
+            self.change_field()?;
+            return Ok(true);
+        }
+        let (i, t) = match next {
             Some((i, t)) if t.into_inner() <= self.end => (i, t.into_inner()),
             _ => return Ok(false),
         };
@@ -605,6 +629,41 @@ impl Simulation {
             Pending::CellExit { axis, step } => self.cross_cell(i, axis as usize, step as i32)?,
         }
         Ok(true)
+    }
+
+    /// The next change of the field schedule (a system event, not in the
+    /// stream): at its instant every flier is re-based on the new field
+    /// (position and velocity from the old closed form, the new electric
+    /// term and phase), and every grain's next event is predicted anew.
+    fn change_field(&mut self) -> Result<()> {
+        let change = self.params.schedule.changes[self.change_index];
+        self.now = change.start;
+        self.lookahead = lookahead(&change.field);
+        self.change_index += 1;
+        self.next_change = self
+            .params
+            .schedule
+            .changes
+            .get(self.change_index)
+            .map_or(f64::INFINITY, |c| c.start);
+        // Position and velocity at the change from the old closed form...
+        for i in 0..self.grains.len() {
+            self.reanchor(i);
+        }
+        // ...then the new field's electric term and phase.
+        self.params.field = change.field;
+        self.drive = self.params.drive();
+        let (sin0, cos0) = change.field.sin_cos_at(self.now);
+        for g in self.grains.iter_mut().filter(|g| g.is_flying()) {
+            g.flight.electric = g.charge * change.field.amplitude / g.mass;
+            g.flight.sin0 = sin0;
+            g.flight.cos0 = cos0;
+            g.version = g.version.wrapping_add(1);
+        }
+        for i in 0..self.grains.len() {
+            self.predict(i)?;
+        }
+        Ok(())
     }
 
     /// Re-anchors grain `i` at the current time (its trajectory unchanged).
@@ -968,8 +1027,9 @@ impl Simulation {
     /// The latest time a search looks to from now. It does not depend on
     /// the end of the run, so that a shorter run is an exact prefix of a
     /// longer one (the polished roots do not depend on the run length).
+    /// No search looks past the next change of the field.
     fn horizon(&self) -> f64 {
-        self.now + self.lookahead
+        (self.now + self.lookahead).min(self.next_change)
     }
 
     /// Vertical relative-acceleration terms of a grain: (electric, gravity).
@@ -1066,9 +1126,11 @@ impl Simulation {
                 self.params
                     .charging
                     .liftoff_field(g.radius, g.mass, self.params.gravity, chi);
+            // A lift-off after the next field change is predicted again at
+            // the change.
             return match self.params.field.first_time_at_least(now, threshold) {
-                Some(t) => self.set_pending(i, Pending::Liftoff, t),
-                None => self.set_pending(i, Pending::Idle, f64::INFINITY),
+                Some(t) if t < self.next_change => self.set_pending(i, Pending::Liftoff, t),
+                _ => self.set_pending(i, Pending::Idle, f64::INFINITY),
             };
         }
         let horizon = self.horizon();

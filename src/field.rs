@@ -64,6 +64,26 @@ impl Field {
         }
     }
 
+    /// The field a function generator gives when, at the instant `t`, its
+    /// amplitude is set to `amplitude` and its frequency to `frequency`: the
+    /// phase `2 pi f t + phi` runs on continuously through `t`
+    /// (docs/scene.md, "Field schedules"). At an unchanged frequency the
+    /// phase `phi` is kept exactly, so an amplitude step is the same sine
+    /// with a new amplitude.
+    pub fn continued_at(&self, t: f64, amplitude: f64, frequency: f64) -> Field {
+        let phase = if frequency == self.frequency {
+            self.phase
+        } else {
+            let cycles = frequency * t;
+            (self.phase_at(t) - TAU * (cycles - cycles.floor())).rem_euclid(TAU)
+        };
+        Field {
+            amplitude,
+            frequency,
+            phase,
+        }
+    }
+
     /// The first instant `t >= now` at which `|E(t)| >= threshold`, or `None`
     /// when the field never gets there. Analytic: `|sin(theta)| >= s` holds on
     /// `theta mod pi` in `[asin s, pi - asin s]`.
@@ -112,5 +132,25 @@ mod tests {
         let t2 = field.first_time_at_least(1.0 / 80.0, 2.0).unwrap();
         assert!((t2 - (1.0 / 80.0 + expected)).abs() < 1e-13);
         assert!(field.first_time_at_least(0.0, 3.5).is_none());
+    }
+
+    #[test]
+    fn continued_field_keeps_its_phase() {
+        let field = Field {
+            amplitude: 3.0,
+            frequency: 40.0,
+            phase: 0.3,
+        };
+        let t = 0.123_456;
+        let next = field.continued_at(t, 5.0, 97.0);
+        // The phase angle is continuous at t; the field jumps by the ratio of
+        // the amplitudes only.
+        let (before, after) = (field.phase_at(t), next.phase_at(t));
+        let jump = (after - before).rem_euclid(TAU);
+        assert!(jump.min(TAU - jump) < 1e-12, "phase jumps by {jump}");
+        assert!((next.value(t) / field.value(t) - 5.0 / 3.0).abs() < 1e-10);
+        // Same frequency: the same sine with another amplitude, exactly.
+        let step = field.continued_at(t, 4.0, 40.0);
+        assert_eq!(step.phase, field.phase);
     }
 }

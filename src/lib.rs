@@ -10,7 +10,7 @@
 //!
 //! The crate is split by stage:
 //!
-//! - physics: [`constants`], [`field`], [`charge`], [`trajectory`],
+//! - physics: [`constants`], [`field`], [`schedule`], [`charge`], [`trajectory`],
 //!   [`fastmath`];
 //! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbors`];
 //! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
@@ -49,5 +49,6 @@ pub mod params;
 pub mod predict;
 pub mod roots;
 pub mod scene;
+pub mod schedule;
 pub mod timestep;
 pub mod trajectory;

@@ -2,12 +2,14 @@
 //!
 //! Owns the numbers the engine reads at every event, in SI, with the
 //! scene's choices resolved (which physics is on, which calendar). It is
-//! built once and never changes during a run.
+//! built once; only `field` changes during a run, at the changes of its
+//! `schedule`.
 
 use crate::calendar::CalendarKind;
 use crate::charge::ChargingLaw;
 use crate::field::Field;
 use crate::roots::RootTolerance;
+use crate::schedule::FieldSchedule;
 use crate::scene::{ChargeExchange, Scene, Walls};
 use crate::trajectory::Drive;
 
@@ -20,8 +22,11 @@ pub struct Parameters {
     pub size: [f64; 2],
     /// Plates or periodic `z`.
     pub walls: Walls,
-    /// The field.
+    /// The field in force (the engine replaces it at each change of
+    /// `schedule`).
     pub field: Field,
+    /// The field over the whole run.
+    pub schedule: FieldSchedule,
     /// Gravity, m/s^2.
     pub gravity: f64,
     /// Contact charging and lift-off law.
@@ -51,15 +56,13 @@ pub struct Parameters {
 impl Parameters {
     /// The parameters of a (validated) scene.
     pub fn from_scene(scene: &Scene) -> Self {
+        let schedule = scene.field_schedule();
         Parameters {
             gap: scene.cell.gap,
             size: scene.cell.size,
             walls: scene.cell.walls,
-            field: Field {
-                amplitude: scene.field.amplitude,
-                frequency: scene.field.frequency,
-                phase: scene.field.phase,
-            },
+            field: schedule.initial,
+            schedule,
             gravity: scene.physics.gravity,
             charging: ChargingLaw::new(&scene.screening),
             plate_restitution: scene.contact.plate_restitution,

@@ -90,6 +90,23 @@ pub struct FieldConfig {
     /// Phase `phi`, rad (default 0).
     #[serde(default)]
     pub phase: f64,
+    /// Changes of amplitude and frequency, `[[field.schedule]]` (default
+    /// none: the field above for the whole run).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub schedule: Vec<ScheduleSegmentConfig>,
+}
+
+/// One segment of a field schedule, `[[field.schedule]]`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleSegmentConfig {
+    /// Start time of the segment, s.
+    pub start: f64,
+    /// Amplitude `E0` from `start` on, V/m.
+    pub amplitude: f64,
+    /// Frequency from `start` on, Hz (default: the previous segment's).
+    #[serde(default)]
+    pub frequency: Option<f64>,
 }
 
 /// `[physics]`.
@@ -656,6 +673,67 @@ fn init_name(init: Init) -> &'static str {
 }
 
 impl Scene {
+    /// `[[field.schedule]]`: finite numbers, starts >= 0 and strictly
+    /// increasing, frequencies >= 0.
+    fn validate_schedule(&self) -> Result<()> {
+        let mut previous: Option<f64> = None;
+        for (k, seg) in self.field.schedule.iter().enumerate() {
+            let key = |name: &str| format!("field.schedule[{k}].{name}");
+            let values = [
+                ("start", Some(seg.start)),
+                ("amplitude", Some(seg.amplitude)),
+                ("frequency", seg.frequency),
+            ];
+            for (name, value) in values {
+                if let Some(x) = value.filter(|x| !x.is_finite()) {
+                    return Err(Error::scene(
+                        &key(name),
+                        format!("must be a finite number, got {x}"),
+                    ));
+                }
+            }
+            if let Some(f) = seg.frequency {
+                non_negative(&key("frequency"), f)?;
+            }
+            match previous {
+                None => non_negative(&key("start"), seg.start)?,
+                Some(p) if seg.start <= p => {
+                    return Err(Error::scene(
+                        &key("start"),
+                        format!(
+                            "must be later than the previous segment's start {} s, got {} s",
+                            num(p),
+                            num(seg.start)
+                        ),
+                    ))
+                }
+                Some(_) => {}
+            }
+            previous = Some(seg.start);
+        }
+        Ok(())
+    }
+
+    /// The field over the run: `[field]` and its `[[field.schedule]]`.
+    pub fn field_schedule(&self) -> crate::schedule::FieldSchedule {
+        let base = crate::field::Field {
+            amplitude: self.field.amplitude,
+            frequency: self.field.frequency,
+            phase: self.field.phase,
+        };
+        let segments: Vec<_> = self
+            .field
+            .schedule
+            .iter()
+            .map(|s| crate::schedule::FieldSegment {
+                start: s.start,
+                amplitude: s.amplitude,
+                frequency: s.frequency,
+            })
+            .collect();
+        crate::schedule::FieldSchedule::new(base, &segments)
+    }
+
     /// Every floating-point key with its value, in file order.
     fn float_keys(&self) -> [(&'static str, f64); 19] {
         [
@@ -756,6 +834,7 @@ impl Scene {
                 ));
             }
         }
+        self.validate_schedule()?;
         if self.analysis.min_cluster == 0 {
             return Err(Error::scene(
                 "analysis.min_cluster",

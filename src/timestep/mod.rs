@@ -230,6 +230,12 @@ pub fn build_integrator(
                     "required with --integrator timestep (the time step in seconds, e.g. --dt 1e-6)",
                 ));
             };
+            if !scene.field.schedule.is_empty() {
+                return Err(Error::scene(
+                    "field.schedule",
+                    "is run by the event integrator only (--integrator event)",
+                ));
+            }
             if audit {
                 return Err(Error::scene(
                     "--audit",
