@@ -16,6 +16,8 @@
 //! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
 //! - input and output: [`scene`], [`events`], [`output`], [`analysis`],
 //!   [`cli`];
+//! - experiments built on runs: [`hysteresis`] (loops and the phase
+//!   diagram);
 //! - the comparison integrator: [`timestep`].
 //!
 //! A run in a few lines:
@@ -43,6 +45,7 @@ pub mod events;
 pub mod fastmath;
 pub mod field;
 pub mod grain;
+pub mod hysteresis;
 pub mod neighbors;
 pub mod output;
 pub mod params;

@@ -5,6 +5,7 @@
 
 mod clusters;
 mod coarsening;
+mod hysteresis;
 mod run;
 mod sampling;
 
@@ -29,6 +30,12 @@ pub enum Command {
     Clusters(clusters::ClustersArgs),
     /// Fit N(t) and `<R>(t)` of a time series to power laws and plot them.
     Coarsening(coarsening::CoarseningArgs),
+    /// Ramp the amplitude up from rest and back down; report E1, E2 and
+    /// where clusters nucleate, and draw the gas fraction against E0.
+    Hysteresis(hysteresis::HysteresisArgs),
+    /// Map E1(f) and E2(f) over frequencies (runs in parallel) like the
+    /// letter's Fig. 2.
+    PhaseDiagram(hysteresis::PhaseDiagramArgs),
 }
 
 /// Parses the arguments, runs the command, and maps errors to exit code 1
@@ -39,6 +46,8 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(args),
         Command::Clusters(args) => clusters::run(args),
         Command::Coarsening(args) => coarsening::run(args),
+        Command::Hysteresis(args) => hysteresis::run_hysteresis(args),
+        Command::PhaseDiagram(args) => hysteresis::run_phase_diagram(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

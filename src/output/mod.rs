@@ -1,11 +1,12 @@
 //! Output: the event CSV stream, the run statistics and summary, the time
-//! series, grain states (CSV, extended XYZ), snapshots, top-view pictures
-//! and coarsening plots.
+//! series, grain states (CSV, extended XYZ), snapshots, top-view pictures,
+//! coarsening plots and the pictures of hysteresis loops and phase diagrams.
 //!
 //! Stream sinks implement [`crate::events::EventHandler`]; nothing here can
 //! change the simulation.
 
 mod events_csv;
+pub mod hysteresis_plot;
 pub mod picture;
 pub mod plot;
 mod series;

@@ -1,0 +1,255 @@
+//! `edgran hysteresis SCENE` and `edgran phase-diagram SCENE`: the shells
+//! around [`crate::hysteresis`] (arguments, files, Ctrl-C).
+
+use crate::error::{Error, Result};
+use crate::hysteresis::{
+    frequencies, loop_row, phase_diagram, phase_row, run_loop, ModelThresholds, Staircase,
+    StopFlag, LOOP_HEADER, PHASE_HEADER,
+};
+use crate::output::hysteresis_plot::{write_loop_plot, write_phase_diagram_plot};
+use crate::output::picture::ImageFormat;
+use crate::scene::{self, Scene};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// The staircase options shared by both commands.
+#[derive(Debug, clap::Args)]
+pub struct StairArgs {
+    /// The scene file (TOML); its grains must start at rest.
+    pub scene: PathBuf,
+    /// Override a scene key, e.g. `--set grains.count=200` (repeatable).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Lowest amplitude, V/m (in units of E1 with `--e1-units`).
+    #[arg(long, value_name = "A")]
+    pub from: f64,
+    /// Highest amplitude, V/m (in units of E1 with `--e1-units`).
+    #[arg(long, value_name = "B")]
+    pub to: f64,
+    /// Number of amplitudes each way, `from` to `to` inclusive.
+    #[arg(long, value_name = "N")]
+    pub steps: usize,
+    /// Time at each amplitude, s.
+    #[arg(long, value_name = "T")]
+    pub dwell: f64,
+    /// States sampled over the second half of each dwell.
+    #[arg(long, value_name = "K", default_value_t = 10)]
+    pub samples: usize,
+    /// `--from` and `--to` are multiples of the isolated grain's lift-off
+    /// field E1 of the scene's grains (MODEL.md).
+    #[arg(long)]
+    pub e1_units: bool,
+}
+
+impl StairArgs {
+    /// The scene, its model thresholds and the staircase at `frequency`
+    /// (default: the scene's).
+    fn resolve(&self, frequency: Option<f64>) -> Result<(Scene, ModelThresholds, Staircase)> {
+        let scene = scene::load(&self.scene, &self.set)?;
+        let model = ModelThresholds::of_scene(&scene);
+        let unit = if self.e1_units {
+            if !(model.e1 > 0.0 && model.e1.is_finite()) {
+                return Err(Error::scene(
+                    "--e1-units",
+                    "needs gravity (physics.gravity > 0): without it E1 is 0",
+                ));
+            }
+            model.e1
+        } else {
+            1.0
+        };
+        let stairs = Staircase {
+            from: self.from * unit,
+            to: self.to * unit,
+            steps: self.steps,
+            dwell: self.dwell,
+            frequency: frequency.unwrap_or(scene.field.frequency),
+            samples: self.samples,
+        };
+        stairs.validate()?;
+        Ok((scene, model, stairs))
+    }
+}
+
+/// Arguments of `edgran hysteresis`.
+#[derive(Debug, clap::Args)]
+pub struct HysteresisArgs {
+    /// The scene and the staircase.
+    #[command(flatten)]
+    pub stairs: StairArgs,
+    /// Field frequency, Hz (default: the scene's `field.frequency`).
+    #[arg(long, value_name = "F")]
+    pub frequency: Option<f64>,
+    /// Write one CSV row per step here (default: standard output).
+    #[arg(short = 'o', long, value_name = "PATH")]
+    pub output: Option<PathBuf>,
+    /// Draw the gas fraction against E0 (PNG or SVG by the extension).
+    #[arg(long, value_name = "PATH")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Arguments of `edgran phase-diagram`.
+#[derive(Debug, clap::Args)]
+pub struct PhaseDiagramArgs {
+    /// The scene and the staircase run at every frequency.
+    #[command(flatten)]
+    pub stairs: StairArgs,
+    /// Lowest frequency, Hz.
+    #[arg(long, value_name = "F", default_value_t = 5.0)]
+    pub fmin: f64,
+    /// Highest frequency, Hz.
+    #[arg(long, value_name = "F", default_value_t = 250.0)]
+    pub fmax: f64,
+    /// Number of frequencies, evenly from `fmin` to `fmax`.
+    #[arg(long, value_name = "K", default_value_t = 10)]
+    pub points: usize,
+    /// Threads (default: all cores); the output does not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Write one CSV row per frequency here.
+    #[arg(short = 'o', long, value_name = "PATH")]
+    pub output: PathBuf,
+    /// Draw the phase diagram (PNG or SVG by the extension).
+    #[arg(long, value_name = "PATH")]
+    pub plot: Option<PathBuf>,
+}
+
+fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>> {
+    std::fs::File::create(path)
+        .map(std::io::BufWriter::new)
+        .map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+fn io_error(e: std::io::Error) -> Error {
+    Error::Output(e.to_string())
+}
+
+/// A stop flag that Ctrl-C raises.
+fn ctrl_c_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let raised = stop.clone();
+    // A second handler cannot be installed in one process (tests): then
+    // Ctrl-C keeps its default meaning.
+    let _ = ctrlc::set_handler(move || raised.store(true, Ordering::Relaxed));
+    stop
+}
+
+fn field_text(e: Option<f64>, e1: f64) -> String {
+    match e {
+        Some(e) => format!("{e:.6e} V/m ({:.4} E1)", e / e1),
+        None => "not reached".into(),
+    }
+}
+
+/// Runs `edgran hysteresis`.
+pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
+    let (scene, model, stairs) = args.stairs.resolve(args.frequency)?;
+    if let Some(p) = &args.plot {
+        ImageFormat::from_path(p)?;
+    }
+    let mut out: Box<dyn Write> = match &args.output {
+        Some(p) => Box::new(create(p)?),
+        None => Box::new(std::io::stdout()),
+    };
+    writeln!(out, "{LOOP_HEADER}").map_err(io_error)?;
+    let stop = ctrl_c_flag();
+    let lp = run_loop(
+        &scene,
+        &stairs,
+        &mut |step| {
+            writeln!(out, "{}", loop_row(step, model.e1))
+                .and_then(|_| out.flush())
+                .map_err(io_error)
+        },
+        &mut StopFlag(&stop),
+    )?;
+    out.flush().map_err(io_error)?;
+    let t = &lp.thresholds;
+    eprintln!(
+        "hysteresis loop at f = {} Hz, {} steps of {} V/m, dwell {} s{}",
+        stairs.frequency,
+        lp.steps.len(),
+        stairs.spacing(),
+        stairs.dwell,
+        if lp.interrupted { " (interrupted)" } else { "" }
+    );
+    eprintln!("E1 (first lift-off, up):          {}", field_text(t.e1, model.e1));
+    eprintln!("E2 (last cluster dissolves, up):  {}", field_text(t.e2, model.e1));
+    eprintln!("clusters nucleate (down):         {}", field_text(t.nucleation, model.e1));
+    eprintln!(
+        "model: E1 = {:.6e} V/m, E2 = E1/sqrt(chi_min) = {:.6e} V/m",
+        model.e1, model.e2
+    );
+    if let Some(p) = &args.plot {
+        write_loop_plot(p, &lp, &model)?;
+    }
+    Ok(())
+}
+
+/// Runs `edgran phase-diagram`.
+pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
+    let (scene, model, stairs) = args.stairs.resolve(Some(args.fmin))?;
+    if !(args.fmin.is_finite() && args.fmin > 0.0) {
+        return Err(Error::scene(
+            "--fmin",
+            format!("must be a positive frequency in Hz, got {}", args.fmin),
+        ));
+    }
+    if !(args.fmax.is_finite() && args.fmax >= args.fmin) {
+        return Err(Error::scene(
+            "--fmax",
+            format!("must be >= --fmin ({} Hz), got {}", args.fmin, args.fmax),
+        ));
+    }
+    if args.points == 0 {
+        return Err(Error::scene("--points", "must be at least 1, got 0"));
+    }
+    if args.threads == Some(0) {
+        return Err(Error::scene("--threads", "must be at least 1, got 0"));
+    }
+    if let Some(p) = &args.plot {
+        ImageFormat::from_path(p)?;
+    }
+    let mut out = create(&args.output)?;
+    let freqs = frequencies(args.fmin, args.fmax, args.points);
+    let stop = ctrl_c_flag();
+    let work = || phase_diagram(&scene, &stairs, &freqs, |_| StopFlag(&stop));
+    let points = match args.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| Error::Output(format!("thread pool: {e}")))?
+            .install(work)?,
+        None => work()?,
+    };
+    let done: Vec<_> = points.into_iter().filter(|p| !p.interrupted).collect();
+    writeln!(out, "{PHASE_HEADER}").map_err(io_error)?;
+    for p in &done {
+        writeln!(out, "{}", phase_row(p, &model)).map_err(io_error)?;
+    }
+    out.flush().map_err(io_error)?;
+    if done.len() < freqs.len() {
+        eprintln!(
+            "interrupted: {} of {} frequencies written",
+            done.len(),
+            freqs.len()
+        );
+    }
+    eprintln!(
+        "phase diagram: {} frequencies from {} to {} Hz; model E1 = {:.6e} V/m, E2 = {:.6e} V/m",
+        done.len(),
+        args.fmin,
+        args.fmax,
+        model.e1,
+        model.e2
+    );
+    if let Some(p) = &args.plot {
+        write_phase_diagram_plot(p, &done, &model, stairs.to)?;
+    }
+    Ok(())
+}

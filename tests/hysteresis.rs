@@ -1,0 +1,252 @@
+//! Hysteresis loops and the phase diagram: on a small screened scene the
+//! loop shows E1 < E2, the measured E1 lies within one step above the
+//! analytic E1 of MODEL.md, no cluster survives the model's E2; the phase
+//! diagram is the same whatever the number of threads; bad arguments give
+//! clear errors.
+
+use edgran::engine::Unmonitored;
+use edgran::hysteresis::{run_loop, ModelThresholds, Staircase};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn input(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/inputs/good")
+        .join(name)
+}
+
+fn edgran(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_edgran"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// A fresh folder per test, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("edgran-hyst-{test}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("scratch folder");
+        Scratch(dir)
+    }
+    fn path(&self, name: &str) -> String {
+        self.0.join(name).display().to_string()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+#[test]
+fn loop_of_a_screened_scene_has_e1_below_e2() {
+    let scene = edgran::scene::load(&input("hysteresis_small.toml"), &[]).unwrap();
+    let model = ModelThresholds::of_scene(&scene);
+    // MODEL.md: E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))), E2 = E1 / sqrt(chi_min).
+    let (rho, a): (f64, f64) = (8960.0, 17.5e-6);
+    let e1 = (rho * 9.81 * a / (3.0 * 8.8541878128e-12 * (1.2020569031595942 + 1.0 / 6.0))).sqrt();
+    assert!((model.e1 / e1 - 1.0).abs() < 1e-12);
+    assert!((model.e2 / (e1 / 0.5f64.sqrt()) - 1.0).abs() < 1e-12);
+    // Steps of 0.1 E1 that do not land on E1 or E2.
+    let stairs = Staircase {
+        from: 0.85 * e1,
+        to: 1.65 * e1,
+        steps: 9,
+        dwell: 0.2,
+        frequency: 40.0,
+        samples: 5,
+    };
+    let lp = run_loop(&scene, &stairs, &mut |_| Ok(()), &mut Unmonitored).unwrap();
+    assert!(!lp.interrupted);
+    assert_eq!(lp.steps.len(), 18);
+    let t = lp.thresholds;
+    let step = stairs.spacing();
+    let measured_e1 = t.e1.expect("grains lift off");
+    // An isolated grain lifts in the first half period at E0 >= E1, never
+    // below (at most one step above).
+    assert!(
+        measured_e1 >= e1 && measured_e1 < e1 + step,
+        "measured E1 = {measured_e1}, analytic {e1}, step {step}"
+    );
+    let measured_e2 = t.e2.expect("the clusters dissolve");
+    assert!(measured_e2 > measured_e1, "E2 = {measured_e2} <= E1 = {measured_e1}");
+    // Every grain, however screened, lifts once E0 >= E1 / sqrt(chi_min).
+    assert!(
+        measured_e2 < model.e2 + step,
+        "E2 = {measured_e2} above the model's bound {} + one step",
+        model.e2
+    );
+    // Below E1 nothing moves: the first steps are all solid.
+    let first = &lp.steps[0];
+    assert_eq!(first.gas_fraction, 0.0);
+    assert_eq!(first.liftoffs, 0);
+}
+
+#[test]
+fn phase_diagram_does_not_depend_on_the_threads() {
+    let dir = Scratch::new("threads");
+    let scene = input("hysteresis_small.toml");
+    let scene = scene.to_str().unwrap();
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let csv = dir.path(&format!("pd-{threads}.csv"));
+        let out = edgran(&[
+            "phase-diagram",
+            scene,
+            "--set",
+            "grains.count=40",
+            "--fmin",
+            "20",
+            "--fmax",
+            "60",
+            "--points",
+            "3",
+            "--from",
+            "0.95",
+            "--to",
+            "1.55",
+            "--steps",
+            "4",
+            "--dwell",
+            "0.1",
+            "--samples",
+            "2",
+            "--e1-units",
+            "--threads",
+            threads,
+            "-o",
+            &csv,
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        outputs.push(std::fs::read_to_string(&csv).unwrap());
+    }
+    assert_eq!(outputs[0], outputs[1]);
+    let lines: Vec<&str> = outputs[0].lines().collect();
+    assert_eq!(lines.len(), 4, "{}", outputs[0]);
+    assert!(lines[0].starts_with("frequency,seed,e1,e2"));
+    // Seeds differ between frequencies.
+    let seeds: Vec<&str> = lines[1..].iter().map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert_ne!(seeds[0], seeds[1]);
+}
+
+#[test]
+fn hysteresis_writes_its_csv_and_plots() {
+    let dir = Scratch::new("files");
+    let scene = input("hysteresis_small.toml");
+    let (csv, png, svg) = (dir.path("loop.csv"), dir.path("loop.png"), dir.path("loop.svg"));
+    for plot in [&png, &svg] {
+        let out = edgran(&[
+            "hysteresis",
+            scene.to_str().unwrap(),
+            "--set",
+            "grains.count=30",
+            "--from",
+            "1.5e5",
+            "--to",
+            "2.5e5",
+            "--steps",
+            "3",
+            "--dwell",
+            "0.1",
+            "--samples",
+            "2",
+            "-o",
+            &csv,
+            "--plot",
+            plot,
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stderr).contains("E1 (first lift-off, up)"));
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows.len(), 1 + 6);
+    assert!(rows[1].starts_with("up,150000.0,"));
+    assert!(rows[6].starts_with("down,150000.0,"));
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+}
+
+/// Runs a command that must fail with exit code `code` and a message that
+/// contains `want`.
+fn fails(args: &[&str], code: i32, want: &str) {
+    let out = edgran(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+    assert!(err.contains(want), "{args:?}: {err}");
+}
+
+#[test]
+fn bad_arguments_give_clear_errors() {
+    let small = input("hysteresis_small.toml");
+    let small = small.to_str().unwrap();
+    let stairs = ["--from", "1e5", "--to", "3e5", "--steps", "3", "--dwell", "0.1"];
+    let with = |extra: &[&'static str]| -> Vec<&str> {
+        let mut v = vec!["hysteresis", small];
+        v.extend_from_slice(&stairs);
+        v.extend_from_slice(extra);
+        v
+    };
+    fails(
+        &["hysteresis", small, "--from", "3e5", "--to", "1e5", "--steps", "3", "--dwell", "0.1"],
+        1,
+        "--to: must be larger than --from",
+    );
+    fails(
+        &["hysteresis", small, "--from", "1e5", "--to", "3e5", "--steps", "1", "--dwell", "0.1"],
+        1,
+        "--steps: must be at least 2",
+    );
+    fails(
+        &["hysteresis", small, "--from", "1e5", "--to", "3e5", "--steps", "3", "--dwell", "0"],
+        1,
+        "--dwell: must be a positive time",
+    );
+    fails(&with(&["--samples", "0"]), 1, "--samples: must be at least 1");
+    fails(&with(&["--frequency=-3"]), 1, "frequency: must be >= 0 Hz");
+    fails(
+        &with(&["--set", "grains.init=gas"]),
+        1,
+        "the loop starts from the all-rest state",
+    );
+    fails(&with(&["--plot", "/tmp/loop.jpg"]), 1, "jpg");
+    fails(&["hysteresis", small, "--from", "1e5"], 2, "--to");
+    let schedule = input("field_schedule.toml");
+    fails(
+        &[
+            "hysteresis",
+            schedule.to_str().unwrap(),
+            "--from",
+            "1e5",
+            "--to",
+            "3e5",
+            "--steps",
+            "3",
+            "--dwell",
+            "0.1",
+        ],
+        1,
+        "field.schedule: the loop makes its own schedule",
+    );
+    let pd = |extra: &[&'static str]| -> Vec<&str> {
+        let mut v = vec!["phase-diagram", small];
+        v.extend_from_slice(&stairs);
+        v.extend_from_slice(&["-o", "/tmp/edgran-never-written.csv"]);
+        v.extend_from_slice(extra);
+        v
+    };
+    fails(&pd(&["--fmin", "50", "--fmax", "10"]), 1, "--fmax: must be >= --fmin");
+    fails(&pd(&["--fmin", "0"]), 1, "--fmin: must be a positive frequency");
+    fails(&pd(&["--points", "0"]), 1, "--points: must be at least 1");
+    fails(&pd(&["--threads", "0"]), 1, "--threads: must be at least 1");
+    fails(
+        &pd(&["--e1-units", "--set", "physics.gravity=0"]),
+        1,
+        "--e1-units: needs gravity",
+    );
+}
