@@ -64,7 +64,10 @@ impl Staircase {
             if x.is_finite() {
                 Ok(())
             } else {
-                Err(Error::scene(key, format!("must be a finite number, got {x}")))
+                Err(Error::scene(
+                    key,
+                    format!("must be a finite number, got {x}"),
+                ))
             }
         };
         finite("--from", self.from)?;
@@ -119,7 +122,11 @@ impl Staircase {
     pub fn amplitudes(&self) -> Vec<(Direction, f64)> {
         let up = (0..self.steps).map(|k| self.from + k as f64 * self.spacing());
         let mut out: Vec<(Direction, f64)> = up.map(|a| (Direction::Up, a)).collect();
-        let down: Vec<(Direction, f64)> = out.iter().rev().map(|&(_, a)| (Direction::Down, a)).collect();
+        let down: Vec<(Direction, f64)> = out
+            .iter()
+            .rev()
+            .map(|&(_, a)| (Direction::Down, a))
+            .collect();
         out.extend(down);
         out
     }

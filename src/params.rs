@@ -9,8 +9,8 @@ use crate::calendar::CalendarKind;
 use crate::charge::ChargingLaw;
 use crate::field::Field;
 use crate::roots::RootTolerance;
-use crate::schedule::FieldSchedule;
 use crate::scene::{ChargeExchange, Scene, Walls};
+use crate::schedule::FieldSchedule;
 use crate::trajectory::Drive;
 
 /// Everything the engine needs to know about a scene except the grains.

@@ -74,7 +74,10 @@ fn loop_of_a_screened_scene_has_e1_below_e2() {
         "measured E1 = {measured_e1}, analytic {e1}, step {step}"
     );
     let measured_e2 = t.e2.expect("the clusters dissolve");
-    assert!(measured_e2 > measured_e1, "E2 = {measured_e2} <= E1 = {measured_e1}");
+    assert!(
+        measured_e2 > measured_e1,
+        "E2 = {measured_e2} <= E1 = {measured_e1}"
+    );
     // Every grain, however screened, lifts once E0 >= E1 / sqrt(chi_min).
     assert!(
         measured_e2 < model.e2 + step,
@@ -122,7 +125,11 @@ fn phase_diagram_does_not_depend_on_the_threads() {
             "-o",
             &csv,
         ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         outputs.push(std::fs::read_to_string(&csv).unwrap());
     }
     assert_eq!(outputs[0], outputs[1]);
@@ -130,7 +137,10 @@ fn phase_diagram_does_not_depend_on_the_threads() {
     assert_eq!(lines.len(), 4, "{}", outputs[0]);
     assert!(lines[0].starts_with("frequency,seed,e1,e2"));
     // Seeds differ between frequencies.
-    let seeds: Vec<&str> = lines[1..].iter().map(|l| l.split(',').nth(1).unwrap()).collect();
+    let seeds: Vec<&str> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
     assert_ne!(seeds[0], seeds[1]);
 }
 
@@ -138,7 +148,11 @@ fn phase_diagram_does_not_depend_on_the_threads() {
 fn hysteresis_writes_its_csv_and_plots() {
     let dir = Scratch::new("files");
     let scene = input("hysteresis_small.toml");
-    let (csv, png, svg) = (dir.path("loop.csv"), dir.path("loop.png"), dir.path("loop.svg"));
+    let (csv, png, svg) = (
+        dir.path("loop.csv"),
+        dir.path("loop.png"),
+        dir.path("loop.svg"),
+    );
     for plot in [&png, &svg] {
         let out = edgran(&[
             "hysteresis",
@@ -160,7 +174,11 @@ fn hysteresis_writes_its_csv_and_plots() {
             "--plot",
             plot,
         ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         assert!(String::from_utf8_lossy(&out.stderr).contains("E1 (first lift-off, up)"));
     }
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -185,7 +203,9 @@ fn fails(args: &[&str], code: i32, want: &str) {
 fn bad_arguments_give_clear_errors() {
     let small = input("hysteresis_small.toml");
     let small = small.to_str().unwrap();
-    let stairs = ["--from", "1e5", "--to", "3e5", "--steps", "3", "--dwell", "0.1"];
+    let stairs = [
+        "--from", "1e5", "--to", "3e5", "--steps", "3", "--dwell", "0.1",
+    ];
     let with = |extra: &[&'static str]| -> Vec<&str> {
         let mut v = vec!["hysteresis", small];
         v.extend_from_slice(&stairs);
@@ -193,21 +213,58 @@ fn bad_arguments_give_clear_errors() {
         v
     };
     fails(
-        &["hysteresis", small, "--from", "3e5", "--to", "1e5", "--steps", "3", "--dwell", "0.1"],
+        &[
+            "hysteresis",
+            small,
+            "--from",
+            "3e5",
+            "--to",
+            "1e5",
+            "--steps",
+            "3",
+            "--dwell",
+            "0.1",
+        ],
         1,
         "--to: must be larger than --from",
     );
     fails(
-        &["hysteresis", small, "--from", "1e5", "--to", "3e5", "--steps", "1", "--dwell", "0.1"],
+        &[
+            "hysteresis",
+            small,
+            "--from",
+            "1e5",
+            "--to",
+            "3e5",
+            "--steps",
+            "1",
+            "--dwell",
+            "0.1",
+        ],
         1,
         "--steps: must be at least 2",
     );
     fails(
-        &["hysteresis", small, "--from", "1e5", "--to", "3e5", "--steps", "3", "--dwell", "0"],
+        &[
+            "hysteresis",
+            small,
+            "--from",
+            "1e5",
+            "--to",
+            "3e5",
+            "--steps",
+            "3",
+            "--dwell",
+            "0",
+        ],
         1,
         "--dwell: must be a positive time",
     );
-    fails(&with(&["--samples", "0"]), 1, "--samples: must be at least 1");
+    fails(
+        &with(&["--samples", "0"]),
+        1,
+        "--samples: must be at least 1",
+    );
     fails(&with(&["--frequency=-3"]), 1, "frequency: must be >= 0 Hz");
     fails(
         &with(&["--set", "grains.init=gas"]),
@@ -240,8 +297,16 @@ fn bad_arguments_give_clear_errors() {
         v.extend_from_slice(extra);
         v
     };
-    fails(&pd(&["--fmin", "50", "--fmax", "10"]), 1, "--fmax: must be >= --fmin");
-    fails(&pd(&["--fmin", "0"]), 1, "--fmin: must be a positive frequency");
+    fails(
+        &pd(&["--fmin", "50", "--fmax", "10"]),
+        1,
+        "--fmax: must be >= --fmin",
+    );
+    fails(
+        &pd(&["--fmin", "0"]),
+        1,
+        "--fmin: must be a positive frequency",
+    );
     fails(&pd(&["--points", "0"]), 1, "--points: must be at least 1");
     fails(&pd(&["--threads", "0"]), 1, "--threads: must be at least 1");
     fails(

@@ -55,7 +55,7 @@ struct Recorder(Vec<EventRecord>);
 
 impl EventHandler for Recorder {
     fn on_event(&mut self, e: &EventRecord) -> Result<()> {
-        self.0.push(e.clone());
+        self.0.push(*e);
         Ok(())
     }
 }
@@ -75,7 +75,10 @@ struct Segment {
 fn stitched(segments: &[Segment], q_m: f64, z0: f64, v0: f64, phi: f64, t: f64) -> (f64, f64) {
     let (mut z, mut v, mut theta, mut t0) = (z0, v0, phi, 0.0);
     for (k, s) in segments.iter().enumerate() {
-        let end = segments.get(k + 1).map_or(f64::INFINITY, |n| n.start).min(t);
+        let end = segments
+            .get(k + 1)
+            .map_or(f64::INFINITY, |n| n.start)
+            .min(t);
         let w = TAU * s.f;
         let b = q_m * s.e0;
         let dt = end - t0;
@@ -162,13 +165,21 @@ frequency = 97
             v.z
         );
         let x = (1e-3 + vx0 * t).rem_euclid(2e-3);
-        assert!((r.x - x).abs() < 1e-15, "t = {t}: x = {:?}, want {x:?}", r.x);
+        assert!(
+            (r.x - x).abs() < 1e-15,
+            "t = {t}: x = {:?}, want {x:?}",
+            r.x
+        );
         // The engine's field is the new segment from the change on.
         let k = segments.iter().rposition(|s| s.start <= t).unwrap();
         assert_eq!(sim.params().field.amplitude, segments[k].e0);
     }
     // A change is bookkeeping, not an event of the stream.
-    assert!(events.0.is_empty(), "the flight hit something: {:?}", events.0);
+    assert!(
+        events.0.is_empty(),
+        "the flight hit something: {:?}",
+        events.0
+    );
 }
 
 /// The scene of a grain resting in a sub-threshold field (0.9 E1, 40 Hz)
@@ -236,7 +247,10 @@ fn liftoff_after_an_amplitude_step_is_at_the_analytic_instant() {
 #[test]
 fn below_threshold_nothing_happens_until_the_step() {
     // Without the step the grain at 0.9 E1 never lifts.
-    let scene = scene_with(&format!("[field]\namplitude = {}\nfrequency = 40\n", 0.9 * e1()));
+    let scene = scene_with(&format!(
+        "[field]\namplitude = {}\nfrequency = 40\n",
+        0.9 * e1()
+    ));
     let mut sim =
         Simulation::from_grains(Parameters::from_scene(&scene), &resting_grain()).unwrap();
     let mut events = Recorder::default();

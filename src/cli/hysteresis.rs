@@ -85,9 +85,10 @@ pub struct HysteresisArgs {
     /// Write one CSV row per step here (default: standard output).
     #[arg(short = 'o', long, value_name = "PATH")]
     pub output: Option<PathBuf>,
-    /// Draw the gas fraction against E0 (PNG or SVG by the extension).
+    /// Draw the gas fraction against E0 (PNG or SVG by the extension;
+    /// repeatable).
     #[arg(long, value_name = "PATH")]
-    pub plot: Option<PathBuf>,
+    pub plot: Vec<PathBuf>,
 }
 
 /// Arguments of `edgran phase-diagram`.
@@ -111,9 +112,9 @@ pub struct PhaseDiagramArgs {
     /// Write one CSV row per frequency here.
     #[arg(short = 'o', long, value_name = "PATH")]
     pub output: PathBuf,
-    /// Draw the phase diagram (PNG or SVG by the extension).
+    /// Draw the phase diagram (PNG or SVG by the extension; repeatable).
     #[arg(long, value_name = "PATH")]
-    pub plot: Option<PathBuf>,
+    pub plot: Vec<PathBuf>,
 }
 
 fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>> {
@@ -149,7 +150,7 @@ fn field_text(e: Option<f64>, e1: f64) -> String {
 /// Runs `edgran hysteresis`.
 pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
     let (scene, model, stairs) = args.stairs.resolve(args.frequency)?;
-    if let Some(p) = &args.plot {
+    for p in &args.plot {
         ImageFormat::from_path(p)?;
     }
     let mut out: Box<dyn Write> = match &args.output {
@@ -178,14 +179,23 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
         stairs.dwell,
         if lp.interrupted { " (interrupted)" } else { "" }
     );
-    eprintln!("E1 (first lift-off, up):          {}", field_text(t.e1, model.e1));
-    eprintln!("E2 (last cluster dissolves, up):  {}", field_text(t.e2, model.e1));
-    eprintln!("clusters nucleate (down):         {}", field_text(t.nucleation, model.e1));
+    eprintln!(
+        "E1 (first lift-off, up):          {}",
+        field_text(t.e1, model.e1)
+    );
+    eprintln!(
+        "E2 (last cluster dissolves, up):  {}",
+        field_text(t.e2, model.e1)
+    );
+    eprintln!(
+        "clusters nucleate (down):         {}",
+        field_text(t.nucleation, model.e1)
+    );
     eprintln!(
         "model: E1 = {:.6e} V/m, E2 = E1/sqrt(chi_min) = {:.6e} V/m",
         model.e1, model.e2
     );
-    if let Some(p) = &args.plot {
+    for p in &args.plot {
         write_loop_plot(p, &lp, &model)?;
     }
     Ok(())
@@ -212,7 +222,7 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     if args.threads == Some(0) {
         return Err(Error::scene("--threads", "must be at least 1, got 0"));
     }
-    if let Some(p) = &args.plot {
+    for p in &args.plot {
         ImageFormat::from_path(p)?;
     }
     let mut out = create(&args.output)?;
@@ -248,7 +258,7 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
         model.e1,
         model.e2
     );
-    if let Some(p) = &args.plot {
+    for p in &args.plot {
         write_phase_diagram_plot(p, &done, &model, stairs.to)?;
     }
     Ok(())

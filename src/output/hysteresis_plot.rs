@@ -18,7 +18,8 @@ const SIZE: (u32, u32) = (1000, 680);
 /// V/m per kV/cm.
 const KV_PER_CM: f64 = 1e5;
 
-type DrawResult<DB> = std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+type DrawResult<DB> =
+    std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 /// Renders `draw` into `path` (PNG or SVG by the extension).
 macro_rules! render {
@@ -43,13 +44,17 @@ macro_rules! render {
 }
 
 /// A vertical marker line at `x` over `[0, ymax]` with its legend entry.
-fn vertical<DB: DrawingBackend>(
+fn vertical(
     x: f64,
     ymax: f64,
     style: ShapeStyle,
     label: String,
 ) -> (PathElement<(f64, f64)>, String, ShapeStyle) {
-    (PathElement::new(vec![(x, 0.0), (x, ymax)], style), label, style)
+    (
+        PathElement::new(vec![(x, 0.0), (x, ymax)], style),
+        label,
+        style,
+    )
 }
 
 fn draw_loop<DB: DrawingBackend>(
@@ -59,9 +64,12 @@ fn draw_loop<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let kv = |e: f64| e / KV_PER_CM;
-    let (lo, hi) = lp.steps.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
-        (a.min(kv(s.amplitude)), b.max(kv(s.amplitude)))
-    });
+    let (lo, hi) = lp
+        .steps
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+            (a.min(kv(s.amplitude)), b.max(kv(s.amplitude)))
+        });
     let lo = lo.min(kv(model.e1));
     let hi = hi.max(kv(model.e2));
     let pad = 0.04 * (hi - lo).max(1e-3);
@@ -101,16 +109,14 @@ fn draw_loop<DB: DrawingBackend>(
             .label(format!("amplitude {}", direction.name()))
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, style));
     }
-    let mut markers = vec![
-        vertical::<DB>(
-            kv(model.e1),
-            1.05,
-            BLACK.stroke_width(1),
-            format!("model E1 = {:.3} kV/cm", kv(model.e1)),
-        ),
-    ];
+    let mut markers = vec![vertical(
+        kv(model.e1),
+        1.05,
+        BLACK.stroke_width(1),
+        format!("model E1 = {:.3} kV/cm", kv(model.e1)),
+    )];
     if model.e2 != model.e1 {
-        markers.push(vertical::<DB>(
+        markers.push(vertical(
             kv(model.e2),
             1.05,
             BLACK.mix(0.5).stroke_width(1),
@@ -154,7 +160,10 @@ fn draw_phase<DB: DrawingBackend>(
     root.fill(&WHITE)?;
     let kv = |e: f64| e / KV_PER_CM;
     let fmax = points.iter().map(|p| p.frequency).fold(0.0, f64::max);
-    let fmin = points.iter().map(|p| p.frequency).fold(f64::INFINITY, f64::min);
+    let fmin = points
+        .iter()
+        .map(|p| p.frequency)
+        .fold(f64::INFINITY, f64::min);
     let xr = 0.0..fmax * 1.04;
     let ytop = kv(ymax);
     let mut chart = ChartBuilder::on(root)
@@ -207,7 +216,12 @@ fn draw_phase<DB: DrawingBackend>(
     }
     let line = |e: f64| vec![(fmin, kv(e)), (fmax, kv(e))];
     chart
-        .draw_series(DashedLineSeries::new(line(model.e1), 6, 4, BLACK.stroke_width(2)))?
+        .draw_series(DashedLineSeries::new(
+            line(model.e1),
+            6,
+            4,
+            BLACK.stroke_width(2),
+        ))?
         .label(format!("model E1 = {:.3} kV/cm", kv(model.e1)))
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     if model.e2 != model.e1 {
@@ -218,7 +232,10 @@ fn draw_phase<DB: DrawingBackend>(
                 6,
                 BLACK.mix(0.6).stroke_width(2),
             ))?
-            .label(format!("model E2 = E1/sqrt(chi_min) = {:.3} kV/cm", kv(model.e2)))
+            .label(format!(
+                "model E2 = E1/sqrt(chi_min) = {:.3} kV/cm",
+                kv(model.e2)
+            ))
             .legend(|(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6).stroke_width(2))
             });
@@ -247,7 +264,11 @@ fn draw_phase<DB: DrawingBackend>(
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, BLUE.filled()));
     let nucleation = measured(|p| p.measured.nucleation);
     chart
-        .draw_series(nucleation.iter().map(|&p| Cross::new(p, 6, GREEN.stroke_width(2))))?
+        .draw_series(
+            nucleation
+                .iter()
+                .map(|&p| Cross::new(p, 6, GREEN.stroke_width(2))),
+        )?
         .label("clusters nucleate (way down)")
         .legend(|(x, y)| Cross::new((x + 10, y), 6, GREEN.stroke_width(2)));
     chart
