@@ -212,51 +212,34 @@ fn bad_arguments_give_clear_errors() {
         v.extend_from_slice(extra);
         v
     };
-    fails(
-        &[
+    // `edgran hysteresis` on the small scene with the staircase `--from A --to
+    // B --steps N --dwell T`.
+    let stairs_of = |from: &'static str, to, steps, dwell| -> Vec<&str> {
+        vec![
             "hysteresis",
             small,
             "--from",
-            "3e5",
+            from,
             "--to",
-            "1e5",
+            to,
             "--steps",
-            "3",
+            steps,
             "--dwell",
-            "0.1",
-        ],
+            dwell,
+        ]
+    };
+    fails(
+        &stairs_of("3e5", "1e5", "3", "0.1"),
         1,
         "--to: must be larger than --from",
     );
     fails(
-        &[
-            "hysteresis",
-            small,
-            "--from",
-            "1e5",
-            "--to",
-            "3e5",
-            "--steps",
-            "1",
-            "--dwell",
-            "0.1",
-        ],
+        &stairs_of("1e5", "3e5", "1", "0.1"),
         1,
         "--steps: must be at least 2",
     );
     fails(
-        &[
-            "hysteresis",
-            small,
-            "--from",
-            "1e5",
-            "--to",
-            "3e5",
-            "--steps",
-            "3",
-            "--dwell",
-            "0",
-        ],
+        &stairs_of("1e5", "3e5", "3", "0"),
         1,
         "--dwell: must be a positive time",
     );

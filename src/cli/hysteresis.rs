@@ -259,7 +259,7 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
         model.e2
     );
     for p in &args.plot {
-        write_phase_diagram_plot(p, &done, &model, stairs.to)?;
+        write_phase_diagram_plot(p, &done, &model, [stairs.from, stairs.to])?;
     }
     Ok(())
 }

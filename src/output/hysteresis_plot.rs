@@ -155,8 +155,9 @@ fn draw_phase<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     points: &[PhasePoint],
     model: &ModelThresholds,
-    ymax: f64,
+    range: [f64; 2],
 ) -> DrawResult<DB> {
+    let [ymin, ymax] = range;
     root.fill(&WHITE)?;
     let kv = |e: f64| e / KV_PER_CM;
     let fmax = points.iter().map(|p| p.frequency).fold(0.0, f64::max);
@@ -165,13 +166,14 @@ fn draw_phase<DB: DrawingBackend>(
         .map(|p| p.frequency)
         .fold(f64::INFINITY, f64::min);
     let xr = 0.0..fmax * 1.04;
-    let ytop = kv(ymax);
+    let ytop = kv(ymax) * 1.05;
+    let ybottom = kv(ymin) * 0.9;
     let mut chart = ChartBuilder::on(root)
         .caption("phase diagram in the (f, E0) plane", ("sans-serif", 26))
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(xr, 0.0..ytop)?;
+        .build_cartesian_2d(xr, ybottom..ytop)?;
     chart
         .configure_mesh()
         .x_desc("f (Hz)")
@@ -196,13 +198,13 @@ fn draw_phase<DB: DrawingBackend>(
         v.extend(upper.iter().rev());
         v
     };
-    let floor: Vec<(f64, f64)> = points.iter().map(|p| (p.frequency, 0.0)).collect();
+    let floor: Vec<(f64, f64)> = points.iter().map(|p| (p.frequency, ybottom)).collect();
     let roof: Vec<(f64, f64)> = points.iter().map(|p| (p.frequency, ytop)).collect();
     let solid = RGBColor(200, 200, 200);
     let coarsening = RGBColor(250, 210, 160);
     let gas = RGBColor(190, 215, 245);
     for (lower, upper, color, name) in [
-        (&floor, &e1, solid, "solid (all grains at rest)"),
+        (&floor, &e1, solid, "solid (way up: all grains at rest)"),
         (&e1, &e2, coarsening, "coarsening (clusters and gas)"),
         (&e2, &roof, gas, "gas only"),
     ] {
@@ -213,32 +215,6 @@ fn draw_phase<DB: DrawingBackend>(
             )))?
             .label(name)
             .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], color.filled()));
-    }
-    let line = |e: f64| vec![(fmin, kv(e)), (fmax, kv(e))];
-    chart
-        .draw_series(DashedLineSeries::new(
-            line(model.e1),
-            6,
-            4,
-            BLACK.stroke_width(2),
-        ))?
-        .label(format!("model E1 = {:.3} kV/cm", kv(model.e1)))
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    if model.e2 != model.e1 {
-        chart
-            .draw_series(DashedLineSeries::new(
-                line(model.e2),
-                14,
-                6,
-                BLACK.mix(0.6).stroke_width(2),
-            ))?
-            .label(format!(
-                "model E2 = E1/sqrt(chi_min) = {:.3} kV/cm",
-                kv(model.e2)
-            ))
-            .legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6).stroke_width(2))
-            });
     }
     let measured = |pick: fn(&PhasePoint) -> Option<f64>| -> Vec<(f64, f64)> {
         points
@@ -271,23 +247,49 @@ fn draw_phase<DB: DrawingBackend>(
         )?
         .label("clusters nucleate (way down)")
         .legend(|(x, y)| Cross::new((x + 10, y), 6, GREEN.stroke_width(2)));
+    let line = |e: f64| vec![(fmin, kv(e)), (fmax, kv(e))];
+    chart
+        .draw_series(DashedLineSeries::new(
+            line(model.e1),
+            6,
+            4,
+            BLACK.stroke_width(2),
+        ))?
+        .label(format!("model E1 = {:.3} kV/cm", kv(model.e1)))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    if model.e2 != model.e1 {
+        chart
+            .draw_series(DashedLineSeries::new(
+                line(model.e2),
+                14,
+                6,
+                BLACK.mix(0.6).stroke_width(2),
+            ))?
+            .label(format!(
+                "model E2 = E1/sqrt(chi_min) = {:.3} kV/cm",
+                kv(model.e2)
+            ))
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6).stroke_width(2))
+            });
+    }
     chart
         .configure_series_labels()
         .label_font(("sans-serif", 15))
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
+        .position(SeriesLabelPosition::LowerRight)
         .draw()?;
     Ok(())
 }
 
 /// Writes the phase diagram of `points` to `path` (PNG or SVG by the
-/// extension); `ymax` (V/m) is the top of the scanned amplitudes.
+/// extension); `range` (V/m) is the span of the scanned amplitudes.
 pub fn write_phase_diagram_plot(
     path: &Path,
     points: &[PhasePoint],
     model: &ModelThresholds,
-    ymax: f64,
+    range: [f64; 2],
 ) -> Result<()> {
     if points.is_empty() {
         return Err(Error::Output(format!(
@@ -295,5 +297,5 @@ pub fn write_phase_diagram_plot(
             path.display()
         )));
     }
-    render!(path, draw_phase(points, model, ymax))
+    render!(path, draw_phase(points, model, range))
 }
