@@ -10,14 +10,15 @@
 //!
 //! The crate is split by stage:
 //!
-//! - physics: [`constants`], [`field`], [`charge`], [`trajectory`],
+//! - physics: [`constants`], [`field`], [`schedule`], [`charge`], [`trajectory`],
 //!   [`fastmath`];
 //! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbors`];
 //! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
 //! - input and output: [`scene`], [`events`], [`output`], [`analysis`],
 //!   [`cli`];
-//! - the comparison integrator: [`timestep`];
-//! - parameter sweeps over many runs: [`sweep`].
+//! - experiments built on runs: [`sweep`] (parameter grids, shards),
+//!   [`hysteresis`] (loops and the phase diagram);
+//! - the comparison integrator: [`timestep`].
 //!
 //! A run in a few lines:
 //!
@@ -44,12 +45,14 @@ pub mod events;
 pub mod fastmath;
 pub mod field;
 pub mod grain;
+pub mod hysteresis;
 pub mod neighbors;
 pub mod output;
 pub mod params;
 pub mod predict;
 pub mod roots;
 pub mod scene;
+pub mod schedule;
 pub mod sweep;
 pub mod timestep;
 pub mod trajectory;

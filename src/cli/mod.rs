@@ -5,6 +5,7 @@
 
 mod clusters;
 mod coarsening;
+mod hysteresis;
 mod progress;
 mod run;
 mod sampling;
@@ -35,6 +36,12 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Join the results files of the shards of a sweep.
     Merge(sweep::MergeArgs),
+    /// Ramp the amplitude up from rest and back down; report E1, E2 and
+    /// where clusters nucleate, and draw the gas fraction against E0.
+    Hysteresis(hysteresis::HysteresisArgs),
+    /// Map E1(f) and E2(f) over frequencies (runs in parallel) like the
+    /// letter's Fig. 2.
+    PhaseDiagram(hysteresis::PhaseDiagramArgs),
 }
 
 /// Parses the arguments, runs the command, and maps errors to exit code 1
@@ -47,6 +54,8 @@ pub fn main() -> ExitCode {
         Command::Coarsening(args) => coarsening::run(args),
         Command::Sweep(args) => sweep::run(args),
         Command::Merge(args) => sweep::merge(args),
+        Command::Hysteresis(args) => hysteresis::run_hysteresis(args),
+        Command::PhaseDiagram(args) => hysteresis::run_phase_diagram(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
