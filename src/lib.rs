@@ -47,6 +47,7 @@ pub mod neighbors;
 pub mod output;
 pub mod params;
 pub mod predict;
+pub mod reference;
 pub mod roots;
 pub mod scene;
 pub mod timestep;

@@ -6,6 +6,7 @@
 //! the output sinks and the `edgran clusters` / `edgran coarsening`
 //! commands share one definition of a cluster.
 
+pub mod accuracy;
 pub mod clusters;
 pub mod coarsening;
 

@@ -3,6 +3,7 @@
 //! Owns argument parsing, files, progress and Ctrl-C; every command is a
 //! thin shell around the library.
 
+mod accuracy;
 mod clusters;
 mod coarsening;
 mod run;
@@ -29,6 +30,8 @@ pub enum Command {
     Clusters(clusters::ClustersArgs),
     /// Fit N(t) and `<R>(t)` of a time series to power laws and plot them.
     Coarsening(coarsening::CoarseningArgs),
+    /// Measure error against wall time of both integrators (CSV + picture).
+    Accuracy(accuracy::AccuracyArgs),
 }
 
 /// Parses the arguments, runs the command, and maps errors to exit code 1
@@ -39,6 +42,7 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(args),
         Command::Clusters(args) => clusters::run(args),
         Command::Coarsening(args) => coarsening::run(args),
+        Command::Accuracy(args) => accuracy::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,6 +5,7 @@
 //! Stream sinks implement [`crate::events::EventHandler`]; nothing here can
 //! change the simulation.
 
+pub mod accuracy_plot;
 mod events_csv;
 pub mod picture;
 pub mod plot;
@@ -14,6 +15,7 @@ pub mod state;
 mod statistics;
 pub mod xyz;
 
+pub use accuracy_plot::{write_accuracy_plot, AccuracyPanel, AccuracyPoint};
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, PictureOptions};
 pub use plot::write_coarsening_plot;

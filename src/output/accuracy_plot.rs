@@ -1,0 +1,201 @@
+//! The speed-against-error picture of `edgran accuracy`: one log-log panel
+//! per case, error against wall time, the event-driven engine in blue and
+//! the time-stepped integrator in red, each point labelled with its knob.
+//!
+//! Owns the layout only; the numbers come from
+//! [`crate::analysis::accuracy`] through the command line. Axis helpers and
+//! the embedded font are shared with [`crate::output::plot`].
+
+use crate::error::{Error, Result};
+use crate::output::picture::{register_embedded_font, ImageFormat};
+use crate::output::plot::{log_range, log_ticks, tick};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One measured point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccuracyPoint {
+    /// `event` or `timestep`.
+    pub method: String,
+    /// Short label drawn beside the point (the knob).
+    pub label: String,
+    /// Wall time, s.
+    pub wall_time: f64,
+    /// Error (the panel says of what); 0 is drawn at the bottom edge.
+    pub error: f64,
+    /// Standard error of `error`, if it has one.
+    pub error_bar: Option<f64>,
+}
+
+/// One panel: a case and its points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccuracyPanel {
+    /// Title above the panel.
+    pub title: String,
+    /// Name of the error on the y axis.
+    pub y_name: String,
+    /// The points.
+    pub points: Vec<AccuracyPoint>,
+}
+
+/// Panel size, px.
+const PANEL: (u32, u32) = (700, 520);
+
+/// Blue for the event engine, red for the time stepper, grey for
+/// references and noise floors.
+fn color_of(method: &str) -> RGBColor {
+    match method {
+        "event" => RGBColor(31, 90, 200),
+        "timestep" => RGBColor(200, 40, 40),
+        _ => RGBColor(110, 110, 110),
+    }
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &AccuracyPanel,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let usable: Vec<&AccuracyPoint> = panel
+        .points
+        .iter()
+        .filter(|p| p.wall_time > 0.0 && p.wall_time.is_finite() && p.error.is_finite())
+        .collect();
+    if usable.is_empty() {
+        area.titled(&format!("{} (no data)", panel.title), ("sans-serif", 20))?;
+        return Ok(());
+    }
+    let fold = |f: &dyn Fn(&AccuracyPoint) -> f64| {
+        usable
+            .iter()
+            .map(|p| f(p))
+            .filter(|v| *v > 0.0 && v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            })
+    };
+    let (wmin, wmax) = fold(&|p| p.wall_time);
+    let (mut emin, mut emax) = fold(&|p| p.error);
+    let (bmin, bmax) = fold(&|p| p.error + p.error_bar.unwrap_or(0.0));
+    emax = emax.max(bmax);
+    if !emin.is_finite() {
+        // Every error is 0.
+        emin = bmin.min(1e-16);
+        emax = emax.max(emin * 10.0);
+    }
+    let floor = emin / 3.0;
+    let xr = log_range(wmin, wmax * 3.0);
+    let yr = log_range(floor, emax);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            xr.clone().log_scale().with_key_points(log_ticks(&xr)),
+            yr.clone().log_scale().with_key_points(log_ticks(&yr)),
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time (s)")
+        .y_desc(panel.y_name.as_str())
+        .light_line_style(TRANSPARENT)
+        .bold_line_style(BLACK.mix(0.15))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .draw()?;
+    let mut methods: Vec<&str> = Vec::new();
+    for p in &usable {
+        if !methods.contains(&p.method.as_str()) {
+            methods.push(p.method.as_str());
+        }
+    }
+    for method in methods {
+        let color = color_of(method);
+        let mine: Vec<&&AccuracyPoint> = usable.iter().filter(|p| p.method == method).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let at = |p: &AccuracyPoint| (p.wall_time, p.error.max(floor));
+        chart
+            .draw_series(LineSeries::new(
+                mine.iter().map(|p| at(p)),
+                color.mix(0.5).stroke_width(1),
+            ))?
+            .label(method.replace('_', " "))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+        for p in &mine {
+            let (x, y) = at(p);
+            if let Some(bar) = p.error_bar.filter(|b| b.is_finite() && *b > 0.0) {
+                let lo = (p.error - bar).max(floor);
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(x, lo), (x, p.error + bar)],
+                    color.stroke_width(1),
+                )))?;
+            }
+            let style = if p.error > 0.0 {
+                color.filled()
+            } else {
+                color.stroke_width(1)
+            };
+            chart.draw_series(std::iter::once(Circle::new((x, y), 4, style)))?;
+            chart.draw_series(std::iter::once(Text::new(
+                p.label.clone(),
+                (x * 1.15, y),
+                ("sans-serif", 12).into_font().color(&color),
+            )))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    panels: &[AccuracyPanel],
+    columns: usize,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let rows = panels.len().div_ceil(columns);
+    let areas = root.split_evenly((rows, columns));
+    for (area, panel) in areas.iter().zip(panels) {
+        draw_panel(area, panel)?;
+    }
+    Ok(())
+}
+
+/// Writes the panels, `columns` per row, to `path` (PNG or SVG by the
+/// extension). Errors of 0 are drawn as open circles on the bottom edge.
+pub fn write_accuracy_plot(path: &Path, panels: &[AccuracyPanel], columns: usize) -> Result<()> {
+    let format = ImageFormat::from_path(path)?;
+    if panels.is_empty() || columns == 0 {
+        return Err(Error::Output(format!(
+            "{}: nothing to plot",
+            path.display()
+        )));
+    }
+    register_embedded_font()?;
+    let rows = panels.len().div_ceil(columns) as u32;
+    let size = (PANEL.0 * columns as u32, PANEL.1 * rows);
+    let fail = |e: String| Error::Output(format!("{}: {e}", path.display()));
+    match format {
+        ImageFormat::Png => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            draw(&root, panels, columns).map_err(|e| fail(e.to_string()))?;
+            root.present().map_err(|e| fail(e.to_string()))
+        }
+        ImageFormat::Svg => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            draw(&root, panels, columns).map_err(|e| fail(e.to_string()))?;
+            root.present().map_err(|e| fail(e.to_string()))
+        }
+    }
+}
