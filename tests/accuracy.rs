@@ -157,10 +157,10 @@ fn perturbed_chaotic_grain_separates_exponentially() {
 #[test]
 fn reference_refuses_scenes_it_does_not_model() {
     let two = letter(&["grains.count=2"]);
-    let err = SingleGrainReference::new(&two).err().expect("refused");
+    let err = SingleGrainReference::new(&two).expect_err("refused");
     assert!(err.to_string().contains("grains.count"), "{err}");
     let dc = letter(&["field.frequency=0.0"]);
-    let err = SingleGrainReference::new(&dc).err().expect("refused");
+    let err = SingleGrainReference::new(&dc).expect_err("refused");
     assert!(err.to_string().contains("field.frequency"), "{err}");
     let s = letter(&[]);
     let err = liftoff_onset(
@@ -171,12 +171,9 @@ fn reference_refuses_scenes_it_does_not_model() {
         [2e5, 1e5],
         1e-9,
     )
-    .err()
-    .expect("bad bracket");
+    .expect_err("bad bracket");
     assert!(err.to_string().contains("bracket"), "{err}");
-    let err = plate_hits(&s, Method::Timestep { dt: -1.0 }, 1)
-        .err()
-        .expect("bad dt");
+    let err = plate_hits(&s, Method::Timestep { dt: -1.0 }, 1).expect_err("bad dt");
     assert!(err.to_string().contains("--dts"), "{err}");
 }
 

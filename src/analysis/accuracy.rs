@@ -301,7 +301,7 @@ pub fn liftoff_onset(
             format!("needs 0 < lo < hi, got [{lo:e}, {hi:e}] V/m"),
         ));
     }
-    if !(relative_width > 0.0) {
+    if relative_width.is_nan() || relative_width <= 0.0 {
         return Err(Error::scene(
             "onset width",
             "the relative bracket width must be positive",

@@ -308,6 +308,9 @@ fn gas_scene(args: &AccuracyArgs, e1: f64) -> Result<Scene> {
     scene::load(&args.gas_scene, &overrides)
 }
 
+/// A gas quantity's CSV name and how to read it from the statistics.
+type GasQuantity = (&'static str, fn(&GasStatistics) -> SeedMean);
+
 /// Case (c): gas statistics over seeds against the event engine at
 /// round-off tolerance.
 fn gas(args: &AccuracyArgs, e1: f64, methods: &[Method], rows: &mut Vec<Row>) -> Result<()> {
@@ -335,7 +338,7 @@ fn gas(args: &AccuracyArgs, e1: f64, methods: &[Method], rows: &mut Vec<Row>) ->
         } else {
             wall_time(0.0, || gas_statistics(&scene, *m, &seeds))
         };
-        let quantities: [(&'static str, fn(&GasStatistics) -> SeedMean); 2] = [
+        let quantities: [GasQuantity; 2] = [
             ("collisions", |g| g.collisions),
             ("mean_impact_speed", |g| g.mean_impact_speed),
         ];

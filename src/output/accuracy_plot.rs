@@ -7,8 +7,8 @@
 //! the embedded font are shared with [`crate::output::plot`].
 
 use crate::error::{Error, Result};
-use crate::output::picture::{register_embedded_font, ImageFormat};
-use crate::output::plot::{log_range, log_ticks, tick};
+use crate::output::picture::{write_drawing, Drawing, ImageFormat};
+use crate::output::plot::{draw_legend, log_range, log_ticks, tick};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -148,14 +148,7 @@ fn draw_panel<DB: DrawingBackend>(
             )))?;
         }
     }
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
-    Ok(())
+    draw_legend(&mut chart, 14)
 }
 
 fn draw<DB: DrawingBackend>(
@@ -175,27 +168,23 @@ fn draw<DB: DrawingBackend>(
 /// Writes the panels, `columns` per row, to `path` (PNG or SVG by the
 /// extension). Errors of 0 are drawn as open circles on the bottom edge.
 pub fn write_accuracy_plot(path: &Path, panels: &[AccuracyPanel], columns: usize) -> Result<()> {
-    let format = ImageFormat::from_path(path)?;
+    ImageFormat::from_path(path)?;
     if panels.is_empty() || columns == 0 {
         return Err(Error::Output(format!(
             "{}: nothing to plot",
             path.display()
         )));
     }
-    register_embedded_font()?;
     let rows = panels.len().div_ceil(columns) as u32;
     let size = (PANEL.0 * columns as u32, PANEL.1 * rows);
-    let fail = |e: String| Error::Output(format!("{}: {e}", path.display()));
-    match format {
-        ImageFormat::Png => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw(&root, panels, columns).map_err(|e| fail(e.to_string()))?;
-            root.present().map_err(|e| fail(e.to_string()))
-        }
-        ImageFormat::Svg => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            draw(&root, panels, columns).map_err(|e| fail(e.to_string()))?;
-            root.present().map_err(|e| fail(e.to_string()))
+    struct Panels<'a>(&'a [AccuracyPanel], usize);
+    impl Drawing for Panels<'_> {
+        fn draw<DB: DrawingBackend>(
+            &self,
+            root: &DrawingArea<DB, Shift>,
+        ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+            draw(root, self.0, self.1)
         }
     }
+    write_drawing(path, size, &Panels(panels, columns))
 }

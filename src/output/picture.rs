@@ -250,19 +250,42 @@ pub fn write_top_view(state: &State, path: &Path, options: &PictureOptions) -> R
             path.display()
         )));
     }
+    struct TopView<'a>(&'a State, &'a PictureOptions);
+    impl Drawing for TopView<'_> {
+        fn draw<DB: DrawingBackend>(
+            &self,
+            root: &DrawingArea<DB, Shift>,
+        ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+            draw(root, self.0, self.1)
+        }
+    }
+    write_drawing(path, picture_size(state, options), &TopView(state, options))
+}
+
+/// Something drawn on a plotters area of any backend (PNG or SVG).
+pub trait Drawing {
+    /// Draws on `root`.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
+}
+
+/// Writes `drawing` at `size` pixels to `path`, as PNG or SVG by its
+/// extension, with the embedded font; errors name the file.
+pub fn write_drawing(path: &Path, size: (u32, u32), drawing: &impl Drawing) -> Result<()> {
     let format = ImageFormat::from_path(path)?;
     register_embedded_font()?;
-    let size = picture_size(state, options);
     let fail = |e: String| Error::Output(format!("{}: {e}", path.display()));
     match format {
         ImageFormat::Png => {
             let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw(&root, state, options).map_err(|e| fail(e.to_string()))?;
+            drawing.draw(&root).map_err(|e| fail(e.to_string()))?;
             root.present().map_err(|e| fail(e.to_string()))
         }
         ImageFormat::Svg => {
             let root = SVGBackend::new(path, size).into_drawing_area();
-            draw(&root, state, options).map_err(|e| fail(e.to_string()))?;
+            drawing.draw(&root).map_err(|e| fail(e.to_string()))?;
             root.present().map_err(|e| fail(e.to_string()))
         }
     }

@@ -8,7 +8,8 @@
 
 use crate::analysis::coarsening::{CoarseningFit, CoarseningSeries, PowerLawFit};
 use crate::error::{Error, Result};
-use crate::output::picture::{register_embedded_font, ImageFormat};
+use crate::output::picture::{write_drawing, Drawing, ImageFormat};
+use plotters::coord::CoordTranslate;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -152,14 +153,21 @@ fn panel<DB: DrawingBackend>(
             ))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
     }
+    draw_legend(&mut chart, 16)
+}
+
+/// The legend box of a chart, upper right, half-transparent.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font_size: u32,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     chart
         .configure_series_labels()
-        .label_font(("sans-serif", 16))
+        .label_font(("sans-serif", font_size))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
-    Ok(())
+        .draw()
 }
 
 /// Draws both panels on `root`.
@@ -212,7 +220,7 @@ pub fn write_coarsening_plot(
     fit: &CoarseningFit,
     window: [f64; 2],
 ) -> Result<()> {
-    let format = ImageFormat::from_path(path)?;
+    ImageFormat::from_path(path)?;
     let any = (0..series.t.len()).any(|k| {
         series.t[k] > 0.0
             && series
@@ -230,18 +238,14 @@ pub fn write_coarsening_plot(
             path.display()
         )));
     }
-    register_embedded_font()?;
-    let fail = |e: String| Error::Output(format!("{}: {e}", path.display()));
-    match format {
-        ImageFormat::Png => {
-            let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-            draw(&root, series, fit, window).map_err(|e| fail(e.to_string()))?;
-            root.present().map_err(|e| fail(e.to_string()))
-        }
-        ImageFormat::Svg => {
-            let root = SVGBackend::new(path, SIZE).into_drawing_area();
-            draw(&root, series, fit, window).map_err(|e| fail(e.to_string()))?;
-            root.present().map_err(|e| fail(e.to_string()))
+    struct Coarsening<'a>(&'a CoarseningSeries, &'a CoarseningFit, [f64; 2]);
+    impl Drawing for Coarsening<'_> {
+        fn draw<DB: DrawingBackend>(
+            &self,
+            root: &DrawingArea<DB, Shift>,
+        ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+            draw(root, self.0, self.1, self.2)
         }
     }
+    write_drawing(path, SIZE, &Coarsening(series, fit, window))
 }
