@@ -3,6 +3,7 @@
 //! Owns argument parsing, files, progress and Ctrl-C; every command is a
 //! thin shell around the library.
 
+mod accuracy;
 mod clusters;
 mod coarsening;
 mod hysteresis;
@@ -42,6 +43,8 @@ pub enum Command {
     /// Map E1(f) and E2(f) over frequencies (runs in parallel) like the
     /// letter's Fig. 2.
     PhaseDiagram(hysteresis::PhaseDiagramArgs),
+    /// Measure error against wall time of both integrators (CSV + picture).
+    Accuracy(accuracy::AccuracyArgs),
 }
 
 /// Parses the arguments, runs the command, and maps errors to exit code 1
@@ -56,6 +59,7 @@ pub fn main() -> ExitCode {
         Command::Merge(args) => sweep::merge(args),
         Command::Hysteresis(args) => hysteresis::run_hysteresis(args),
         Command::PhaseDiagram(args) => hysteresis::run_phase_diagram(args),
+        Command::Accuracy(args) => accuracy::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,6 +5,7 @@
 //! Stream sinks implement [`crate::events::EventHandler`]; nothing here can
 //! change the simulation.
 
+pub mod accuracy_plot;
 mod events_csv;
 pub mod hysteresis_plot;
 pub mod picture;
@@ -15,6 +16,7 @@ pub mod state;
 mod statistics;
 pub mod xyz;
 
+pub use accuracy_plot::{write_accuracy_plot, AccuracyPanel, AccuracyPoint};
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, PictureOptions};
 pub use plot::write_coarsening_plot;
