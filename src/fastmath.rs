@@ -104,6 +104,77 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `sin x`, `cos x` and the cancellation-free complements `1 - cos x` and
+/// `x - sin x`, which the flight height needs at small `x`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SinCosTerms {
+    /// `sin x`.
+    pub sin: f64,
+    /// `cos x`.
+    pub cos: f64,
+    /// `1 - cos x`.
+    pub one_minus_cos: f64,
+    /// `x - sin x`.
+    pub x_minus_sin: f64,
+}
+
+/// [`SinCosTerms`] of `x`, every term to within a few ulps of the larger of
+/// itself and 1 (the absolute accuracy the flight height needs).
+///
+/// For `|x| <= pi/4` one polynomial evaluation gives all four: the kernels
+/// are `sin x = x - (x - sin x)` and `cos x = 1 - (1 - cos x)` with the
+/// complements formed first, so they carry no cancellation (`sin` and `cos`
+/// are bit for bit those of [`sin_cos`]). For `|x| <= pi/2` the terms of
+/// `x / 2` are doubled, still without reduction or cancellation:
+/// `sin x = 2 s c`, `1 - cos x = 2 s^2`, `x - sin x = 2 ((x/2 - s) + s (1 - c))`.
+/// Beyond, [`sin_cos`] reduces the argument and the complements (at least
+/// 0.36) are plain differences.
+#[inline]
+pub fn sin_cos_terms(x: f64) -> SinCosTerms {
+    let ax = x.abs();
+    if ax <= std::f64::consts::FRAC_PI_4 {
+        return kernel_terms(x);
+    }
+    if ax <= std::f64::consts::FRAC_PI_2 {
+        let half = kernel_terms(0.5 * x);
+        let one_minus_cos = 2.0 * half.sin * half.sin;
+        return SinCosTerms {
+            sin: 2.0 * half.sin * half.cos,
+            cos: 1.0 - one_minus_cos,
+            one_minus_cos,
+            x_minus_sin: 2.0 * (half.x_minus_sin + half.sin * half.one_minus_cos),
+        };
+    }
+    let (sin, cos) = sin_cos(x);
+    SinCosTerms {
+        sin,
+        cos,
+        one_minus_cos: 1.0 - cos,
+        x_minus_sin: x - sin,
+    }
+}
+
+/// [`SinCosTerms`] for `|x| <= pi/4` from the fdlibm kernels with a zero tail.
+#[inline(always)]
+fn kernel_terms(x: f64) -> SinCosTerms {
+    let z = x * x;
+    let w = z * z;
+    // kernel_sin: sin = x - ums.
+    let rs = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * x;
+    let x_minus_sin = -(z * (v * rs) + v * S1);
+    // kernel_cos: 1 - cos = hz - z rc.
+    let rc = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    SinCosTerms {
+        sin: x - x_minus_sin,
+        cos: one_minus + (((1.0 - one_minus) - hz) + z * rc),
+        one_minus_cos: hz - z * rc,
+        x_minus_sin,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,6 +218,56 @@ mod tests {
             }
         }
         assert!(worst <= 2.0, "worst difference {worst} ulp");
+    }
+
+    #[test]
+    fn terms_match_sin_cos_and_accurate_complements() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(6);
+        for k in 0..200_000 {
+            let x: f64 = match k % 3 {
+                0 => rng.random_range(-2.0..2.0),
+                1 => rng.random_range(-1e-4..1e-4),
+                _ => rng.random_range(-20.0..20.0),
+            };
+            let t = sin_cos_terms(x);
+            let (s0, c0) = sin_cos(x);
+            if x.abs() <= std::f64::consts::FRAC_PI_4 {
+                assert_eq!((t.sin, t.cos), (s0, c0), "x = {x}");
+            } else {
+                let tol = 4.0 * f64::EPSILON;
+                assert!((t.sin - s0).abs() <= tol && (t.cos - c0).abs() <= tol, "x = {x}");
+            }
+            // References: the Taylor series of the complements where they
+            // converge fast, the plain differences (accurate there) beyond.
+            let (omc, xms) = if x.abs() < 0.3 {
+                let mut omc = 0.0;
+                let mut xms = 0.0;
+                // 1 - cos = x^2/2! - x^4/4! + ...; x - sin = x^3/3! - x^5/5! + ...
+                let (mut even, mut odd) = (x * x / 2.0, x * x * x / 6.0);
+                for n in 1..12 {
+                    omc += even;
+                    xms += odd;
+                    let m = 2.0 * n as f64;
+                    even *= -x * x / ((m + 1.0) * (m + 2.0));
+                    odd *= -x * x / ((m + 2.0) * (m + 3.0));
+                }
+                (omc, xms)
+            } else {
+                (1.0 - x.cos(), x - x.sin())
+            };
+            if x.abs() < 0.3 {
+                if x != 0.0 {
+                    assert!(ulps(t.one_minus_cos, omc) <= 4.0, "1 - cos({x})");
+                    assert!(ulps(t.x_minus_sin, xms) <= 4.0, "{x} - sin({x})");
+                }
+            } else {
+                // The references are the inaccurate ones here: absolute.
+                let tol = 4.0 * f64::EPSILON * x.abs().max(1.0);
+                assert!((t.one_minus_cos - omc).abs() <= tol, "1 - cos({x})");
+                assert!((t.x_minus_sin - xms).abs() <= tol, "{x} - sin({x})");
+            }
+        }
+        assert_eq!(sin_cos_terms(0.0).one_minus_cos, 0.0);
     }
 
     #[test]

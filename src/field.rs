@@ -46,7 +46,7 @@ impl Field {
         } else if self.is_dc() {
             self.amplitude
         } else {
-            self.amplitude * self.phase_at(t).sin()
+            self.amplitude * self.sin_cos_at(t).0
         }
     }
 

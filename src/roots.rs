@@ -89,10 +89,9 @@ pub fn earliest_crossing(
     // Widened a little so that round-off in the decomposition can never
     // exclude a true root.
     let band = b.abs() / (w * w) * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs());
-    let theta0 = motion.sin0.atan2(motion.cos0);
     let mut found = None;
     for_each_band_window(d0, d1, g, band, horizon, |lo, hi| {
-        found = earliest_in_window(motion, level, direction, theta0, lo, hi, t0, tol);
+        found = earliest_in_window(motion, level, direction, lo, hi, t0, tol);
         found.is_some()
     });
     found
@@ -214,18 +213,57 @@ pub fn earliest_crossing_quadratic(
 
 /// The earliest crossing inside one band window `[lo, hi]`: split at the
 /// instants where the acceleration changes sign, then at stationary points.
-#[allow(clippy::too_many_arguments)]
 fn earliest_in_window(
     motion: &VerticalMotion,
     level: f64,
     direction: Direction,
-    theta0: f64,
     lo: f64,
     hi: f64,
     t0: f64,
     tol: RootTolerance,
 ) -> Option<f64> {
+    let piece = Piece {
+        motion,
+        level,
+        sign: match direction {
+            Direction::Up => 1.0,
+            Direction::Down => -1.0,
+        },
+        t0,
+        tol,
+    };
+    let first = piece.sample(lo);
+    let last = if hi == lo { first } else { piece.sample(hi) };
+    match piece.inflections(&first, &last) {
+        Inflections::None => piece.earliest(first, last),
+        Inflections::One(t) => {
+            let middle = piece.sample(t);
+            piece
+                .earliest(first, middle)
+                .or_else(|| piece.earliest(middle, last))
+        }
+        Inflections::Unknown => earliest_in_long_window(&piece, first, hi),
+    }
+}
+
+/// How often the acceleration changes sign between two samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Inflections {
+    /// Never: the height is convex or concave in between.
+    None,
+    /// Once, at this time.
+    One(f64),
+    /// Not decided by the short-window test.
+    Unknown,
+}
+
+/// The general split of a window that starts at `first` and ends at `hi`:
+/// at every instant where the acceleration changes sign, found from the
+/// phase of the field.
+fn earliest_in_long_window(piece: &Piece, first: Sample, hi: f64) -> Option<f64> {
+    let motion = piece.motion;
     let w = motion.omega;
+    let theta0 = motion.sin0.atan2(motion.cos0);
     let ratio = motion.gravity / motion.electric;
     // Phases (mod 2 pi) at which b sin(theta) = g.
     let breaks: Option<[f64; 2]> = if ratio.abs() < 1.0 {
@@ -234,7 +272,6 @@ fn earliest_in_window(
     } else {
         None
     };
-    let mut start = lo;
     // Phase offsets of the breakpoints measured from the anchor phase.
     let next_break = |after: f64| -> f64 {
         match breaks {
@@ -255,34 +292,34 @@ fn earliest_in_window(
             }
         }
     };
-    let piece = Piece {
-        motion,
-        level,
-        sign: match direction {
-            Direction::Up => 1.0,
-            Direction::Down => -1.0,
-        },
-        t0,
-        tol,
-    };
     // Adjacent pieces share an end: it is evaluated once.
-    let mut at_start = piece.eval(start);
-    while start < hi {
-        let end = next_break(start).min(hi);
-        let at_end = piece.eval(end);
-        if let Some(t) = piece.earliest((start, at_start), (end, at_end)) {
+    let lo = first.t;
+    let mut at_start = first;
+    while at_start.t < hi {
+        let end = next_break(at_start.t).min(hi);
+        let at_end = piece.sample(end);
+        if let Some(t) = piece.earliest(at_start, at_end) {
             return Some(t);
         }
-        if end <= start {
+        if end <= at_start.t {
             break;
         }
-        start = end;
         at_start = at_end;
     }
     if lo == hi {
-        return piece.earliest((lo, at_start), (hi, at_start));
+        return piece.earliest(first, first);
     }
     None
+}
+
+/// `h = sign (z - level)` and its first three derivatives at time `t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sample {
+    t: f64,
+    h: f64,
+    v: f64,
+    a: f64,
+    jerk: f64,
 }
 
 /// The crossing question on one window, for its convex or concave pieces.
@@ -297,17 +334,64 @@ struct Piece<'a> {
 }
 
 impl Piece<'_> {
-    /// `h` and `h'` at `t`.
+    /// `h` and its derivatives at `t`.
     #[inline]
-    fn eval(&self, t: f64) -> (f64, f64) {
-        let (z, v) = self.motion.height_velocity(t);
-        (self.sign * (z - self.level), self.sign * v)
+    fn sample(&self, t: f64) -> Sample {
+        let k = self.motion.kinematics(t);
+        Sample {
+            t,
+            h: self.sign * (k.height - self.level),
+            v: self.sign * k.velocity,
+            a: self.sign * k.acceleration,
+            jerk: self.sign * k.jerk,
+        }
     }
 
     /// See [`earliest_in_piece`].
     #[inline]
-    fn earliest(&self, start: (f64, (f64, f64)), end: (f64, (f64, f64))) -> Option<f64> {
+    fn earliest(&self, start: Sample, end: Sample) -> Option<f64> {
         earliest_in_piece(self, start, end)
+    }
+
+    /// The sign changes of the acceleration between `first` and `last`,
+    /// when a short window decides them. The acceleration
+    /// `b sin(theta) - g` keeps one sign on arcs of phase at least
+    /// `2 acos|g / b|` long, so a shorter window holds at most one sign
+    /// change, and one exactly when the end values differ in sign. In
+    /// terms of the window's phase span `du < pi`:
+    /// `du < 2 acos r  <=>  cos du > 2 r^2 - 1`.
+    #[inline]
+    fn inflections(&self, first: &Sample, last: &Sample) -> Inflections {
+        let motion = self.motion;
+        let (b, g, w) = (motion.electric, motion.gravity, motion.omega);
+        let ratio = g / b;
+        if !(ratio.abs() < 1.0) {
+            // |b| <= g: the acceleration never changes sign.
+            return Inflections::None;
+        }
+        let du = w * (last.t - first.t);
+        let short = du < 3.0 && crate::fastmath::sin_cos(du).1 > 2.0 * ratio * ratio - 1.0 + 1e-9;
+        // End values this far from 0 have a certain sign.
+        let margin = 1e-9 * motion.max_acceleration();
+        let (a_first, a_last) = (self.sign * first.a, self.sign * last.a);
+        if !short || a_first.abs() <= margin || a_last.abs() <= margin {
+            return Inflections::Unknown;
+        }
+        if (a_first > 0.0) == (a_last > 0.0) {
+            return Inflections::None;
+        }
+        // The one sign change: where sin(theta) = g / b with the
+        // acceleration b w cos(theta) turning the way it goes. The phase
+        // step d from the first sample follows from the rotation between
+        // the two phase vectors.
+        let (sin_first, cos_first) = ((a_first + g) / b, self.sign * first.jerk / (b * w));
+        let turning_up = a_last > 0.0;
+        let cos_break =
+            (1.0 - ratio * ratio).sqrt() * if turning_up == (b > 0.0) { 1.0 } else { -1.0 };
+        let sin_d = ratio * cos_first - cos_break * sin_first;
+        let cos_d = cos_break * cos_first + ratio * sin_first;
+        let d = sin_d.atan2(cos_d).max(0.0);
+        Inflections::One((first.t + d / w).clamp(first.t, last.t))
     }
 }
 
@@ -316,115 +400,105 @@ impl Piece<'_> {
 /// The velocity is monotone on the piece, so `z` has at most one interior
 /// extremum. Most pieces are decided from the end values alone; the
 /// extremum is located only when the answer depends on it.
-fn earliest_in_piece(
-    piece: &Piece,
-    (start, (h_start, v_start)): (f64, (f64, f64)),
-    (end, (h_end, v_end)): (f64, (f64, f64)),
-) -> Option<f64> {
-    let (motion, sign, t0, tol) = (piece.motion, piece.sign, piece.t0, piece.tol);
-    let eval = |t: f64| piece.eval(t);
-    if v_start * v_end >= 0.0 {
+fn earliest_in_piece(piece: &Piece, start: Sample, end: Sample) -> Option<f64> {
+    let (t0, tol) = (piece.t0, piece.tol);
+    let eval = |t: f64| {
+        let s = piece.sample(t);
+        (s.h, s.v, s.a)
+    };
+    if start.v * end.v >= 0.0 {
         // Monotone: h rises through 0 only if it rises and ends at >= 0.
-        let rising = if v_start != 0.0 {
-            v_start > 0.0
+        let rising = if start.v != 0.0 {
+            start.v > 0.0
         } else {
-            v_end > 0.0
+            end.v > 0.0
         };
-        if !rising || h_end < 0.0 {
+        if !rising || end.h < 0.0 {
             return None;
         }
-        return Some(if h_start >= 0.0 {
-            start
+        return Some(if start.h >= 0.0 {
+            start.t
         } else {
-            polish_root(eval, start, end, h_start, h_end, t0, tol)
+            polish_root(eval, start.t, end.t, start.h, end.h, t0, tol)
         });
     }
-    if v_start > 0.0 {
+    if start.v > 0.0 {
         // h rises to a maximum, then falls: the crossing is on the rise,
         // and happens iff the maximum reaches 0.
-        if h_start >= 0.0 {
-            return Some(start);
+        if start.h >= 0.0 {
+            return Some(start.t);
         }
-        if h_end >= 0.0 {
+        if end.h >= 0.0 {
             // Below at the start, at or above at the end: the only sign change.
-            return Some(polish_root(eval, start, end, h_start, h_end, t0, tol));
+            return Some(polish_root(eval, start.t, end.t, start.h, end.h, t0, tol));
         }
         // The maximum lies under both tangents' intersection.
-        if tangent_bound(start, h_start, v_start, end, h_end, v_end) < 0.0 {
+        if tangent_bound(&start, &end) < 0.0 {
             return None;
         }
-        let peak = stationary_point(motion, sign, start, end, v_start, v_end, t0, tol);
-        let (h_peak, _) = eval(peak);
+        let peak = stationary_point(piece, &start, &end);
+        let h_peak = piece.sample(peak).h;
         if h_peak < 0.0 {
             return None;
         }
-        Some(polish_root(eval, start, peak, h_start, h_peak, t0, tol))
+        Some(polish_root(eval, start.t, peak, start.h, h_peak, t0, tol))
     } else {
         // h falls to a minimum, then rises: the crossing is on the rise, if
         // it ends at or above 0.
-        if h_end < 0.0 {
+        if end.h < 0.0 {
             return None;
         }
-        if h_start < 0.0 {
-            return Some(polish_root(eval, start, end, h_start, h_end, t0, tol));
+        if start.h < 0.0 {
+            return Some(polish_root(eval, start.t, end.t, start.h, end.h, t0, tol));
         }
         // At or above 0 at both ends: beyond the level already; a minimum
         // that stays >= 0 means it never came back (a crossing now).
-        let trough = stationary_point(motion, sign, start, end, v_start, v_end, t0, tol);
-        let (h_trough, _) = eval(trough);
+        let trough = stationary_point(piece, &start, &end);
+        let h_trough = piece.sample(trough).h;
         if h_trough >= 0.0 {
-            return Some(start);
+            return Some(start.t);
         }
-        Some(polish_root(eval, trough, end, h_trough, h_end, t0, tol))
+        Some(polish_root(eval, trough, end.t, h_trough, end.h, t0, tol))
     }
 }
 
 /// The value where the tangents at both ends of a piece meet: an upper
 /// bound of a concave function between them.
 #[inline]
-fn tangent_bound(s: f64, hs: f64, vs: f64, e: f64, he: f64, ve: f64) -> f64 {
-    let dv = vs - ve;
+fn tangent_bound(start: &Sample, end: &Sample) -> f64 {
+    let dv = start.v - end.v;
     if dv.is_nan() || dv <= 0.0 {
         return f64::INFINITY;
     }
-    let t = ((he - ve * e) - (hs - vs * s)) / dv;
-    let t = t.clamp(s, e);
-    hs + vs * (t - s)
+    let t = ((end.h - end.v * end.t) - (start.h - start.v * start.t)) / dv;
+    let t = t.clamp(start.t, end.t);
+    start.h + start.v * (t - start.t)
 }
 
 /// The zero of the velocity on a piece where it is monotone and its end
-/// values `v_start`, `v_end` (of `h = sign (z - level)`) have opposite signs.
-#[allow(clippy::too_many_arguments)]
-fn stationary_point(
-    motion: &VerticalMotion,
-    sign: f64,
-    start: f64,
-    end: f64,
-    v_start: f64,
-    v_end: f64,
-    t0: f64,
-    tol: RootTolerance,
-) -> f64 {
-    let flip = if v_start < 0.0 { sign } else { -sign };
+/// values (of `h = sign (z - level)`) have opposite signs.
+fn stationary_point(piece: &Piece, start: &Sample, end: &Sample) -> f64 {
+    let flip = if start.v < 0.0 { 1.0 } else { -1.0 };
     polish_root(
         |t| {
-            let (v, a) = motion.velocity_acceleration(t);
-            (flip * v, flip * a)
+            let s = piece.sample(t);
+            (flip * s.v, flip * s.a, flip * s.jerk)
         },
-        start,
-        end,
-        -v_start.abs(),
-        v_end.abs(),
-        t0,
-        tol,
+        start.t,
+        end.t,
+        -start.v.abs(),
+        end.v.abs(),
+        piece.t0,
+        piece.tol,
     )
 }
 
-/// Safeguarded Newton on `g` with `g(lo) < 0 <= g(hi)` and a single sign
-/// change between: returns a point where `g >= 0` within the tolerance of
-/// the crossing (the first representable instant at or past it).
+/// Safeguarded Halley iteration on `g` with `g(lo) < 0 <= g(hi)` and a
+/// single sign change between; `eval` gives `g`, `g'` and `g''`. Returns a
+/// point where `g >= 0` within the tolerance of the crossing (the first
+/// representable instant at or past it).
 fn polish_root(
-    eval: impl Fn(f64) -> (f64, f64),
+    eval: impl Fn(f64) -> (f64, f64, f64),
     mut lo: f64,
     mut hi: f64,
     g_lo: f64,
@@ -446,7 +520,7 @@ fn polish_root(
         if hi - lo <= width {
             break;
         }
-        let (gx, dgx) = eval(x);
+        let (gx, dgx, ddgx) = eval(x);
         if gx >= 0.0 {
             hi = x;
         } else {
@@ -455,14 +529,22 @@ fn polish_root(
         if hi - lo <= width {
             break;
         }
-        let newton = x - gx / dgx;
-        if newton.is_finite() && newton > lo && newton < hi {
-            if (newton - x).abs() <= width {
+        // Halley's step, cubically convergent; Newton's where its
+        // denominator is not safely positive.
+        let halley_denominator = 2.0 * dgx * dgx - gx * ddgx;
+        let step = if halley_denominator > dgx * dgx {
+            2.0 * gx * dgx / halley_denominator
+        } else {
+            gx / dgx
+        };
+        let next = x - step;
+        if next.is_finite() && next > lo && next < hi {
+            if (next - x).abs() <= width {
                 // Converged from one side: close the bracket around the root.
                 let probe = if gx >= 0.0 {
-                    newton - width
+                    next - width
                 } else {
-                    newton + width
+                    next + width
                 };
                 let probe = probe.clamp(lo, hi);
                 if eval(probe).0 >= 0.0 {
@@ -472,7 +554,7 @@ fn polish_root(
                 }
                 x = 0.5 * (lo + hi);
             } else {
-                x = newton;
+                x = next;
             }
         } else {
             x = 0.5 * (lo + hi);

@@ -7,29 +7,6 @@
 
 use nalgebra::Vector3;
 
-/// `1 - cos u`, without cancellation for small `u`.
-#[inline]
-fn one_minus_cos(u: f64) -> f64 {
-    let s = (0.5 * u).sin();
-    2.0 * s * s
-}
-
-/// `u - sin u`, without cancellation for small `u` (series below |u| = 1/4).
-#[inline]
-fn u_minus_sin(u: f64) -> f64 {
-    if u.abs() < 0.25 {
-        let u2 = u * u;
-        // u^3/6 (1 - u^2/20 (1 - u^2/42 (1 - u^2/72 (1 - u^2/110 (1 - u^2/156)))))
-        u * u2 / 6.0
-            * (1.0
-                - u2 / 20.0
-                    * (1.0
-                        - u2 / 42.0 * (1.0 - u2 / 72.0 * (1.0 - u2 / 110.0 * (1.0 - u2 / 156.0)))))
-    } else {
-        u - u.sin()
-    }
-}
-
 /// What drives every flier alike: gravity and the field's time dependence.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Drive {
@@ -76,27 +53,51 @@ impl VerticalMotion {
         }
     }
 
-    /// `Phi(T)`, `Phi'(T)`, `Phi''(T)` of the electric part.
+    /// `Phi(T)` and its first three derivatives, from one evaluation of
+    /// sine and cosine (their cancellation-free complements at small `w T`).
     #[inline]
-    fn electric_terms(&self, dt: f64) -> (f64, f64, f64) {
+    fn electric_terms(&self, dt: f64) -> ElectricTerms {
         if self.omega == 0.0 {
             // DC: E = E0 constant, sin0 = 1.
-            (0.5 * dt * dt * self.sin0, dt * self.sin0, self.sin0)
+            ElectricTerms {
+                phi: 0.5 * dt * dt * self.sin0,
+                dphi: dt * self.sin0,
+                ddphi: self.sin0,
+                dddphi: 0.0,
+            }
         } else {
             let w = self.omega;
-            let u = w * dt;
-            let (su, cu) = crate::fastmath::sin_cos(u);
-            // Small u: cancellation-free forms; otherwise reuse sin and cos.
-            let (omc, ums) = if u.abs() < 0.25 {
-                (one_minus_cos(u), u_minus_sin(u))
-            } else {
-                (1.0 - cu, u - su)
-            };
+            let t = crate::fastmath::sin_cos_terms(w * dt);
             let inv_w = 1.0 / w;
-            let phi = (self.sin0 * omc + self.cos0 * ums) * (inv_w * inv_w);
-            let dphi = (self.sin0 * su + self.cos0 * omc) * inv_w;
-            let ddphi = self.sin0 * cu + self.cos0 * su;
-            (phi, dphi, ddphi)
+            ElectricTerms {
+                phi: (self.sin0 * t.one_minus_cos + self.cos0 * t.x_minus_sin) * (inv_w * inv_w),
+                dphi: (self.sin0 * t.sin + self.cos0 * t.one_minus_cos) * inv_w,
+                ddphi: self.sin0 * t.cos + self.cos0 * t.sin,
+                dddphi: w * (self.cos0 * t.cos - self.sin0 * t.sin),
+            }
+        }
+    }
+
+    /// Height, velocity, acceleration and jerk at `T`, from one evaluation
+    /// of the field phase.
+    #[inline]
+    pub fn kinematics(&self, dt: f64) -> VerticalKinematics {
+        let drift_height = self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt;
+        let drift_velocity = self.vz0 - self.gravity * dt;
+        if self.electric == 0.0 {
+            return VerticalKinematics {
+                height: drift_height,
+                velocity: drift_velocity,
+                acceleration: -self.gravity,
+                jerk: 0.0,
+            };
+        }
+        let e = self.electric_terms(dt);
+        VerticalKinematics {
+            height: drift_height + self.electric * e.phi,
+            velocity: drift_velocity + self.electric * e.dphi,
+            acceleration: self.electric * e.ddphi - self.gravity,
+            jerk: self.electric * e.dddphi,
         }
     }
 
@@ -115,30 +116,15 @@ impl VerticalMotion {
     /// Height and vertical velocity at `T`.
     #[inline]
     pub fn height_velocity(&self, dt: f64) -> (f64, f64) {
-        if self.electric == 0.0 {
-            return (
-                self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt,
-                self.vz0 - self.gravity * dt,
-            );
-        }
-        let (phi, dphi, _) = self.electric_terms(dt);
-        (
-            self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt + self.electric * phi,
-            self.vz0 - self.gravity * dt + self.electric * dphi,
-        )
+        let k = self.kinematics(dt);
+        (k.height, k.velocity)
     }
 
     /// Vertical velocity and acceleration at `T`.
     #[inline]
     pub fn velocity_acceleration(&self, dt: f64) -> (f64, f64) {
-        if self.electric == 0.0 {
-            return (self.vz0 - self.gravity * dt, -self.gravity);
-        }
-        let (_, dphi, ddphi) = self.electric_terms(dt);
-        (
-            self.vz0 - self.gravity * dt + self.electric * dphi,
-            self.electric * ddphi - self.gravity,
-        )
+        let k = self.kinematics(dt);
+        (k.velocity, k.acceleration)
     }
 
     /// Vertical acceleration at `T`, m/s^2.
@@ -174,6 +160,29 @@ impl VerticalMotion {
     pub fn max_acceleration(&self) -> f64 {
         self.electric.abs() + self.gravity.abs()
     }
+}
+
+/// The electric part `Phi` of the height and its time derivatives (per
+/// unit electric acceleration `b`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ElectricTerms {
+    phi: f64,
+    dphi: f64,
+    ddphi: f64,
+    dddphi: f64,
+}
+
+/// The vertical state of a flier at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VerticalKinematics {
+    /// Height `z`, m.
+    pub height: f64,
+    /// Velocity `z'`, m/s.
+    pub velocity: f64,
+    /// Acceleration `z''`, m/s^2.
+    pub acceleration: f64,
+    /// Jerk `z'''`, m/s^3.
+    pub jerk: f64,
 }
 
 /// A flier's anchor: its state at the instant `t0` of its last event. The
@@ -238,15 +247,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn series_matches_direct_form_where_both_are_accurate() {
-        for &u in &[0.2f64, 0.249, -0.2] {
-            let direct = u - u.sin();
-            assert!((u_minus_sin(u) - direct).abs() < 1e-15);
-        }
-        assert!((u_minus_sin(1e-5) / (1e-15 / 6.0) - 1.0).abs() < 1e-9);
-    }
-
-    #[test]
     fn ac_height_matches_model_formula() {
         // MODEL.md: z = z0 + v0 T - g T^2/2 + (b/w^2)[-sin(wt+phi) + sin(wt0+phi) + w T cos(wt0+phi)]
         let (w, b, g, th0) = (250.0f64, 17.0, 9.81, 0.7f64);
@@ -267,6 +267,11 @@ mod tests {
             let h = 1e-7;
             let num = (m.height(dt + h) - m.height(dt - h)) / (2.0 * h);
             assert!((m.velocity(dt) - num).abs() < 1e-7);
+            // Acceleration and jerk: MODEL.md's b sin(theta) - g and its derivative.
+            let k = m.kinematics(dt);
+            let theta = th0 + w * dt;
+            assert!((k.acceleration - (b * theta.sin() - g)).abs() < 1e-12);
+            assert!((k.jerk - b * w * theta.cos()).abs() < 1e-9);
         }
     }
 }
