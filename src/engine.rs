@@ -318,6 +318,17 @@ fn dynamics_rng(seed: u64) -> Xoshiro256PlusPlus {
     rng
 }
 
+/// `x` wrapped into `[0, length)`: `rem_euclid`, which costs a division,
+/// only for coordinates outside the box.
+#[inline]
+fn wrap(x: f64, length: f64) -> f64 {
+    if (0.0..length).contains(&x) {
+        x
+    } else {
+        x.rem_euclid(length)
+    }
+}
+
 /// A running simulation.
 pub struct Simulation {
     params: Parameters,
@@ -635,8 +646,20 @@ impl Simulation {
 
     /// Sets a new velocity and charge of flier `i` at the current time.
     fn relaunch(&mut self, i: usize, r: Vector3<f64>, v: Vector3<f64>, charge: f64) {
+        let phase = self.params.field.sin_cos_at(self.now);
+        self.relaunch_at_phase(i, r, v, charge, phase);
+    }
+
+    /// [`Simulation::relaunch`] with the field phase of now already known.
+    fn relaunch_at_phase(
+        &mut self,
+        i: usize,
+        r: Vector3<f64>,
+        v: Vector3<f64>,
+        charge: f64,
+        (sin0, cos0): (f64, f64),
+    ) {
         let t = self.now;
-        let (sin0, cos0) = self.params.field.sin_cos_at(t);
         let amplitude = self.params.field.amplitude;
         let g = &mut self.grains[i];
         g.charge = charge;
@@ -668,10 +691,10 @@ impl Simulation {
         } else {
             self.raw_state(i, self.now)
         };
-        position.x = position.x.rem_euclid(self.box_length.x);
-        position.y = position.y.rem_euclid(self.box_length.y);
+        position.x = wrap(position.x, self.box_length.x);
+        position.y = wrap(position.y, self.box_length.y);
         if !self.params.has_plates() {
-            position.z = position.z.rem_euclid(self.box_length.z);
+            position.z = wrap(position.z, self.box_length.z);
         }
         EventRecord {
             time: self.now,
@@ -794,7 +817,8 @@ impl Simulation {
         r.z = g.radius;
         let vn = v.z.abs();
         let chi = self.screening_factor(i);
-        let e = self.params.field.value(t);
+        let phase = self.params.field.sin_cos_at(t);
+        let e = self.params.field.value_at_phase(phase.0);
         let q = self.params.charging.bottom_charge(g.radius, e, chi);
         let rebound = self.params.plate_restitution * vn;
         let lifts = self
@@ -814,7 +838,7 @@ impl Simulation {
             v.x += kx;
             v.y += ky;
             v.z = rebound;
-            self.relaunch(i, r, v, q);
+            self.relaunch_at_phase(i, r, v, q, phase);
             EventKind::Bottom
         };
         self.counters.events[kind.index()] += 1;
@@ -838,14 +862,15 @@ impl Simulation {
         let g = self.grains[i];
         r.z = self.params.gap - g.radius;
         let vn = v.z.abs();
-        let e = self.params.field.value(t);
+        let phase = self.params.field.sin_cos_at(t);
+        let e = self.params.field.value_at_phase(phase.0);
         let q = self.params.charging.top_charge(g.radius, e);
         let rebound = self.params.plate_restitution * vn;
         let (kx, ky) = self.roughness_kick(rebound);
         v.x += kx;
         v.y += ky;
         v.z = -rebound;
-        self.relaunch(i, r, v, q);
+        self.relaunch_at_phase(i, r, v, q, phase);
         self.counters.events[EventKind::Top.index()] += 1;
         let mut rec = self.record(i, EventKind::Top, None, vn, g.mass * (vn + rebound));
         rec.charge_delivered = g.charge - q;

@@ -41,12 +41,19 @@ impl Field {
 
     /// `E(t)` in V/m.
     pub fn value(&self, t: f64) -> f64 {
+        self.value_at_phase(self.sin_cos_at(t).0)
+    }
+
+    /// `E` in V/m at an instant whose phase has sine `sin_phase` (the first
+    /// value of [`Field::sin_cos_at`]), for callers that need both.
+    #[inline]
+    pub fn value_at_phase(&self, sin_phase: f64) -> f64 {
         if self.is_off() {
             0.0
         } else if self.is_dc() {
             self.amplitude
         } else {
-            self.amplitude * self.sin_cos_at(t).0
+            self.amplitude * sin_phase
         }
     }
 

@@ -369,8 +369,18 @@ impl Piece<'_> {
             // |b| <= g: the acceleration never changes sign.
             return Inflections::None;
         }
-        let du = w * (last.t - first.t);
-        let short = du < 3.0 && crate::fastmath::sin_cos(du).1 > 2.0 * ratio * ratio - 1.0 + 1e-9;
+        // The phase at each end from its acceleration b sin(theta) - g and
+        // jerk b w cos(theta) (to round-off, far inside the margins below).
+        let phase = |s: &Sample| {
+            (
+                (self.sign * s.a + g) / b,
+                self.sign * s.jerk / (b * w),
+            )
+        };
+        let (sin_first, cos_first) = phase(first);
+        let (sin_last, cos_last) = phase(last);
+        let cos_du = cos_last * cos_first + sin_last * sin_first;
+        let short = w * (last.t - first.t) < 3.0 && cos_du > 2.0 * ratio * ratio - 1.0 + 1e-9;
         // End values this far from 0 have a certain sign.
         let margin = 1e-9 * motion.max_acceleration();
         let (a_first, a_last) = (self.sign * first.a, self.sign * last.a);
@@ -384,7 +394,6 @@ impl Piece<'_> {
         // acceleration b w cos(theta) turning the way it goes. The phase
         // step d from the first sample follows from the rotation between
         // the two phase vectors.
-        let (sin_first, cos_first) = ((a_first + g) / b, self.sign * first.jerk / (b * w));
         let turning_up = a_last > 0.0;
         let cos_break =
             (1.0 - ratio * ratio).sqrt() * if turning_up == (b > 0.0) { 1.0 } else { -1.0 };

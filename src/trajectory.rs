@@ -82,6 +82,15 @@ impl VerticalMotion {
     /// of the field phase.
     #[inline]
     pub fn kinematics(&self, dt: f64) -> VerticalKinematics {
+        if dt == 0.0 {
+            // The anchor itself (what the general form gives exactly at 0).
+            return VerticalKinematics {
+                height: self.z0,
+                velocity: self.vz0,
+                acceleration: self.electric * self.sin0 - self.gravity,
+                jerk: self.electric * (self.omega * self.cos0),
+            };
+        }
         let drift_height = self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt;
         let drift_velocity = self.vz0 - self.gravity * dt;
         if self.electric == 0.0 {
