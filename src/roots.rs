@@ -428,7 +428,7 @@ fn earliest_in_piece(piece: &Piece, start: Sample, end: Sample) -> Option<f64> {
         return Some(if start.h >= 0.0 {
             start.t
         } else {
-            polish_root(eval, start.t, end.t, start.h, end.h, t0, tol)
+            polish_root(eval, start.bound(), end.bound(), t0, tol)
         });
     }
     if start.v > 0.0 {
@@ -439,18 +439,17 @@ fn earliest_in_piece(piece: &Piece, start: Sample, end: Sample) -> Option<f64> {
         }
         if end.h >= 0.0 {
             // Below at the start, at or above at the end: the only sign change.
-            return Some(polish_root(eval, start.t, end.t, start.h, end.h, t0, tol));
+            return Some(polish_root(eval, start.bound(), end.bound(), t0, tol));
         }
         // The maximum lies under both tangents' intersection.
         if tangent_bound(&start, &end) < 0.0 {
             return None;
         }
-        let peak = stationary_point(piece, &start, &end);
-        let h_peak = piece.sample(peak).h;
-        if h_peak < 0.0 {
+        let peak = piece.sample(stationary_point(piece, &start, &end));
+        if peak.h < 0.0 {
             return None;
         }
-        Some(polish_root(eval, start.t, peak, start.h, h_peak, t0, tol))
+        Some(polish_root(eval, start.bound(), peak.bound(), t0, tol))
     } else {
         // h falls to a minimum, then rises: the crossing is on the rise, if
         // it ends at or above 0.
@@ -458,16 +457,15 @@ fn earliest_in_piece(piece: &Piece, start: Sample, end: Sample) -> Option<f64> {
             return None;
         }
         if start.h < 0.0 {
-            return Some(polish_root(eval, start.t, end.t, start.h, end.h, t0, tol));
+            return Some(polish_root(eval, start.bound(), end.bound(), t0, tol));
         }
         // At or above 0 at both ends: beyond the level already; a minimum
         // that stays >= 0 means it never came back (a crossing now).
-        let trough = stationary_point(piece, &start, &end);
-        let h_trough = piece.sample(trough).h;
-        if h_trough >= 0.0 {
+        let trough = piece.sample(stationary_point(piece, &start, &end));
+        if trough.h >= 0.0 {
             return Some(start.t);
         }
-        Some(polish_root(eval, trough, end.t, h_trough, end.h, t0, tol))
+        Some(polish_root(eval, trough.bound(), end.bound(), t0, tol))
     }
 }
 
@@ -488,18 +486,57 @@ fn tangent_bound(start: &Sample, end: &Sample) -> f64 {
 /// values (of `h = sign (z - level)`) have opposite signs.
 fn stationary_point(piece: &Piece, start: &Sample, end: &Sample) -> f64 {
     let flip = if start.v < 0.0 { 1.0 } else { -1.0 };
+    let velocity = |s: &Sample| RootBound {
+        t: s.t,
+        g: flip * s.v,
+        dg: flip * s.a,
+        ddg: flip * s.jerk,
+    };
     polish_root(
         |t| {
             let s = piece.sample(t);
             (flip * s.v, flip * s.a, flip * s.jerk)
         },
-        start.t,
-        end.t,
-        -start.v.abs(),
-        end.v.abs(),
+        velocity(start),
+        velocity(end),
         piece.t0,
         piece.tol,
     )
+}
+
+/// One end of a root bracket: the function and its first two derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RootBound {
+    t: f64,
+    g: f64,
+    dg: f64,
+    ddg: f64,
+}
+
+impl Sample {
+    /// This sample as a bracket end for the crossing `h = 0`.
+    #[inline]
+    fn bound(&self) -> RootBound {
+        RootBound {
+            t: self.t,
+            g: self.h,
+            dg: self.v,
+            ddg: self.a,
+        }
+    }
+}
+
+/// Halley's correction `x - x_next` at a point with `g`, `g'`, `g''`:
+/// cubically convergent; Newton's where Halley's denominator is not safely
+/// positive.
+#[inline]
+fn halley_step(g: f64, dg: f64, ddg: f64) -> f64 {
+    let denominator = 2.0 * dg * dg - g * ddg;
+    if denominator > dg * dg {
+        2.0 * g * dg / denominator
+    } else {
+        g / dg
+    }
 }
 
 /// Safeguarded Halley iteration on `g` with `g(lo) < 0 <= g(hi)` and a
@@ -508,19 +545,28 @@ fn stationary_point(piece: &Piece, start: &Sample, end: &Sample) -> f64 {
 /// representable instant at or past it).
 fn polish_root(
     eval: impl Fn(f64) -> (f64, f64, f64),
-    mut lo: f64,
-    mut hi: f64,
-    g_lo: f64,
-    g_hi: f64,
+    low: RootBound,
+    high: RootBound,
     t0: f64,
     tol: RootTolerance,
 ) -> f64 {
-    // Start from the false-position point.
-    let mut x = if g_hi > g_lo {
-        lo + (hi - lo) * (-g_lo / (g_hi - g_lo))
+    let (mut lo, mut hi) = (low.t, high.t);
+    // Start from a Halley step off the end nearer the root (by Newton's
+    // distance), else from the false-position point.
+    let from_low = (low.g / low.dg).abs();
+    let from_high = (high.g / high.dg).abs();
+    let mut x = if from_low <= from_high {
+        lo - halley_step(low.g, low.dg, low.ddg)
     } else {
-        0.5 * (lo + hi)
+        hi - halley_step(high.g, high.dg, high.ddg)
     };
+    if !(x > lo && x < hi) {
+        x = if high.g > low.g {
+            lo + (hi - lo) * (-low.g / (high.g - low.g))
+        } else {
+            0.5 * (lo + hi)
+        };
+    }
     if !(x > lo && x < hi) {
         x = 0.5 * (lo + hi);
     }
@@ -538,22 +584,15 @@ fn polish_root(
         if hi - lo <= width {
             break;
         }
-        // Halley's step, cubically convergent; Newton's where its
-        // denominator is not safely positive.
-        let halley_denominator = 2.0 * dgx * dgx - gx * ddgx;
-        let step = if halley_denominator > dgx * dgx {
-            2.0 * gx * dgx / halley_denominator
-        } else {
-            gx / dgx
-        };
-        let next = x - step;
+        let next = x - halley_step(gx, dgx, ddgx);
         if next.is_finite() && next > lo && next < hi {
             if (next - x).abs() <= width {
-                // Converged from one side: close the bracket around the root.
+                // Converged from one side: one probe on the other side of
+                // the root estimate, as close as still closes the bracket.
                 let probe = if gx >= 0.0 {
-                    next - width
+                    (next - 0.5 * width).max(hi - width)
                 } else {
-                    next + width
+                    (next + 0.5 * width).min(lo + width)
                 };
                 let probe = probe.clamp(lo, hi);
                 if eval(probe).0 >= 0.0 {
