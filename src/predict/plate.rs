@@ -24,6 +24,20 @@ pub struct PlateHit {
     pub time: f64,
 }
 
+/// A time before which a flier at `distance >= 0` from a plate level, moving
+/// away from it at `speed >= 0`, cannot be back on it: its distance is at
+/// least `distance + speed T - A T^2 / 2` with `A` the largest acceleration,
+/// positive before the root of that parabola (taken a little early against
+/// round-off). 0 when the premises fail, so that the plate is searched.
+fn earliest_return(motion: &VerticalMotion, distance: f64, speed: f64) -> f64 {
+    let a = motion.max_acceleration();
+    if !(distance >= 0.0 && speed >= 0.0 && a > 0.0) {
+        return 0.0;
+    }
+    let root = (speed + (speed * speed + 2.0 * a * distance).sqrt()) / a;
+    root * (1.0 - 1e-9)
+}
+
 /// The first plate contact of a grain of radius `radius` in a gap `gap`
 /// moving with `motion`, within `horizon` of its anchor at absolute `t0`.
 pub fn time_of_impact_grain_plates(
@@ -34,11 +48,26 @@ pub fn time_of_impact_grain_plates(
     t0: f64,
     tol: RootTolerance,
 ) -> PlateHit {
-    // The top first: its band window is usually empty, and when it is hit,
-    // the bottom search stops there.
-    let top = earliest_crossing(motion, gap - radius, Direction::Up, horizon, t0, tol);
-    let bottom_horizon = top.unwrap_or(horizon);
-    let bottom = earliest_crossing(motion, radius, Direction::Down, bottom_horizon, t0, tol);
+    let (bottom_level, top_level) = (radius, gap - radius);
+    // The plate ahead first, then the one behind up to the first hit ahead;
+    // the one behind is skipped when it cannot be reached that soon.
+    let (top, bottom) = if motion.vz0 < 0.0 {
+        let bottom = earliest_crossing(motion, bottom_level, Direction::Down, horizon, t0, tol);
+        let top_horizon = bottom.unwrap_or(horizon);
+        let top = (top_horizon >= earliest_return(motion, top_level - motion.z0, -motion.vz0))
+            .then(|| earliest_crossing(motion, top_level, Direction::Up, top_horizon, t0, tol))
+            .flatten();
+        (top, bottom)
+    } else {
+        // The top first also at rest: its band window is usually empty.
+        let top = earliest_crossing(motion, top_level, Direction::Up, horizon, t0, tol);
+        let bottom_horizon = top.unwrap_or(horizon);
+        let bottom = (bottom_horizon
+            >= earliest_return(motion, motion.z0 - bottom_level, motion.vz0))
+        .then(|| earliest_crossing(motion, bottom_level, Direction::Down, bottom_horizon, t0, tol))
+        .flatten();
+        (top, bottom)
+    };
     match (bottom, top) {
         (_, Some(t)) if bottom.is_none_or(|b| t < b) => PlateHit {
             status: PlateStatus::Top,
