@@ -236,7 +236,10 @@ mod tests {
                 assert_eq!((t.sin, t.cos), (s0, c0), "x = {x}");
             } else {
                 let tol = 4.0 * f64::EPSILON;
-                assert!((t.sin - s0).abs() <= tol && (t.cos - c0).abs() <= tol, "x = {x}");
+                assert!(
+                    (t.sin - s0).abs() <= tol && (t.cos - c0).abs() <= tol,
+                    "x = {x}"
+                );
             }
             // References: the Taylor series of the complements where they
             // converge fast, the plain differences (accurate there) beyond.

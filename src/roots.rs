@@ -371,12 +371,7 @@ impl Piece<'_> {
         }
         // The phase at each end from its acceleration b sin(theta) - g and
         // jerk b w cos(theta) (to round-off, far inside the margins below).
-        let phase = |s: &Sample| {
-            (
-                (self.sign * s.a + g) / b,
-                self.sign * s.jerk / (b * w),
-            )
-        };
+        let phase = |s: &Sample| ((self.sign * s.a + g) / b, self.sign * s.jerk / (b * w));
         let (sin_first, cos_first) = phase(first);
         let (sin_last, cos_last) = phase(last);
         let cos_du = cos_last * cos_first + sin_last * sin_first;
@@ -612,7 +607,7 @@ fn polish_root(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn ac(z0: f64, vz0: f64, b: f64, w: f64, th0: f64) -> VerticalMotion {
@@ -629,7 +624,7 @@ mod tests {
 
     /// Brute force: the first grid point past the level, moving the right
     /// way, on `n` steps.
-    pub(super) fn brute(
+    pub(crate) fn brute(
         m: &VerticalMotion,
         level: f64,
         dir: Direction,
@@ -737,5 +732,56 @@ mod random_tests {
                 }
             }
         }
+    }
+
+    /// Windows shorter than a field period, where the acceleration changes
+    /// sign at most once and is split without the phase angle, against
+    /// brute force on a fine grid.
+    #[test]
+    fn short_windows_match_brute_force() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(12);
+        let (a, h) = (17.5e-6, 1.5e-3);
+        let mut found = 0;
+        for case in 0..600 {
+            let th0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let f = [40.0, 17.0, 250.0, 1000.0][case % 4];
+            let m = VerticalMotion {
+                z0: rng.random_range(a..h - a),
+                vz0: rng.random_range(-0.6..0.6),
+                gravity: 9.81,
+                electric: rng.random_range(-60.0..60.0),
+                omega: std::f64::consts::TAU * f,
+                sin0: th0.sin(),
+                cos0: th0.cos(),
+            };
+            let horizon = rng.random_range(0.05..1.0) / f;
+            let n = 40_000;
+            for (level, dir) in [(a, Direction::Down), (h - a, Direction::Up)] {
+                let got = earliest_crossing(&m, level, dir, horizon, 0.0, RootTolerance::default());
+                match (got, brute(&m, level, dir, horizon, n)) {
+                    (Some(g), Some(w)) => {
+                        found += 1;
+                        assert!(g <= w + 1e-15, "case {case}: {g} after the crossing by {w}");
+                        assert!(
+                            g >= w - horizon / n as f64 * 1.001
+                                || (m.height(g) - level).abs() < 1e-12,
+                            "case {case}: {g} is not a crossing ({w})"
+                        );
+                    }
+                    (None, Some(w)) => panic!("case {case}: missed root near {w} ({m:?})"),
+                    // Brute force misses crossings that graze between grid
+                    // points; a reported one must be a real contact.
+                    (Some(g), None) => assert!(
+                        (m.height(g) - level).abs() < 1e-9 || g == 0.0,
+                        "case {case}: {g} is not a crossing"
+                    ),
+                    (None, None) => {}
+                }
+            }
+        }
+        assert!(
+            found > 150,
+            "only {found} crossings: the cases test too little"
+        );
     }
 }

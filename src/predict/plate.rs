@@ -64,7 +64,16 @@ pub fn time_of_impact_grain_plates(
         let bottom_horizon = top.unwrap_or(horizon);
         let bottom = (bottom_horizon
             >= earliest_return(motion, motion.z0 - bottom_level, motion.vz0))
-        .then(|| earliest_crossing(motion, bottom_level, Direction::Down, bottom_horizon, t0, tol))
+        .then(|| {
+            earliest_crossing(
+                motion,
+                bottom_level,
+                Direction::Down,
+                bottom_horizon,
+                t0,
+                tol,
+            )
+        })
         .flatten();
         (top, bottom)
     };
@@ -81,5 +90,78 @@ pub fn time_of_impact_grain_plates(
             status: PlateStatus::Neither,
             time: horizon,
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::roots::tests::brute;
+    use rand::{RngExt, SeedableRng};
+
+    /// Whichever plate is ahead, and whether or not the one behind is
+    /// skipped by the return bound, the first contact is the first of the
+    /// brute-force crossings of either plate.
+    #[test]
+    fn first_plate_contact_matches_brute_force() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(21);
+        let (a, h) = (17.5e-6, 1.5e-3);
+        for case in 0..300 {
+            let th0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let f = [40.0, 10.0, 250.0][case % 3];
+            // Launches from either plate and from inside the gap.
+            let z0 = match case % 3 {
+                0 => a,
+                1 => h - a,
+                _ => rng.random_range(a..h - a),
+            };
+            let m = VerticalMotion {
+                z0,
+                vz0: rng.random_range(-1.0..1.0),
+                gravity: 9.81,
+                electric: rng.random_range(-100.0..100.0),
+                omega: std::f64::consts::TAU * f,
+                sin0: th0.sin(),
+                cos0: th0.cos(),
+            };
+            let horizon = 0.05;
+            let n = 100_000;
+            let hit = time_of_impact_grain_plates(&m, a, h, horizon, 0.0, RootTolerance::default());
+            let bottom = brute(&m, a, Direction::Down, horizon, n);
+            let top = brute(&m, h - a, Direction::Up, horizon, n);
+            let step = horizon / n as f64;
+            let want = match (bottom, top) {
+                (Some(b), Some(t)) if t < b => Some((PlateStatus::Top, t)),
+                (Some(b), _) => Some((PlateStatus::Bottom, b)),
+                (None, Some(t)) => Some((PlateStatus::Top, t)),
+                (None, None) => None,
+            };
+            match want {
+                Some((status, t)) => {
+                    // A grain on a plate moving away from it leaves at once.
+                    let on_plate = hit.time < step;
+                    assert!(
+                        hit.status == status || on_plate,
+                        "case {case}: {:?} at {}, brute force {status:?} at {t} ({m:?})",
+                        hit.status,
+                        hit.time
+                    );
+                    assert!(hit.time <= t + 1e-15, "case {case}: {hit:?} after {t}");
+                    assert!(
+                        hit.time >= t - 1.001 * step || on_plate,
+                        "case {case}: {hit:?}"
+                    );
+                }
+                None => {
+                    if hit.status != PlateStatus::Neither {
+                        let z = m.height(hit.time);
+                        assert!(
+                            (z - a).abs() < 1e-9 || (z - (h - a)).abs() < 1e-9,
+                            "case {case}: {hit:?} is no contact"
+                        );
+                    }
+                }
+            }
+        }
     }
 }
