@@ -365,7 +365,7 @@ impl Piece<'_> {
         let motion = self.motion;
         let (b, g, w) = (motion.electric, motion.gravity, motion.omega);
         let ratio = g / b;
-        if !(ratio.abs() < 1.0) {
+        if ratio.is_nan() || ratio.abs() >= 1.0 {
             // |b| <= g: the acceleration never changes sign.
             return Inflections::None;
         }
