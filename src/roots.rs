@@ -622,6 +622,28 @@ pub(crate) mod tests {
         }
     }
 
+    /// A random AC flight from height `z0`: phase, vertical speed (up to
+    /// `speed`) and electric acceleration (up to `electric`) drawn from `rng`.
+    pub(crate) fn random_motion(
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        z0: f64,
+        speed: f64,
+        electric: f64,
+        frequency: f64,
+    ) -> VerticalMotion {
+        use rand::RngExt;
+        let th0: f64 = rng.random_range(0.0..TAU);
+        VerticalMotion {
+            z0,
+            vz0: rng.random_range(-speed..speed),
+            gravity: 9.81,
+            electric: rng.random_range(-electric..electric),
+            omega: TAU * frequency,
+            sin0: th0.sin(),
+            cos0: th0.cos(),
+        }
+    }
+
     /// Brute force: the first grid point past the level, moving the right
     /// way, on `n` steps.
     pub(crate) fn brute(
@@ -692,7 +714,7 @@ pub(crate) mod tests {
 
 #[cfg(test)]
 mod random_tests {
-    use super::tests::brute;
+    use super::tests::{brute, random_motion};
     use super::*;
     use rand::{RngExt, SeedableRng};
 
@@ -701,17 +723,9 @@ mod random_tests {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
         let (a, h) = (17.5e-6, 1.5e-3);
         for case in 0..300 {
-            let th0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             let f = [40.0, 250.0, 5.0, 1000.0][case % 4];
-            let m = VerticalMotion {
-                z0: rng.random_range(a..h - a),
-                vz0: rng.random_range(-1.0..1.0),
-                gravity: 9.81,
-                electric: rng.random_range(-200.0..200.0),
-                omega: std::f64::consts::TAU * f,
-                sin0: th0.sin(),
-                cos0: th0.cos(),
-            };
+            let z0 = rng.random_range(a..h - a);
+            let m = random_motion(&mut rng, z0, 1.0, 200.0, f);
             let horizon = 0.2;
             let n = 400_000;
             for (level, dir) in [(a, Direction::Down), (h - a, Direction::Up)] {
@@ -743,17 +757,9 @@ mod random_tests {
         let (a, h) = (17.5e-6, 1.5e-3);
         let mut found = 0;
         for case in 0..600 {
-            let th0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             let f = [40.0, 17.0, 250.0, 1000.0][case % 4];
-            let m = VerticalMotion {
-                z0: rng.random_range(a..h - a),
-                vz0: rng.random_range(-0.6..0.6),
-                gravity: 9.81,
-                electric: rng.random_range(-60.0..60.0),
-                omega: std::f64::consts::TAU * f,
-                sin0: th0.sin(),
-                cos0: th0.cos(),
-            };
+            let z0 = rng.random_range(a..h - a);
+            let m = random_motion(&mut rng, z0, 0.6, 60.0, f);
             let horizon = rng.random_range(0.05..1.0) / f;
             let n = 40_000;
             for (level, dir) in [(a, Direction::Down), (h - a, Direction::Up)] {

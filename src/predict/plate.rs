@@ -96,7 +96,7 @@ pub fn time_of_impact_grain_plates(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::roots::tests::brute;
+    use crate::roots::tests::{brute, random_motion};
     use rand::{RngExt, SeedableRng};
 
     /// Whichever plate is ahead, and whether or not the one behind is
@@ -107,7 +107,6 @@ mod tests {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(21);
         let (a, h) = (17.5e-6, 1.5e-3);
         for case in 0..300 {
-            let th0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             let f = [40.0, 10.0, 250.0][case % 3];
             // Launches from either plate and from inside the gap.
             let z0 = match case % 3 {
@@ -115,15 +114,7 @@ mod tests {
                 1 => h - a,
                 _ => rng.random_range(a..h - a),
             };
-            let m = VerticalMotion {
-                z0,
-                vz0: rng.random_range(-1.0..1.0),
-                gravity: 9.81,
-                electric: rng.random_range(-100.0..100.0),
-                omega: std::f64::consts::TAU * f,
-                sin0: th0.sin(),
-                cos0: th0.cos(),
-            };
+            let m = random_motion(&mut rng, z0, 1.0, 100.0, f);
             let horizon = 0.05;
             let n = 100_000;
             let hit = time_of_impact_grain_plates(&m, a, h, horizon, 0.0, RootTolerance::default());
