@@ -11,9 +11,14 @@
 //!    windows, in closed form. At high frequency they are tiny.
 //! 2. Inside a window, the acceleration `b sin(theta) - g` changes sign only
 //!    at analytic instants, between which `z` is convex or concave; each such
-//!    piece splits at its one stationary point into monotone parts.
+//!    piece splits at its one stationary point into monotone parts. A window
+//!    shorter than the shortest arc of one acceleration sign holds at most
+//!    one such instant, decided by the end values and placed from their
+//!    phase; longer windows step through the instants by the field phase.
 //! 3. On a monotone part a crossing is bracketed by a sign change and polished
-//!    by safeguarded Newton to round-off of the absolute time.
+//!    by safeguarded Halley iteration (every trajectory sample gives height,
+//!    velocity and acceleration from one sine-cosine evaluation) to
+//!    round-off of the absolute time.
 //!
 //! Parabolic motion (DC or no field) is solved in closed form.
 //!
