@@ -24,6 +24,20 @@ pub struct PlateHit {
     pub time: f64,
 }
 
+/// A time before which a flier at `distance >= 0` from a plate level, moving
+/// away from it at `speed >= 0`, cannot be back on it: its distance is at
+/// least `distance + speed T - A T^2 / 2` with `A` the largest acceleration,
+/// positive before the root of that parabola (taken a little early against
+/// round-off). 0 when the premises fail, so that the plate is searched.
+fn earliest_return(motion: &VerticalMotion, distance: f64, speed: f64) -> f64 {
+    let a = motion.max_acceleration();
+    if !(distance >= 0.0 && speed >= 0.0 && a > 0.0) {
+        return 0.0;
+    }
+    let root = (speed + (speed * speed + 2.0 * a * distance).sqrt()) / a;
+    root * (1.0 - 1e-9)
+}
+
 /// The first plate contact of a grain of radius `radius` in a gap `gap`
 /// moving with `motion`, within `horizon` of its anchor at absolute `t0`.
 pub fn time_of_impact_grain_plates(
@@ -34,11 +48,35 @@ pub fn time_of_impact_grain_plates(
     t0: f64,
     tol: RootTolerance,
 ) -> PlateHit {
-    // The top first: its band window is usually empty, and when it is hit,
-    // the bottom search stops there.
-    let top = earliest_crossing(motion, gap - radius, Direction::Up, horizon, t0, tol);
-    let bottom_horizon = top.unwrap_or(horizon);
-    let bottom = earliest_crossing(motion, radius, Direction::Down, bottom_horizon, t0, tol);
+    let (bottom_level, top_level) = (radius, gap - radius);
+    // The plate ahead first, then the one behind up to the first hit ahead;
+    // the one behind is skipped when it cannot be reached that soon.
+    let (top, bottom) = if motion.vz0 < 0.0 {
+        let bottom = earliest_crossing(motion, bottom_level, Direction::Down, horizon, t0, tol);
+        let top_horizon = bottom.unwrap_or(horizon);
+        let top = (top_horizon >= earliest_return(motion, top_level - motion.z0, -motion.vz0))
+            .then(|| earliest_crossing(motion, top_level, Direction::Up, top_horizon, t0, tol))
+            .flatten();
+        (top, bottom)
+    } else {
+        // The top first also at rest: its band window is usually empty.
+        let top = earliest_crossing(motion, top_level, Direction::Up, horizon, t0, tol);
+        let bottom_horizon = top.unwrap_or(horizon);
+        let bottom = (bottom_horizon
+            >= earliest_return(motion, motion.z0 - bottom_level, motion.vz0))
+        .then(|| {
+            earliest_crossing(
+                motion,
+                bottom_level,
+                Direction::Down,
+                bottom_horizon,
+                t0,
+                tol,
+            )
+        })
+        .flatten();
+        (top, bottom)
+    };
     match (bottom, top) {
         (_, Some(t)) if bottom.is_none_or(|b| t < b) => PlateHit {
             status: PlateStatus::Top,
@@ -52,5 +90,69 @@ pub fn time_of_impact_grain_plates(
             status: PlateStatus::Neither,
             time: horizon,
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::roots::tests::{brute, random_motion};
+    use rand::{RngExt, SeedableRng};
+
+    /// Whichever plate is ahead, and whether or not the one behind is
+    /// skipped by the return bound, the first contact is the first of the
+    /// brute-force crossings of either plate.
+    #[test]
+    fn first_plate_contact_matches_brute_force() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(21);
+        let (a, h) = (17.5e-6, 1.5e-3);
+        for case in 0..300 {
+            let f = [40.0, 10.0, 250.0][case % 3];
+            // Launches from either plate and from inside the gap.
+            let z0 = match case % 3 {
+                0 => a,
+                1 => h - a,
+                _ => rng.random_range(a..h - a),
+            };
+            let m = random_motion(&mut rng, z0, 1.0, 100.0, f);
+            let horizon = 0.05;
+            let n = 100_000;
+            let hit = time_of_impact_grain_plates(&m, a, h, horizon, 0.0, RootTolerance::default());
+            let bottom = brute(&m, a, Direction::Down, horizon, n);
+            let top = brute(&m, h - a, Direction::Up, horizon, n);
+            let step = horizon / n as f64;
+            let want = match (bottom, top) {
+                (Some(b), Some(t)) if t < b => Some((PlateStatus::Top, t)),
+                (Some(b), _) => Some((PlateStatus::Bottom, b)),
+                (None, Some(t)) => Some((PlateStatus::Top, t)),
+                (None, None) => None,
+            };
+            match want {
+                Some((status, t)) => {
+                    // A grain on a plate moving away from it leaves at once.
+                    let on_plate = hit.time < step;
+                    assert!(
+                        hit.status == status || on_plate,
+                        "case {case}: {:?} at {}, brute force {status:?} at {t} ({m:?})",
+                        hit.status,
+                        hit.time
+                    );
+                    assert!(hit.time <= t + 1e-15, "case {case}: {hit:?} after {t}");
+                    assert!(
+                        hit.time >= t - 1.001 * step || on_plate,
+                        "case {case}: {hit:?}"
+                    );
+                }
+                None => {
+                    if hit.status != PlateStatus::Neither {
+                        let z = m.height(hit.time);
+                        assert!(
+                            (z - a).abs() < 1e-9 || (z - (h - a)).abs() < 1e-9,
+                            "case {case}: {hit:?} is no contact"
+                        );
+                    }
+                }
+            }
+        }
     }
 }
