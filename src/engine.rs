@@ -9,15 +9,15 @@
 //! trajectory has changed (it is then re-predicted instead of applied).
 
 use crate::calendar::{event_time, CalendarKind, EventCalendar, IndexedHeap, ReferenceCalendar};
-use crate::cells::CellGrid;
+use crate::cells::{CellGrid, NeighborCell};
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
 use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{
-    time_of_exit_grain_cell, time_of_impact_grain_grain, time_of_impact_grain_plates, PairStatus,
-    PlateStatus, RelativeMotion,
+    time_of_exit_grain_cell, time_of_impact_grain_grain, time_of_impact_grain_grain_linear,
+    time_of_impact_grain_plates, PairStatus, PlateStatus, RelativeMotion,
 };
 use crate::scene::{ChargeExchange, GrainInit, Scene};
 use crate::trajectory::{Drive, Flight};
@@ -104,6 +104,19 @@ struct PairScan {
     scanned_until: f64,
     tests: u64,
     undecided: Option<f64>,
+    /// Grain `i` flies free of any force (no gravity, no charge): a
+    /// neighbour in the same case moves on a straight line relative to it.
+    force_free: bool,
+}
+
+/// Position and velocity at `t` of a flight with no vertical force: the
+/// straight line `Flight::state_at` reduces to when gravity and the
+/// electric term are zero (`z0 + vz0 T - 0 = z0 + vz0 T` exactly), without
+/// evaluating the terms that vanish.
+#[inline(always)]
+fn force_free_state(flight: &Flight, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+    let dt = t - flight.t0;
+    (flight.r0 + flight.v0 * dt, flight.v0)
 }
 
 impl PairScan {
@@ -123,19 +136,35 @@ impl PairScan {
             scanned_until: sim.horizon(),
             tests: 0,
             undecided: None,
+            force_free: sim.grains[i].is_flying() && electric == 0.0 && gravity == 0.0,
         }
     }
 
-    /// Tests every grain of one neighbouring cell.
-    #[inline]
-    fn cell(
+    /// Tests every grain of the neighbouring cells `block`. One call per
+    /// prediction: the set-up of the scan is paid once, not per cell.
+    fn cells(
         &mut self,
         sim: &Simulation,
-        nc: crate::cells::NeighborCell,
+        block: &[NeighborCell],
         best_time: &mut f64,
         pair: &mut PairCandidate,
     ) {
         let Some(cells) = &sim.cells else { return };
+        for &nc in block {
+            self.cell(sim, cells, nc, best_time, pair);
+        }
+    }
+
+    /// Tests every grain of one neighbouring cell.
+    #[inline(always)]
+    fn cell(
+        &mut self,
+        sim: &Simulation,
+        cells: &CellGrid,
+        nc: NeighborCell,
+        best_time: &mut f64,
+        pair: &mut PairCandidate,
+    ) {
         let shift = sim.image_shift(nc.image);
         cells.for_each_in_cell(nc.cell, |k| {
             if k == self.i {
@@ -144,17 +173,44 @@ impl PairScan {
             self.tests += 1;
             let gk = &sim.grains[k];
             let (ek, gravity_k) = sim.vertical_terms(k);
-            let linear = ek == self.electric && gravity_k == self.gravity;
-            // A straight-line test costs the same whatever its horizon, so
-            // it looks to the global horizon and the result stays useful
-            // after cell exits; a curved search stops at the current best.
-            let limit = if linear {
-                self.horizon
-            } else {
-                self.scanned_until = self.scanned_until.min(*best_time);
-                *best_time
-            };
             let sigma = self.radius + gk.radius;
+            if ek == self.electric && gravity_k == self.gravity {
+                // A straight line relative to i: the closed form costs less
+                // than any prefilter, and most pairs fail its first test.
+                // It costs the same whatever its horizon, so it looks to the
+                // global horizon and the result stays useful after cell
+                // exits.
+                let (rk, vk) = if !gk.is_flying() {
+                    (gk.flight.r0, Vector3::zeros())
+                } else if self.force_free {
+                    // Both force-free: the vertical terms of `state_at`
+                    // vanish, and skipping them gives the same numbers.
+                    force_free_state(&gk.flight, self.now)
+                } else {
+                    gk.flight.state_at(&sim.drive, self.now)
+                };
+                let hit = time_of_impact_grain_grain_linear(
+                    rk + shift - self.r,
+                    vk - self.v,
+                    sigma,
+                    self.horizon - self.now,
+                );
+                let t = self.now + hit.time;
+                if hit.status == PairStatus::Impact && t < pair.time {
+                    *best_time = best_time.min(t);
+                    *pair = PairCandidate {
+                        time: t,
+                        partner: k as u32,
+                        version: gk.version,
+                        image: nc.image,
+                        scanned_until: pair.scanned_until,
+                    };
+                }
+                return;
+            }
+            // A curved search stops at the current best.
+            self.scanned_until = self.scanned_until.min(*best_time);
+            let limit = *best_time;
             // In the plane both move in straight lines: a planar closest
             // approach beyond sigma rules the pair out before its height
             // (the costly part) is evaluated.
@@ -232,6 +288,15 @@ pub struct Counters {
     pub predictions: u64,
     /// Pair searches made.
     pub pair_tests: u64,
+    /// Predictions that scanned all 27 neighbouring cells (the rest
+    /// scanned only the layer a cell exit brought into reach).
+    pub full_scans: u64,
+    /// Plate-hit searches made (the rest were answered from the cache).
+    pub plate_searches: u64,
+    /// Calendar entries set or replaced.
+    pub calendar_updates: u64,
+    /// Calendar entries processed by the event loop.
+    pub calendar_pops: u64,
 }
 
 impl Counters {
@@ -576,6 +641,7 @@ impl Simulation {
             });
         }
         self.now = t;
+        self.counters.calendar_pops += 1;
         match self.pending[i] {
             Pending::Idle => {
                 self.calendar.cancel(i);
@@ -1007,6 +1073,7 @@ impl Simulation {
         if what == Pending::Idle {
             self.calendar.cancel(i);
         } else {
+            self.counters.calendar_updates += 1;
             self.calendar.schedule(i, event_time(time, i)?);
         }
         Ok(())
@@ -1032,6 +1099,7 @@ impl Simulation {
         {
             return (cached.status != PlateStatus::Neither).then_some((cached.time, cached.status));
         }
+        self.counters.plate_searches += 1;
         let motion = g.flight.vertical(&self.drive);
         let hit = time_of_impact_grain_plates(
             &motion,
@@ -1117,14 +1185,24 @@ impl Simulation {
             PairCandidate::NONE
         };
         best_time = best_time.min(pair.time);
-        let mut scan = PairScan::new(self, i);
+        let mut block = [NeighborCell {
+            cell: 0,
+            image: [0; 3],
+        }; 27];
+        let mut count = 0;
+        let mut collect = |nc| {
+            block[count] = nc;
+            count += 1;
+        };
         match partial {
-            Some((axis, step)) => cells.for_each_entered_layer_cell(cell, axis, step, |nc| {
-                scan.cell(self, nc, &mut best_time, &mut pair)
-            }),
-            None => cells
-                .for_each_neighbor_cell(cell, |nc| scan.cell(self, nc, &mut best_time, &mut pair)),
+            Some((axis, step)) => cells.for_each_entered_layer_cell(cell, axis, step, collect),
+            None => {
+                self.counters.full_scans += 1;
+                cells.for_each_neighbor_cell(cell, &mut collect)
+            }
         }
+        let mut scan = PairScan::new(self, i);
+        scan.cells(self, &block[..count], &mut best_time, &mut pair);
         self.counters.pair_tests += scan.tests;
         pair.scanned_until = if partial.is_some() {
             prior.scanned_until.min(scan.scanned_until)

@@ -14,6 +14,7 @@
 //!   [`fastmath`];
 //! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbors`];
 //! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
+//!   its benchmark systems and cost report: [`perf`];
 //! - input and output: [`scene`], [`events`], [`output`], [`analysis`],
 //!   [`cli`];
 //! - the comparison integrator: [`timestep`].
@@ -46,6 +47,7 @@ pub mod grain;
 pub mod neighbors;
 pub mod output;
 pub mod params;
+pub mod perf;
 pub mod predict;
 pub mod roots;
 pub mod scene;

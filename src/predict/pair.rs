@@ -104,7 +104,7 @@ const MAX_STEPS: usize = 200;
 #[inline]
 pub fn time_of_impact_grain_grain(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
     if rel.is_linear() {
-        linear_impact(rel.dr, rel.dv, sigma, horizon)
+        time_of_impact_grain_grain_linear(rel.dr, rel.dv, sigma, horizon)
     } else {
         curved_impact(rel, sigma, horizon)
     }
@@ -183,10 +183,17 @@ fn line_distance_min(r: Vector3<f64>, v: Vector3<f64>, h: f64) -> f64 {
     (r + v * t).norm()
 }
 
-/// Straight-line relative motion: the smaller root of
-/// `|dr + dv t|^2 = sigma^2`, approaching only.
+/// Straight-line relative motion (separation `dr`, velocity difference
+/// `dv`): the smaller root of `|dr + dv t|^2 = sigma^2` within `horizon`,
+/// approaching only. Receding pairs (`dr . dv >= 0`, about half of all)
+/// are rejected before anything else is computed.
 #[inline]
-fn linear_impact(dr: Vector3<f64>, dv: Vector3<f64>, sigma: f64, horizon: f64) -> PairImpact {
+pub fn time_of_impact_grain_grain_linear(
+    dr: Vector3<f64>,
+    dv: Vector3<f64>,
+    sigma: f64,
+    horizon: f64,
+) -> PairImpact {
     let b = dr.dot(&dv);
     if b >= 0.0 {
         return MISS;

@@ -1,0 +1,89 @@
+//! The benchmark systems and the per-event cost report.
+//!
+//! Owns the scenes the speed benches run (elastic hard spheres in a
+//! periodic box at a given number and packing fraction), advancing a
+//! simulation by a number of physical events, and turning the engine's
+//! [`Counters`] into operations per event. It runs the engine only through
+//! its public interface and changes nothing in it.
+
+use crate::engine::{Counters, Simulation};
+use crate::error::Result;
+use crate::events::NoOutput;
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// Radius of the benchmark hard spheres, m (the scale drops out).
+const RADIUS: f64 = 0.5e-3;
+
+/// `N` elastic hard spheres (radius 0.5 mm, unit speed spread, no gravity)
+/// in a cubic periodic box sized for packing fraction `eta`, started on an
+/// FCC lattice with random velocities (seed 1).
+pub fn hard_sphere_box(n: usize, eta: f64) -> Result<Simulation> {
+    let a = RADIUS;
+    let side = (n as f64 * 4.0 / 3.0 * PI * a * a * a / eta).cbrt();
+    let text = format!(
+        "[cell]\ngap = {side:?}\nsize = [{side:?}, {side:?}]\nwalls = \"periodic\"\n\
+         [physics]\ngravity = 0.0\n\
+         [grains]\ncount = {n}\nradius = {a:?}\ndensity = 1000.0\ninit = \"lattice\"\nspeed = 1.0\n\
+         [run]\nduration = 1e9\nseed = 1\n"
+    );
+    let scene = crate::scene::from_toml_str(&text, "hard-sphere bench", Path::new("."), &[])?;
+    Simulation::new(&scene)
+}
+
+/// Runs `events` physical events (collisions once per pair, plate events)
+/// without output; false when the run ended first.
+pub fn advance(sim: &mut Simulation, events: u64) -> Result<bool> {
+    let target = sim.counters().physical_events() + events;
+    while sim.counters().physical_events() < target {
+        if !sim.step(&mut NoOutput)? {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
+/// The engine's operations per physical event between two counter readings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostPerEvent {
+    /// Physical events in the interval.
+    pub events: u64,
+    /// Pair tests (a pair's contact time asked for).
+    pub pair_tests: f64,
+    /// Grain predictions (full or partial neighbour scans).
+    pub predictions: f64,
+    /// Predictions that scanned the whole 3x3x3 block of cells.
+    pub full_scans: f64,
+    /// Cell exits processed.
+    pub cell_exits: f64,
+    /// Stale collisions popped and re-predicted.
+    pub stale: f64,
+    /// Horizon rechecks.
+    pub rechecks: f64,
+    /// Plate-hit searches (root finder) made.
+    pub plate_searches: f64,
+    /// Calendar entries set or replaced.
+    pub calendar_updates: f64,
+    /// Calendar pops (entries processed by the event loop).
+    pub calendar_pops: f64,
+}
+
+impl CostPerEvent {
+    /// Operations per event from `before` to `after`.
+    pub fn between(before: &Counters, after: &Counters) -> Self {
+        let events = after.physical_events() - before.physical_events();
+        let per = |a: u64, b: u64| (a - b) as f64 / events.max(1) as f64;
+        CostPerEvent {
+            events,
+            pair_tests: per(after.pair_tests, before.pair_tests),
+            predictions: per(after.predictions, before.predictions),
+            full_scans: per(after.full_scans, before.full_scans),
+            cell_exits: per(after.cell_exits, before.cell_exits),
+            stale: per(after.stale, before.stale),
+            rechecks: per(after.rechecks, before.rechecks),
+            plate_searches: per(after.plate_searches, before.plate_searches),
+            calendar_updates: per(after.calendar_updates, before.calendar_updates),
+            calendar_pops: per(after.calendar_pops, before.calendar_pops),
+        }
+    }
+}
