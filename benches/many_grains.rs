@@ -10,7 +10,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use edgran::engine::Simulation;
 use edgran::events::NoOutput;
-use std::f64::consts::PI;
+use edgran::perf::{advance, hard_sphere_box};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -18,18 +18,9 @@ use std::time::{Duration, Instant};
 const EVENTS: u64 = 200_000;
 
 fn hard_spheres(n: usize, eta: f64) -> Simulation {
-    let a = 0.5e-3;
-    let side = (n as f64 * 4.0 / 3.0 * PI * a * a * a / eta).cbrt();
-    let text = format!(
-        "[cell]\ngap = {side:?}\nsize = [{side:?}, {side:?}]\nwalls = \"periodic\"\n\
-         [physics]\ngravity = 0.0\n\
-         [grains]\ncount = {n}\nradius = {a:?}\ndensity = 1000.0\ninit = \"lattice\"\nspeed = 1.0\n\
-         [run]\nduration = 1e9\nseed = 1\n"
-    );
-    let scene = edgran::scene::from_toml_str(&text, "bench", Path::new("."), &[]).expect("scene");
-    let mut sim = Simulation::new(&scene).expect("builds");
+    let mut sim = hard_sphere_box(n, eta).expect("builds");
     // Melt the lattice: 20 collisions per grain.
-    advance(&mut sim, 10 * n as u64);
+    advance(&mut sim, 10 * n as u64, &mut NoOutput).expect("melts");
     sim
 }
 
@@ -43,18 +34,8 @@ fn letter_gas(n: usize) -> Simulation {
     ];
     let scene = edgran::scene::load(&path, &overrides).expect("scene");
     let mut sim = Simulation::new(&scene).expect("builds");
-    advance(&mut sim, 20 * n as u64);
+    advance(&mut sim, 20 * n as u64, &mut NoOutput).expect("melts");
     sim
-}
-
-/// Runs `events` physical events.
-fn advance(sim: &mut Simulation, events: u64) {
-    let target = sim.counters().physical_events() + events;
-    while sim.counters().physical_events() < target {
-        if !sim.step(&mut NoOutput).expect("step") {
-            break;
-        }
-    }
 }
 
 fn bench(c: &mut Criterion, name: &str, mut sim: Simulation) {
@@ -66,7 +47,7 @@ fn bench(c: &mut Criterion, name: &str, mut sim: Simulation) {
         b.iter_custom(|iters| {
             let start = Instant::now();
             for _ in 0..iters {
-                advance(&mut sim, EVENTS);
+                advance(&mut sim, EVENTS, &mut NoOutput).expect("runs");
             }
             start.elapsed()
         })

@@ -1,32 +1,46 @@
 //! Operations and wall time per event for elastic hard spheres in a
 //! periodic box: the data behind the choice of the next speed-up.
 //!
-//! `cargo run --release --example cost_per_event -- N ETA [EVENTS]` builds
-//! `N` spheres at packing fraction `ETA`, melts the lattice (20 collisions
-//! per grain, at most 2 million events), then runs `EVENTS` (default
-//! 200 000) events and prints the engine's counters per event, the wall
-//! time per event and the memory per grain. Under
+//! `cargo run --release --example cost_per_event -- N ETA [EVENTS] [--csv]`
+//! builds `N` spheres at packing fraction `ETA`, melts the lattice
+//! ([`edgran::perf::melting_events`]), then runs `EVENTS` (default 200 000)
+//! events and prints the engine's counters per event, the wall time per
+//! event and the memory per grain. With `--csv` the events are written as
+//! the event CSV to a sink (the cost of output). Under
 //! `valgrind --tool=callgrind` it gives instruction counts per stage.
 
-use edgran::perf::{advance, hard_sphere_box, CostPerEvent};
+use edgran::events::{EventHandler, NoOutput};
+use edgran::output::EventCsvWriter;
+use edgran::perf::{advance, hard_sphere_box, melting_events, CostPerEvent};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: cost_per_event N ETA [EVENTS]";
+    let csv = args.iter().any(|a| a == "--csv");
+    let args: Vec<&String> = args.iter().filter(|a| *a != "--csv").collect();
+    let usage = "usage: cost_per_event N ETA [EVENTS] [--csv]";
     let n: usize = args.first().ok_or(usage)?.parse()?;
     let eta: f64 = args.get(1).ok_or(usage)?.parse()?;
     let events: u64 = args.get(2).map_or(Ok(200_000), |s| s.parse())?;
     let mut sim = hard_sphere_box(n, eta)?;
-    advance(&mut sim, (10 * n as u64).min(2_000_000))?;
+    advance(&mut sim, melting_events(n), &mut NoOutput)?;
+    let mut output: Box<dyn EventHandler> = if csv {
+        Box::new(EventCsvWriter::new(std::io::sink())?)
+    } else {
+        Box::new(NoOutput)
+    };
     let before = *sim.counters();
     let start = Instant::now();
-    advance(&mut sim, events)?;
+    advance(&mut sim, events, &mut *output)?;
     let wall = start.elapsed().as_secs_f64();
     let cost = CostPerEvent::between(&before, sim.counters());
-    println!("N = {n}, eta = {eta}, {} events", cost.events);
+    println!("N = {n}, eta = {eta}, {} events, csv output: {csv}", cost.events);
     println!("{cost:#?}");
-    println!("wall: {:.1} ns/event ({:.0} events/s)", wall / cost.events as f64 * 1e9, cost.events as f64 / wall);
+    println!(
+        "wall: {:.1} ns/event ({:.0} events/s)",
+        wall / cost.events as f64 * 1e9,
+        cost.events as f64 / wall
+    );
     println!("memory: {:.1} bytes/grain", sim.bytes_per_grain());
     Ok(())
 }

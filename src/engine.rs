@@ -142,6 +142,8 @@ impl PairScan {
 
     /// Tests every grain of the neighbouring cells `block`. One call per
     /// prediction: the set-up of the scan is paid once, not per cell.
+    /// Never inlined, so that profiles show the pair tests as one stage.
+    #[inline(never)]
     fn cells(
         &mut self,
         sim: &Simulation,

@@ -8,7 +8,7 @@
 
 use crate::engine::{Counters, Simulation};
 use crate::error::Result;
-use crate::events::NoOutput;
+use crate::events::EventHandler;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -31,12 +31,19 @@ pub fn hard_sphere_box(n: usize, eta: f64) -> Result<Simulation> {
     Simulation::new(&scene)
 }
 
-/// Runs `events` physical events (collisions once per pair, plate events)
-/// without output; false when the run ended first.
-pub fn advance(sim: &mut Simulation, events: u64) -> Result<bool> {
+/// Lattice-melting events before a measurement: 20 collisions per grain,
+/// at most 2 million events (10^6 grains are then measured on a fluid
+/// that has not fully forgotten its lattice).
+pub fn melting_events(n: usize) -> u64 {
+    (10 * n as u64).min(2_000_000)
+}
+
+/// Runs `events` physical events (collisions once per pair, plate events),
+/// feeding them to `output`; false when the run ended first.
+pub fn advance(sim: &mut Simulation, events: u64, output: &mut dyn EventHandler) -> Result<bool> {
     let target = sim.counters().physical_events() + events;
     while sim.counters().physical_events() < target {
-        if !sim.step(&mut NoOutput)? {
+        if !sim.step(output)? {
             return Ok(false);
         }
     }
