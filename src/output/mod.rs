@@ -1,10 +1,11 @@
 //! Output: the event CSV stream, the run statistics and summary, the time
-//! series, grain states (CSV, extended XYZ), snapshots, top-view pictures
-//! and coarsening plots.
+//! series, grain states (CSV, extended XYZ), snapshots, top-view pictures,
+//! coarsening plots and the cost-per-event plot of the benches.
 //!
 //! Stream sinks implement [`crate::events::EventHandler`]; nothing here can
 //! change the simulation.
 
+mod cost_plot;
 mod events_csv;
 pub mod picture;
 pub mod plot;
@@ -14,6 +15,7 @@ pub mod state;
 mod statistics;
 pub mod xyz;
 
+pub use cost_plot::{write_cost_plot, CostCurve};
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, PictureOptions};
 pub use plot::write_coarsening_plot;

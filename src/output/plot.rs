@@ -17,7 +17,7 @@ use std::path::Path;
 const SIZE: (u32, u32) = (1400, 620);
 
 /// A compact axis label: `0.01`, `2.5`, `300`, `1e-4`.
-fn tick(x: &f64) -> String {
+pub(crate) fn tick(x: &f64) -> String {
     let a = x.abs();
     if a == 0.0 {
         "0".into()
@@ -31,7 +31,7 @@ fn tick(x: &f64) -> String {
 }
 
 /// A range around `[lo, hi]` with some room on a log axis.
-fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
+pub(crate) fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
     if lo < hi {
         let f = (hi / lo).powf(0.05);
         lo / f..hi * f
@@ -42,7 +42,7 @@ fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
 
 /// Tick values on a log axis over `range`: the decades, with 2 and 5
 /// times them (or every digit) when the range holds few decades.
-fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
+pub(crate) fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
     let (lo, hi) = (range.start, range.end);
     let ticks = |mantissas: &[f64]| -> Vec<f64> {
         let mut v = Vec::new();

@@ -1,0 +1,148 @@
+//! The log-log plot of the cost per event against the number of grains,
+//! as PNG or SVG.
+//!
+//! Owns that plot's layout: one line of points per curve (e.g. one packing
+//! fraction), and a dashed `log N` reference through the first point of the
+//! first curve (the target: a cost per event growing no faster than
+//! `log N`). Axis helpers are those of [`crate::output::plot`].
+
+use crate::error::{Error, Result};
+use crate::output::picture::{register_embedded_font, ImageFormat};
+use crate::output::plot::{log_range, log_ticks, tick};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Plot size, px.
+const SIZE: (u32, u32) = (900, 620);
+
+/// One measured curve: `(N, ns per event)` points under a label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CostCurve {
+    /// Legend text.
+    pub label: String,
+    /// `(number of grains, wall time per event in ns)`, increasing `N`.
+    pub points: Vec<(f64, f64)>,
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    curves: &[CostCurve],
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let all = curves.iter().flat_map(|c| c.points.iter());
+    let (nmin, nmax, ymin, ymax) = all.fold(
+        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+        |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
+    );
+    // The log N reference through the first point of the first curve.
+    let reference: Vec<(f64, f64)> = curves[0]
+        .points
+        .first()
+        .map(|&(n0, y0)| {
+            (0..=40)
+                .map(|k| {
+                    let n = n0 * (nmax / n0).powf(k as f64 / 40.0);
+                    (n, y0 * n.ln() / n0.ln())
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let ymax = reference.iter().fold(ymax, |m, p| m.max(p.1));
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(
+            {
+                let r = log_range(nmin, nmax);
+                let ticks = log_ticks(&r);
+                r.log_scale().with_key_points(ticks)
+            },
+            {
+                let r = log_range(ymin, ymax);
+                let ticks = log_ticks(&r);
+                r.log_scale().with_key_points(ticks)
+            },
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc("number of grains N")
+        .y_desc("wall time per event (ns)")
+        .light_line_style(TRANSPARENT)
+        .bold_line_style(BLACK.mix(0.15))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    let colors = [BLUE, RED, GREEN, MAGENTA];
+    for (k, curve) in curves.iter().enumerate() {
+        let color = colors[k % colors.len()];
+        chart
+            .draw_series(LineSeries::new(
+                curve.points.iter().copied(),
+                color.stroke_width(2),
+            ))?
+            .label(curve.label.as_str())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        chart.draw_series(
+            curve
+                .points
+                .iter()
+                .map(|&p| Circle::new(p, 4, color.filled())),
+        )?;
+    }
+    if !reference.is_empty() {
+        chart
+            .draw_series(DashedLineSeries::new(
+                reference,
+                6,
+                4,
+                BLACK.mix(0.6).stroke_width(1),
+            ))?
+            .label("grows like log N (target bound)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()?;
+    Ok(())
+}
+
+/// Writes the plot of `curves` under `title` to `path` (PNG or SVG by the
+/// extension). Curves without points, or none at all, are an error.
+pub fn write_cost_plot(path: &Path, title: &str, curves: &[CostCurve]) -> Result<()> {
+    let format = ImageFormat::from_path(path)?;
+    let positive = |c: &CostCurve| {
+        !c.points.is_empty() && c.points.iter().all(|p| p.0 > 1.0 && p.1 > 0.0)
+    };
+    if curves.is_empty() || !curves.iter().all(positive) {
+        return Err(Error::Output(format!(
+            "{}: nothing to plot: every curve needs points with N > 1 and a positive cost",
+            path.display()
+        )));
+    }
+    register_embedded_font()?;
+    let fail = |e: String| Error::Output(format!("{}: {e}", path.display()));
+    match format {
+        ImageFormat::Png => {
+            let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+            draw(&root, title, curves).map_err(|e| fail(e.to_string()))?;
+            root.present().map_err(|e| fail(e.to_string()))
+        }
+        ImageFormat::Svg => {
+            let root = SVGBackend::new(path, SIZE).into_drawing_area();
+            draw(&root, title, curves).map_err(|e| fail(e.to_string()))?;
+            root.present().map_err(|e| fail(e.to_string()))
+        }
+    }
+}
