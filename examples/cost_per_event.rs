@@ -7,12 +7,25 @@
 //! events and prints the engine's counters per event, the wall time per
 //! event and the memory per grain. With `--csv` the events are written as
 //! the event CSV to a sink (the cost of output). Under
-//! `valgrind --tool=callgrind` it gives instruction counts per stage.
+//! `valgrind --tool=callgrind --toggle-collect='*measured_run*'` it gives
+//! instruction counts per stage of the measured events alone.
 
 use edgran::events::{EventHandler, NoOutput};
 use edgran::output::EventCsvWriter;
 use edgran::perf::{advance, hard_sphere_box, melting_events, CostPerEvent};
 use std::time::Instant;
+
+/// The measured events, in a function of their own so that
+/// `valgrind --tool=callgrind --toggle-collect=*measured_run*` counts them
+/// alone (not the set-up and melting).
+#[inline(never)]
+fn measured_run(
+    sim: &mut edgran::engine::Simulation,
+    events: u64,
+    output: &mut dyn EventHandler,
+) -> edgran::error::Result<bool> {
+    advance(sim, events, output)
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -31,7 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let before = *sim.counters();
     let start = Instant::now();
-    advance(&mut sim, events, &mut *output)?;
+    measured_run(&mut sim, events, &mut *output)?;
     let wall = start.elapsed().as_secs_f64();
     let cost = CostPerEvent::between(&before, sim.counters());
     println!("N = {n}, eta = {eta}, {} events, csv output: {csv}", cost.events);

@@ -219,6 +219,12 @@ impl CellGrid {
         self.lists.for_each_in_cell(cell, visit);
     }
 
+    /// True when no grain is registered in `cell`.
+    #[inline]
+    pub fn is_empty_cell(&self, cell: usize) -> bool {
+        self.lists.head[cell] == NONE
+    }
+
     /// The cell `grain` is registered in.
     #[inline]
     pub fn cell_of(&self, grain: usize) -> usize {

@@ -167,6 +167,10 @@ impl PairScan {
         best_time: &mut f64,
         pair: &mut PairCandidate,
     ) {
+        // A third of the cells are empty: skip them before any set-up.
+        if cells.is_empty_cell(nc.cell) {
+            return;
+        }
         let shift = sim.image_shift(nc.image);
         cells.for_each_in_cell(nc.cell, |k| {
             if k == self.i {
