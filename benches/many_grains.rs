@@ -5,14 +5,15 @@
 //!
 //! Run: `cargo bench --bench many_grains`. Each measurement runs a fixed
 //! number of physical events (collisions counted once per pair, plate
-//! events) on an equilibrated system; criterion reports events per second.
+//! events) on an equilibrated system; criterion reports events per second
+//! of the benchmark thread's CPU time ([`edgran::perf::thread_cpu_time`]).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use edgran::engine::Simulation;
 use edgran::events::NoOutput;
-use edgran::perf::{advance, hard_sphere_box};
+use edgran::perf::{advance, hard_sphere_box, thread_cpu_time};
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Events per measured iteration.
 const EVENTS: u64 = 200_000;
@@ -45,11 +46,11 @@ fn bench(c: &mut Criterion, name: &str, mut sim: Simulation) {
     group.measurement_time(Duration::from_secs(10));
     group.bench_function(name, |b| {
         b.iter_custom(|iters| {
-            let start = Instant::now();
+            let start = thread_cpu_time();
             for _ in 0..iters {
                 advance(&mut sim, EVENTS, &mut NoOutput).expect("runs");
             }
-            start.elapsed()
+            thread_cpu_time() - start
         })
     });
     group.finish();

@@ -11,15 +11,15 @@
 //! engine's operations per event and the memory per grain are printed.
 //!
 //! The time measured is the CPU time of the benchmark thread
-//! (`CLOCK_THREAD_CPUTIME_ID`), not wall time: on a machine shared with
-//! other jobs the wall time counts their turns too, the thread's CPU time
-//! much less so (caches and memory bandwidth are still shared).
+//! ([`edgran::perf::thread_cpu_time`]), not wall time.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput};
+use criterion::{
+    criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
+};
 use edgran::engine::Simulation;
 use edgran::events::{EventHandler, NoOutput};
 use edgran::output::EventCsvWriter;
-use edgran::perf::{advance, hard_sphere_box, melting_events, CostPerEvent};
+use edgran::perf::{advance, hard_sphere_box, melting_events, thread_cpu_time, CostPerEvent};
 use std::time::Duration;
 
 /// Physical events per measured iteration.
@@ -48,19 +48,6 @@ fn melted(n: usize, eta: f64) -> Simulation {
         cost.calendar_updates
     );
     sim
-}
-
-/// CPU time used by the calling thread so far.
-fn thread_cpu_time() -> Duration {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec; the clock id is a
-    // constant every Linux kernel since 2.6.12 supports.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
-    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
 }
 
 /// Times `EVENTS` events per iteration of `sim`, feeding them to `output`.
@@ -108,7 +95,12 @@ fn scaling(c: &mut Criterion) {
     configure(&mut group);
     let mut sim = melted(4000, 0.45);
     let mut csv = EventCsvWriter::new(std::io::sink()).expect("sink");
-    time_events(&mut group, BenchmarkId::from_parameter(4000), &mut sim, &mut csv);
+    time_events(
+        &mut group,
+        BenchmarkId::from_parameter(4000),
+        &mut sim,
+        &mut csv,
+    );
     group.finish();
 }
 

@@ -47,7 +47,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     measured_run(&mut sim, events, &mut *output)?;
     let wall = start.elapsed().as_secs_f64();
     let cost = CostPerEvent::between(&before, sim.counters());
-    println!("N = {n}, eta = {eta}, {} events, csv output: {csv}", cost.events);
+    println!(
+        "N = {n}, eta = {eta}, {} events, csv output: {csv}",
+        cost.events
+    );
     println!("{cost:#?}");
     println!(
         "wall: {:.1} ns/event ({:.0} events/s)",

@@ -17,8 +17,12 @@ const EVENTS: f64 = 20_000.0;
 /// Median and its 95% interval, ns per iteration, from criterion's JSON.
 fn median(dir: &Path) -> Result<[f64; 3], Box<dyn std::error::Error>> {
     let path = dir.join("new/estimates.json");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| format!("{}: {e} (run `cargo bench --bench scaling` first)", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        format!(
+            "{}: {e} (run `cargo bench --bench scaling` first)",
+            path.display()
+        )
+    })?;
     let json: serde_json::Value = serde_json::from_str(&text)?;
     let m = &json["median"];
     let get = |v: &serde_json::Value| {
@@ -42,7 +46,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .get(1)
         .map_or_else(|| PathBuf::from("data/results/scaling"), PathBuf::from);
     std::fs::create_dir_all(&out)?;
-    let mut csv = String::from("eta,n,ns_per_event,ns_low,ns_high,events_per_second,bytes_per_grain\n");
+    let mut csv =
+        String::from("eta,n,ns_per_event,ns_low,ns_high,events_per_second,bytes_per_grain\n");
     let mut table = String::from(
         "| N | eta | ns per event (95% CI) | events per second | bytes per grain |\n|---|---|---|---|---|\n",
     );
@@ -53,7 +58,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let [mid, lo, hi] = median(&criterion.join(format!("hard_spheres_eta{eta}/{n}")))?;
             let (mid, lo, hi) = (mid / EVENTS, lo / EVENTS, hi / EVENTS);
             let bytes = hard_sphere_box(n, eta)?.bytes_per_grain();
-            writeln!(csv, "{eta},{n},{mid:.1},{lo:.1},{hi:.1},{:.0},{bytes:.1}", 1e9 / mid)?;
+            writeln!(
+                csv,
+                "{eta},{n},{mid:.1},{lo:.1},{hi:.1},{:.0},{bytes:.1}",
+                1e9 / mid
+            )?;
             writeln!(
                 table,
                 "| {n} | {eta} | {mid:.0} ({lo:.0}-{hi:.0}) | {:.0} thousand | {bytes:.0} |",

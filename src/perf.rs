@@ -11,6 +11,7 @@ use crate::error::Result;
 use crate::events::EventHandler;
 use std::f64::consts::PI;
 use std::path::Path;
+use std::time::Duration;
 
 /// Radius of the benchmark hard spheres, m (the scale drops out).
 const RADIUS: f64 = 0.5e-3;
@@ -93,4 +94,20 @@ impl CostPerEvent {
             calendar_pops: per(after.calendar_pops, before.calendar_pops),
         }
     }
+}
+
+/// CPU time used by the calling thread so far (`CLOCK_THREAD_CPUTIME_ID`).
+/// The benches measure this rather than wall time: on a machine shared
+/// with other jobs the wall time counts their turns too, the thread's CPU
+/// time much less so (caches and memory bandwidth are still shared).
+pub fn thread_cpu_time() -> Duration {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a
+    // constant that Linux has supported since 2.6.12.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
 }

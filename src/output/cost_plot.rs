@@ -4,11 +4,11 @@
 //! Owns that plot's layout: one line of points per curve (e.g. one packing
 //! fraction), and a dashed `log N` reference through the first point of the
 //! first curve (the target: a cost per event growing no faster than
-//! `log N`). Axis helpers are those of [`crate::output::plot`].
+//! `log N`). The axes are those of [`crate::output::plot`].
 
 use crate::error::{Error, Result};
 use crate::output::picture::{register_embedded_font, ImageFormat};
-use crate::output::plot::{log_range, log_ticks, tick};
+use crate::output::plot::log_log_chart;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -33,7 +33,12 @@ fn draw<DB: DrawingBackend>(
     root.fill(&WHITE)?;
     let all = curves.iter().flat_map(|c| c.points.iter());
     let (nmin, nmax, ymin, ymax) = all.fold(
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
         |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
     );
     // The log N reference through the first point of the first curve.
@@ -50,34 +55,13 @@ fn draw<DB: DrawingBackend>(
         })
         .unwrap_or_default();
     let ymax = reference.iter().fold(ymax, |m, p| m.max(p.1));
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 24))
-        .margin(16)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(
-            {
-                let r = log_range(nmin, nmax);
-                let ticks = log_ticks(&r);
-                r.log_scale().with_key_points(ticks)
-            },
-            {
-                let r = log_range(ymin, ymax);
-                let ticks = log_ticks(&r);
-                r.log_scale().with_key_points(ticks)
-            },
-        )?;
-    chart
-        .configure_mesh()
-        .x_desc("number of grains N")
-        .y_desc("wall time per event (ns)")
-        .light_line_style(TRANSPARENT)
-        .bold_line_style(BLACK.mix(0.15))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    let mut chart = log_log_chart(
+        root,
+        title,
+        (nmin, nmax),
+        (ymin, ymax),
+        ("number of grains N", "CPU time per event (ns)"),
+    )?;
     let colors = [BLUE, RED, GREEN, MAGENTA];
     for (k, curve) in curves.iter().enumerate() {
         let color = colors[k % colors.len()];
@@ -122,9 +106,8 @@ fn draw<DB: DrawingBackend>(
 /// extension). Curves without points, or none at all, are an error.
 pub fn write_cost_plot(path: &Path, title: &str, curves: &[CostCurve]) -> Result<()> {
     let format = ImageFormat::from_path(path)?;
-    let positive = |c: &CostCurve| {
-        !c.points.is_empty() && c.points.iter().all(|p| p.0 > 1.0 && p.1 > 0.0)
-    };
+    let positive =
+        |c: &CostCurve| !c.points.is_empty() && c.points.iter().all(|p| p.0 > 1.0 && p.1 > 0.0);
     if curves.is_empty() || !curves.iter().all(positive) {
         return Err(Error::Output(format!(
             "{}: nothing to plot: every curve needs points with N > 1 and a positive cost",

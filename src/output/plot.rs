@@ -9,6 +9,7 @@
 use crate::analysis::coarsening::{CoarseningFit, CoarseningSeries, PowerLawFit};
 use crate::error::{Error, Result};
 use crate::output::picture::{register_embedded_font, ImageFormat};
+use plotters::coord::combinators::{LogCoord, WithKeyPoints};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -17,7 +18,7 @@ use std::path::Path;
 const SIZE: (u32, u32) = (1400, 620);
 
 /// A compact axis label: `0.01`, `2.5`, `300`, `1e-4`.
-pub(crate) fn tick(x: &f64) -> String {
+fn tick(x: &f64) -> String {
     let a = x.abs();
     if a == 0.0 {
         "0".into()
@@ -31,7 +32,7 @@ pub(crate) fn tick(x: &f64) -> String {
 }
 
 /// A range around `[lo, hi]` with some room on a log axis.
-pub(crate) fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
+fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
     if lo < hi {
         let f = (hi / lo).powf(0.05);
         lo / f..hi * f
@@ -42,7 +43,7 @@ pub(crate) fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
 
 /// Tick values on a log axis over `range`: the decades, with 2 and 5
 /// times them (or every digit) when the range holds few decades.
-pub(crate) fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
+fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
     let (lo, hi) = (range.start, range.end);
     let ticks = |mantissas: &[f64]| -> Vec<f64> {
         let mut v = Vec::new();
@@ -69,6 +70,46 @@ pub(crate) fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
     ticks(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
 }
 
+/// A log axis with ticks at the decades (and 2, 5 times them when few).
+pub(crate) type LogAxis = WithKeyPoints<LogCoord<f64>>;
+
+/// A titled log-log chart on `area` covering `x` and `y` (`(min, max)`, with
+/// some room), its mesh drawn with the axis names `desc = (x, y)`.
+pub(crate) fn log_log_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    x: (f64, f64),
+    y: (f64, f64),
+    desc: (&str, &str),
+) -> std::result::Result<
+    ChartContext<'a, DB, Cartesian2d<LogAxis, LogAxis>>,
+    DrawingAreaErrorKind<DB::ErrorType>,
+> {
+    let axis = |(lo, hi): (f64, f64)| {
+        let r = log_range(lo, hi);
+        let ticks = log_ticks(&r);
+        r.log_scale().with_key_points(ticks)
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 26))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(axis(x), axis(y))?;
+    chart
+        .configure_mesh()
+        .x_desc(desc.0)
+        .y_desc(desc.1)
+        .light_line_style(TRANSPARENT)
+        .bold_line_style(BLACK.mix(0.15))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    Ok(chart)
+}
+
 /// One panel: `y(t)` with its fit.
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -88,34 +129,7 @@ fn panel<DB: DrawingBackend>(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.1), b.max(p.1))
         });
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 26))
-        .margin(16)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(
-            {
-                let r = log_range(tmin, tmax);
-                let ticks = log_ticks(&r);
-                r.log_scale().with_key_points(ticks)
-            },
-            {
-                let r = log_range(ymin, ymax);
-                let ticks = log_ticks(&r);
-                r.log_scale().with_key_points(ticks)
-            },
-        )?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(y_name)
-        .light_line_style(TRANSPARENT)
-        .bold_line_style(BLACK.mix(0.15))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    let mut chart = log_log_chart(area, title, (tmin, tmax), (ymin, ymax), ("t (s)", y_name))?;
     let inside = |t: f64| t >= window[0] && t <= window[1];
     chart
         .draw_series(

@@ -11,5 +11,7 @@ mod plate;
 
 pub use cell::{time_of_exit_grain_cell, CellExit};
 pub use pair::{
-    time_of_impact_grain_grain, time_of_impact_grain_grain_linear, PairImpact, PairStatus, RelativeMotion};
+    time_of_impact_grain_grain, time_of_impact_grain_grain_linear, PairImpact, PairStatus,
+    RelativeMotion,
+};
 pub use plate::{time_of_impact_grain_plates, PlateHit, PlateStatus};
