@@ -8,7 +8,7 @@
 
 use crate::error::{Error, Result};
 use crate::output::picture::{register_embedded_font, ImageFormat};
-use crate::output::plot::log_log_chart;
+use crate::output::plot::{draw_legend, log_log_chart};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -92,14 +92,7 @@ fn draw<DB: DrawingBackend>(
             .label("grows like log N (target bound)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
     }
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()?;
-    Ok(())
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)
 }
 
 /// Writes the plot of `curves` under `title` to `path` (PNG or SVG by the
