@@ -73,6 +73,9 @@ fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
 /// A log axis with ticks at the decades (and 2, 5 times them when few).
 pub(crate) type LogAxis = WithKeyPoints<LogCoord<f64>>;
 
+/// A log-log chart on a drawing backend.
+pub(crate) type LogLogChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<LogAxis, LogAxis>>;
+
 /// A titled log-log chart on `area` covering `x` and `y` (`(min, max)`, with
 /// some room), its mesh drawn with the axis names `desc = (x, y)`.
 pub(crate) fn log_log_chart<'a, DB: DrawingBackend>(
@@ -81,10 +84,7 @@ pub(crate) fn log_log_chart<'a, DB: DrawingBackend>(
     x: (f64, f64),
     y: (f64, f64),
     desc: (&str, &str),
-) -> std::result::Result<
-    ChartContext<'a, DB, Cartesian2d<LogAxis, LogAxis>>,
-    DrawingAreaErrorKind<DB::ErrorType>,
-> {
+) -> std::result::Result<LogLogChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
     let axis = |(lo, hi): (f64, f64)| {
         let r = log_range(lo, hi);
         let ticks = log_ticks(&r);
@@ -112,7 +112,7 @@ pub(crate) fn log_log_chart<'a, DB: DrawingBackend>(
 
 /// Draws the legend of a log-log chart at `position`.
 pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut ChartContext<'a, DB, Cartesian2d<LogAxis, LogAxis>>,
+    chart: &mut LogLogChart<'a, DB>,
     position: SeriesLabelPosition,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     chart
