@@ -5,31 +5,23 @@
 //!
 //! Run: `cargo bench --bench many_grains`. Each measurement runs a fixed
 //! number of physical events (collisions counted once per pair, plate
-//! events) on an equilibrated system; criterion reports events per second.
+//! events) on an equilibrated system; criterion reports events per second
+//! of the benchmark thread's CPU time ([`edgran::perf::thread_cpu_time`]).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use edgran::engine::Simulation;
 use edgran::events::NoOutput;
-use std::f64::consts::PI;
+use edgran::perf::{advance, hard_sphere_box, thread_cpu_time};
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Events per measured iteration.
 const EVENTS: u64 = 200_000;
 
 fn hard_spheres(n: usize, eta: f64) -> Simulation {
-    let a = 0.5e-3;
-    let side = (n as f64 * 4.0 / 3.0 * PI * a * a * a / eta).cbrt();
-    let text = format!(
-        "[cell]\ngap = {side:?}\nsize = [{side:?}, {side:?}]\nwalls = \"periodic\"\n\
-         [physics]\ngravity = 0.0\n\
-         [grains]\ncount = {n}\nradius = {a:?}\ndensity = 1000.0\ninit = \"lattice\"\nspeed = 1.0\n\
-         [run]\nduration = 1e9\nseed = 1\n"
-    );
-    let scene = edgran::scene::from_toml_str(&text, "bench", Path::new("."), &[]).expect("scene");
-    let mut sim = Simulation::new(&scene).expect("builds");
+    let mut sim = hard_sphere_box(n, eta).expect("builds");
     // Melt the lattice: 20 collisions per grain.
-    advance(&mut sim, 10 * n as u64);
+    advance(&mut sim, 10 * n as u64, &mut NoOutput).expect("melts");
     sim
 }
 
@@ -43,18 +35,8 @@ fn letter_gas(n: usize) -> Simulation {
     ];
     let scene = edgran::scene::load(&path, &overrides).expect("scene");
     let mut sim = Simulation::new(&scene).expect("builds");
-    advance(&mut sim, 20 * n as u64);
+    advance(&mut sim, 20 * n as u64, &mut NoOutput).expect("melts");
     sim
-}
-
-/// Runs `events` physical events.
-fn advance(sim: &mut Simulation, events: u64) {
-    let target = sim.counters().physical_events() + events;
-    while sim.counters().physical_events() < target {
-        if !sim.step(&mut NoOutput).expect("step") {
-            break;
-        }
-    }
 }
 
 fn bench(c: &mut Criterion, name: &str, mut sim: Simulation) {
@@ -64,11 +46,11 @@ fn bench(c: &mut Criterion, name: &str, mut sim: Simulation) {
     group.measurement_time(Duration::from_secs(10));
     group.bench_function(name, |b| {
         b.iter_custom(|iters| {
-            let start = Instant::now();
+            let start = thread_cpu_time();
             for _ in 0..iters {
-                advance(&mut sim, EVENTS);
+                advance(&mut sim, EVENTS, &mut NoOutput).expect("runs");
             }
-            start.elapsed()
+            thread_cpu_time() - start
         })
     });
     group.finish();

@@ -14,6 +14,7 @@
 //!   [`fastmath`];
 //! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbors`];
 //! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
+//!   its benchmark systems and cost report: [`perf`];
 //! - input and output: [`scene`], [`events`], [`output`], [`analysis`],
 //!   [`cli`];
 //! - experiments built on runs: [`sweep`] (parameter grids, shards),
@@ -49,6 +50,7 @@ pub mod hysteresis;
 pub mod neighbors;
 pub mod output;
 pub mod params;
+pub mod perf;
 pub mod predict;
 pub mod reference;
 pub mod roots;

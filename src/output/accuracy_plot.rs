@@ -148,7 +148,7 @@ fn draw_panel<DB: DrawingBackend>(
             )))?;
         }
     }
-    draw_legend(&mut chart, 14)
+    draw_legend(&mut chart, 14, SeriesLabelPosition::UpperRight)
 }
 
 fn draw<DB: DrawingBackend>(

@@ -8,7 +8,7 @@
 
 use crate::error::{Error, Result};
 use crate::hysteresis::{Direction, HysteresisLoop, ModelThresholds, PhasePoint};
-use crate::output::picture::{register_embedded_font, ImageFormat};
+use crate::output::picture::{write_drawing, Drawing};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -20,28 +20,6 @@ const KV_PER_CM: f64 = 1e5;
 
 type DrawResult<DB> =
     std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
-
-/// Renders `draw` into `path` (PNG or SVG by the extension).
-macro_rules! render {
-    ($path:expr, $draw:ident ( $($arg:expr),* )) => {{
-        let path: &Path = $path;
-        let format = ImageFormat::from_path(path)?;
-        register_embedded_font()?;
-        let fail = |e: String| Error::Output(format!("{}: {e}", path.display()));
-        match format {
-            ImageFormat::Png => {
-                let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-                $draw(&root, $($arg),*).map_err(|e| fail(e.to_string()))?;
-                root.present().map_err(|e| fail(e.to_string()))
-            }
-            ImageFormat::Svg => {
-                let root = SVGBackend::new(path, SIZE).into_drawing_area();
-                $draw(&root, $($arg),*).map_err(|e| fail(e.to_string()))?;
-                root.present().map_err(|e| fail(e.to_string()))
-            }
-        }
-    }};
-}
 
 /// A vertical marker line at `x` over `[0, ymax]` with its legend entry.
 fn vertical(
@@ -148,7 +126,13 @@ pub fn write_loop_plot(path: &Path, lp: &HysteresisLoop, model: &ModelThresholds
             path.display()
         )));
     }
-    render!(path, draw_loop(lp, model))
+    struct Loop<'a>(&'a HysteresisLoop, &'a ModelThresholds);
+    impl Drawing for Loop<'_> {
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+            draw_loop(root, self.0, self.1)
+        }
+    }
+    write_drawing(path, SIZE, &Loop(lp, model))
 }
 
 fn draw_phase<DB: DrawingBackend>(
@@ -297,5 +281,11 @@ pub fn write_phase_diagram_plot(
             path.display()
         )));
     }
-    render!(path, draw_phase(points, model, range))
+    struct Phase<'a>(&'a [PhasePoint], &'a ModelThresholds, [f64; 2]);
+    impl Drawing for Phase<'_> {
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+            draw_phase(root, self.0, self.1, self.2)
+        }
+    }
+    write_drawing(path, SIZE, &Phase(points, model, range))
 }

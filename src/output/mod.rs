@@ -1,11 +1,13 @@
 //! Output: the event CSV stream, the run statistics and summary, the time
 //! series, grain states (CSV, extended XYZ), snapshots, top-view pictures,
-//! coarsening plots and the pictures of hysteresis loops and phase diagrams.
+//! coarsening plots, the pictures of hysteresis loops and phase diagrams,
+//! the speed-against-error plot and the cost-per-event plot of the benches.
 //!
 //! Stream sinks implement [`crate::events::EventHandler`]; nothing here can
 //! change the simulation.
 
 pub mod accuracy_plot;
+mod cost_plot;
 mod events_csv;
 pub mod hysteresis_plot;
 pub mod picture;
@@ -17,6 +19,7 @@ mod statistics;
 pub mod xyz;
 
 pub use accuracy_plot::{write_accuracy_plot, AccuracyPanel, AccuracyPoint};
+pub use cost_plot::{write_cost_plot, CostCurve};
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, PictureOptions};
 pub use plot::write_coarsening_plot;

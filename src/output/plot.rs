@@ -9,6 +9,7 @@
 use crate::analysis::coarsening::{CoarseningFit, CoarseningSeries, PowerLawFit};
 use crate::error::{Error, Result};
 use crate::output::picture::{write_drawing, Drawing, ImageFormat};
+use plotters::coord::combinators::{LogCoord, WithKeyPoints};
 use plotters::coord::CoordTranslate;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -70,6 +71,61 @@ pub(crate) fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
     ticks(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
 }
 
+/// A log axis with ticks at the decades (and 2, 5 times them when few).
+pub(crate) type LogAxis = WithKeyPoints<LogCoord<f64>>;
+
+/// A log-log chart on a drawing backend.
+pub(crate) type LogLogChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<LogAxis, LogAxis>>;
+
+/// A titled log-log chart on `area` covering `x` and `y` (`(min, max)`, with
+/// some room), its mesh drawn with the axis names `desc = (x, y)`.
+pub(crate) fn log_log_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    x: (f64, f64),
+    y: (f64, f64),
+    desc: (&str, &str),
+) -> std::result::Result<LogLogChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let axis = |(lo, hi): (f64, f64)| {
+        let r = log_range(lo, hi);
+        let ticks = log_ticks(&r);
+        r.log_scale().with_key_points(ticks)
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 26))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(axis(x), axis(y))?;
+    chart
+        .configure_mesh()
+        .x_desc(desc.0)
+        .y_desc(desc.1)
+        .light_line_style(TRANSPARENT)
+        .bold_line_style(BLACK.mix(0.15))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()?;
+    Ok(chart)
+}
+
+/// The legend box of a chart at `position`, half-transparent.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font_size: u32,
+    position: SeriesLabelPosition,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", font_size))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+}
+
 /// One panel: `y(t)` with its fit.
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -89,34 +145,7 @@ fn panel<DB: DrawingBackend>(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.1), b.max(p.1))
         });
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 26))
-        .margin(16)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(
-            {
-                let r = log_range(tmin, tmax);
-                let ticks = log_ticks(&r);
-                r.log_scale().with_key_points(ticks)
-            },
-            {
-                let r = log_range(ymin, ymax);
-                let ticks = log_ticks(&r);
-                r.log_scale().with_key_points(ticks)
-            },
-        )?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(y_name)
-        .light_line_style(TRANSPARENT)
-        .bold_line_style(BLACK.mix(0.15))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()?;
+    let mut chart = log_log_chart(area, title, (tmin, tmax), (ymin, ymax), ("t (s)", y_name))?;
     let inside = |t: f64| t >= window[0] && t <= window[1];
     chart
         .draw_series(
@@ -153,21 +182,7 @@ fn panel<DB: DrawingBackend>(
             ))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
     }
-    draw_legend(&mut chart, 16)
-}
-
-/// The legend box of a chart, upper right, half-transparent.
-pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    font_size: u32,
-) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", font_size))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
+    draw_legend(&mut chart, 16, SeriesLabelPosition::UpperRight)
 }
 
 /// Draws both panels on `root`.
