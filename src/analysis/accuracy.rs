@@ -399,15 +399,7 @@ pub fn gas_run(scene: &Scene, method: Method) -> Result<GasRun> {
     let mut sim = Stepper::new(scene, method)?;
     let mut stats = Statistics::default();
     while sim.step(&mut stats)? {}
-    let facts = RunFacts {
-        grains: 0,
-        simulated_time: sim.time(),
-        wall_time: 0.0,
-        interrupted: false,
-        area: scene.cell.size[0] * scene.cell.size[1],
-        volume: scene.cell.size[0] * scene.cell.size[1] * scene.cell.gap,
-        periodic_kinetic_energy: None,
-    };
+    let facts = RunFacts::of_scene(scene, 0, sim.time());
     let summary = stats.summary(facts, sim.counters());
     // Two records per collision.
     let records = summary.events.get("collision").copied().unwrap_or(0);

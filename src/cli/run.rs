@@ -229,13 +229,10 @@ pub fn run(args: RunArgs) -> Result<()> {
     let t = sim.time();
     let ke_end = sim.kinetic_energy_now();
     let facts = RunFacts {
-        grains: sim.grain_count(),
-        simulated_time: t,
         wall_time: wall,
         interrupted: end == RunEnd::Interrupted,
-        area: scene.cell.size[0] * scene.cell.size[1],
-        volume: scene.cell.size[0] * scene.cell.size[1] * scene.cell.gap,
         periodic_kinetic_energy: periodic.then_some(0.5 * (ke_start + ke_end)),
+        ..RunFacts::of_scene(&scene, sim.grain_count(), t)
     };
     let summary = stats.summary(facts, sim.counters());
     let mut err = std::io::stderr();

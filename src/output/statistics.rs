@@ -4,6 +4,7 @@
 use crate::engine::Counters;
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
+use crate::scene::Scene;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -164,6 +165,23 @@ pub struct RunFacts {
     pub volume: f64,
     /// Time-averaged total kinetic energy, J, when the box is periodic.
     pub periodic_kinetic_energy: Option<f64>,
+}
+
+impl RunFacts {
+    /// The facts of a completed run of `grains` grains over `simulated_time`
+    /// in the cell of `scene`, with no wall time and no periodic energy.
+    pub fn of_scene(scene: &Scene, grains: usize, simulated_time: f64) -> Self {
+        let area = scene.cell.size[0] * scene.cell.size[1];
+        RunFacts {
+            grains,
+            simulated_time,
+            wall_time: 0.0,
+            interrupted: false,
+            area,
+            volume: area * scene.cell.gap,
+            periodic_kinetic_energy: None,
+        }
+    }
 }
 
 impl Statistics {

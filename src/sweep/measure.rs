@@ -112,15 +112,7 @@ pub fn measure_run(scene: &Scene, monitor: &mut dyn RunMonitor) -> Result<RunSta
         &state_clusters(&end_state, scene.screening.reach),
         scene.analysis.min_cluster,
     );
-    let facts = RunFacts {
-        grains,
-        simulated_time: window_end - window_start,
-        wall_time: 0.0,
-        interrupted: false,
-        area: scene.cell.size[0] * scene.cell.size[1],
-        volume: scene.cell.size[0] * scene.cell.size[1] * scene.cell.gap,
-        periodic_kinetic_energy: None,
-    };
+    let facts = RunFacts::of_scene(scene, grains, window_end - window_start);
     let window = window_stats.summary(facts, sim.counters());
     Ok(RunStatus::Completed(RunMeasurement {
         // `check_window` guarantees a sample; a window without one gives NaN.
