@@ -5,7 +5,7 @@
 //! a charge or a threshold field. It holds no grain state.
 
 use crate::constants::{charge_coefficient, contact_force_coefficient};
-use crate::scene::ScreeningConfig;
+use crate::scene::{ScreeningConfig, ScreeningKernelKind};
 
 /// The charging law of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,6 +27,68 @@ pub struct Screening {
     pub full_neighbors: u32,
     /// Neighbour reach as a fraction of the contact distance.
     pub reach: f64,
+    /// How a neighbour's screening weight depends on its distance.
+    pub kernel: ScreeningKernel,
+}
+
+/// The screening weight of one resting neighbour as a function of its
+/// planar distance `d` from the grain, `sigma = a_i + a_j` its contact
+/// distance (docs/model-extensions.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScreeningKernel {
+    /// MODEL.md: weight 1 within `sigma (1 + reach)`, 0 beyond; the
+    /// engine keeps the count of such neighbours per resting grain.
+    Step,
+    /// Weight `min(1, (sigma / d)^3)` for `d < range * sigma`, 0 beyond.
+    /// A grain touching the plate in field `E` carries `q ~ a^2 E` and,
+    /// with its image in the plate, forms a vertical dipole; at lateral
+    /// distance `d` that dipole lowers the field on the plate by a
+    /// fraction falling off as `(a / d)^3`. The weight is normalised to
+    /// the step kernel's 1 at contact, so a full cluster still screens to
+    /// `chi_min`; what changes is that grains beyond the first shell
+    /// screen a little, so a grain at the edge of a large cluster is more
+    /// screened than one at the edge of a small one.
+    Dipole {
+        /// Cutoff in contact distances (> 1).
+        range: f64,
+    },
+}
+
+impl Screening {
+    /// The weight of a resting neighbour at squared planar distance `d2`
+    /// with contact distance `sigma` (0 when it is out of reach).
+    pub fn neighbor_weight(&self, d2: f64, sigma: f64) -> f64 {
+        match self.kernel {
+            ScreeningKernel::Step => {
+                let reach = sigma * (1.0 + self.reach);
+                if d2 < reach * reach {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            ScreeningKernel::Dipole { range } => {
+                let s2 = sigma * sigma;
+                if d2 >= range * range * s2 {
+                    0.0
+                } else {
+                    // Resting grains do not overlap; round-off may bring
+                    // d a hair below sigma.
+                    let x = (s2 / d2).min(1.0);
+                    x * x.sqrt()
+                }
+            }
+        }
+    }
+
+    /// The farthest a neighbour that counts can lie, as a fraction of the
+    /// contact distance beyond contact (the resting grid's reach).
+    pub fn search_reach(&self) -> f64 {
+        match self.kernel {
+            ScreeningKernel::Step => self.reach,
+            ScreeningKernel::Dipole { range } => self.reach.max(range - 1.0),
+        }
+    }
 }
 
 impl ChargingLaw {
@@ -39,16 +101,29 @@ impl ChargingLaw {
                 min_factor: screening.min_factor,
                 full_neighbors: screening.full_neighbors,
                 reach: screening.reach,
+                kernel: match screening.kernel {
+                    ScreeningKernelKind::Step => ScreeningKernel::Step,
+                    ScreeningKernelKind::Dipole => ScreeningKernel::Dipole {
+                        range: screening.kernel_range,
+                    },
+                },
             }),
         }
     }
 
     /// `chi(n) = 1 - (1 - chi_min) min(n, n_full) / n_full`; 1 without screening.
     pub fn screening_factor(&self, resting_neighbors: u32) -> f64 {
+        self.screening_factor_of_weight(resting_neighbors as f64)
+    }
+
+    /// `chi(S) = 1 - (1 - chi_min) min(S, n_full) / n_full` for a summed
+    /// neighbour weight `S` (the neighbour count for the step kernel); 1
+    /// without screening.
+    pub fn screening_factor_of_weight(&self, weight: f64) -> f64 {
         match self.screening {
             None => 1.0,
             Some(s) => {
-                let n = resting_neighbors.min(s.full_neighbors) as f64;
+                let n = weight.min(s.full_neighbors as f64);
                 1.0 - (1.0 - s.min_factor) * n / s.full_neighbors as f64
             }
         }

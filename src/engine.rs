@@ -13,6 +13,7 @@ use crate::cells::CellGrid;
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
+use crate::charge::{Screening, ScreeningKernel};
 use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{
@@ -216,6 +217,27 @@ impl PairScan {
     }
 }
 
+/// A collision of two free grains with restitution `e`: `n` the unit
+/// vector from `j` to `i`, `vn` the approach speed. Returns the velocities
+/// after it and the impulse.
+fn free_collision(
+    gi: &Grain,
+    gj: &Grain,
+    vi: Vector3<f64>,
+    vj: Vector3<f64>,
+    n: Vector3<f64>,
+    vn: f64,
+    e: f64,
+) -> (Vector3<f64>, Vector3<f64>, f64) {
+    let mu = gi.mass * gj.mass / (gi.mass + gj.mass);
+    let impulse = (1.0 + e) * vn.max(0.0) * mu;
+    (
+        vi + n * (impulse / gi.mass),
+        vj - n * (impulse / gj.mass),
+        impulse,
+    )
+}
+
 /// Per-stage counters of a run (rapier's counters).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counters {
@@ -232,6 +254,8 @@ pub struct Counters {
     pub predictions: u64,
     /// Pair searches made.
     pub pair_tests: u64,
+    /// Resting grains dislodged by impacts (`contact.dislodge`).
+    pub dislodged: u64,
 }
 
 impl Counters {
@@ -418,7 +442,7 @@ impl Simulation {
         let resting = match params.charging.screening {
             Some(s) if params.has_plates() => {
                 let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
-                let mut grid = RestingGrid::new(params.size, max_radius, s.reach, n);
+                let mut grid = RestingGrid::new(params.size, max_radius, s.search_reach(), n);
                 for (i, g) in grains.iter().enumerate() {
                     if !g.is_flying() {
                         grid.insert(i, &g.flight.r0);
@@ -692,8 +716,15 @@ impl Simulation {
     /// The screening factor of grain `i` touching the bottom plate: from its
     /// maintained count when it rests, counted now when it lands.
     fn screening_factor(&self, i: usize) -> f64 {
-        if self.resting.is_none() {
+        let Some(screening) = self.params.charging.screening.filter(|_| self.resting.is_some())
+        else {
             return 1.0;
+        };
+        if let ScreeningKernel::Dipole { .. } = screening.kernel {
+            return self
+                .params
+                .charging
+                .screening_factor_of_weight(self.screening_weight(i, &screening));
         }
         let n = if self.grains[i].is_flying() {
             self.count_resting_neighbors(i)
@@ -701,6 +732,26 @@ impl Simulation {
             self.grains[i].resting_neighbors
         };
         self.params.charging.screening_factor(n)
+    }
+
+    /// The summed kernel weight of the resting neighbours of grain `i` at
+    /// its current position, summed afresh (in grid order, so a run is
+    /// reproducible) rather than kept incrementally, so that no round-off
+    /// accumulates over a long run.
+    fn screening_weight(&self, i: usize, screening: &Screening) -> f64 {
+        let Some(grid) = &self.resting else {
+            return 0.0;
+        };
+        let (r, _) = self.raw_state(i, self.now);
+        let mut weight = 0.0;
+        grid.for_each_neighbor(
+            i,
+            &r,
+            self.grains[i].radius,
+            |k| (self.grains[k].flight.r0, self.grains[k].radius),
+            |_, d2, sigma| weight += screening.neighbor_weight(d2, sigma),
+        );
+        weight
     }
 
     /// Resting neighbours of grain `i` at its current position.
@@ -715,7 +766,7 @@ impl Simulation {
             &r,
             self.grains[i].radius,
             |k| (self.grains[k].flight.r0, self.grains[k].radius),
-            |_| n += 1,
+            |_, _, _| n += 1,
         );
         n
     }
@@ -734,7 +785,7 @@ impl Simulation {
             &r,
             self.grains[i].radius,
             |k| (self.grains[k].flight.r0, self.grains[k].radius),
-            |k| around.push(k),
+            |k, _, _| around.push(k),
         );
         let grid = self.resting.as_mut().expect("checked above");
         if arrives {
@@ -787,6 +838,32 @@ impl Simulation {
         (r * rebound * xi_x, r * rebound * xi_y)
     }
 
+    /// Tangential velocity after a plate rebound at speed `rebound`: the
+    /// incoming one times the tangential restitution `e_t`, plus the
+    /// roughness kick.
+    fn rebound_tangential(&mut self, vx: f64, vy: f64, rebound: f64) -> (f64, f64) {
+        let et = self.params.plate_tangential_restitution;
+        let (vx, vy) = if et == 1.0 {
+            (vx, vy)
+        } else {
+            (et * vx, et * vy)
+        };
+        let (kx, ky) = self.roughness_kick(rebound);
+        (vx + kx, vy + ky)
+    }
+
+    /// With `contact.dislodge`: the speed at which a resting grain that
+    /// took velocity `vt` from a two-body impact leaves the plate, if it
+    /// does (docs/model-extensions.md). The impulse on it points into the
+    /// plate (the flier is above its centre), and the plate returns the
+    /// normal part with restitution `e_w`. Below the settle speed the grain
+    /// would settle at once, so it stays, and the impact is the
+    /// fixed-sphere reflection of MODEL.md.
+    fn dislodge_speed(&self, vt: Vector3<f64>) -> Option<f64> {
+        let rebound = self.params.plate_restitution * (-vt.z).max(0.0);
+        (rebound > 0.0 && rebound >= self.params.settle_speed).then_some(rebound)
+    }
+
     fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
         let (mut r, mut v) = self.raw_state(i, t);
@@ -810,9 +887,7 @@ impl Simulation {
             gr.version = gr.version.wrapping_add(1);
             EventKind::Settle
         } else {
-            let (kx, ky) = self.roughness_kick(rebound);
-            v.x += kx;
-            v.y += ky;
+            (v.x, v.y) = self.rebound_tangential(v.x, v.y, rebound);
             v.z = rebound;
             self.relaunch(i, r, v, q);
             EventKind::Bottom
@@ -841,9 +916,7 @@ impl Simulation {
         let e = self.params.field.value(t);
         let q = self.params.charging.top_charge(g.radius, e);
         let rebound = self.params.plate_restitution * vn;
-        let (kx, ky) = self.roughness_kick(rebound);
-        v.x += kx;
-        v.y += ky;
+        (v.x, v.y) = self.rebound_tangential(v.x, v.y, rebound);
         v.z = -rebound;
         self.relaunch(i, r, v, q);
         self.counters.events[EventKind::Top.index()] += 1;
@@ -885,25 +958,42 @@ impl Simulation {
         } else {
             self.params.grain_restitution
         };
-        let (vi2, vj2, impulse) = match (gi.phase, gj.phase) {
-            (Phase::Flying, Phase::Flying) => {
-                let mu = gi.mass * gj.mass / (gi.mass + gj.mass);
-                let impulse = (1.0 + e) * vn.max(0.0) * mu;
-                (
-                    vi + n * (impulse / gi.mass),
-                    vj - n * (impulse / gj.mass),
-                    impulse,
-                )
+        // A resting partner that the impact dislodges (contact.dislodge):
+        // which one, and the speed it leaves the plate with.
+        let free = free_collision(&gi, &gj, vi, vj, n, vn, e);
+        let mut dislodged = None;
+        let rebound = match (gi.phase, gj.phase) {
+            (Phase::Flying, Phase::Resting) if self.params.dislodge => {
+                self.dislodge_speed(free.1).map(|s| (j, s))
             }
-            (Phase::Flying, Phase::Resting) => {
+            (Phase::Resting, Phase::Flying) if self.params.dislodge => {
+                self.dislodge_speed(free.0).map(|s| (i, s))
+            }
+            _ => None,
+        };
+        let (vi2, vj2, impulse) = match (gi.phase, gj.phase, rebound) {
+            (Phase::Flying, Phase::Flying, _) => free,
+            (_, _, Some((target, speed))) => {
+                let (vi2, vj2, impulse) = free;
+                let vt = if target == j { vj2 } else { vi2 };
+                let (vx, vy) = self.rebound_tangential(vt.x, vt.y, speed);
+                let vt = Vector3::new(vx, vy, speed);
+                dislodged = Some(target);
+                if target == j {
+                    (vi2, vt, impulse)
+                } else {
+                    (vt, vj2, impulse)
+                }
+            }
+            (Phase::Flying, Phase::Resting, None) => {
                 let dv = (1.0 + e) * vn.max(0.0);
                 (vi + n * dv, vj, gi.mass * dv)
             }
-            (Phase::Resting, Phase::Flying) => {
+            (Phase::Resting, Phase::Flying, None) => {
                 let dv = (1.0 + e) * vn.max(0.0);
                 (vi, vj - n * dv, gj.mass * dv)
             }
-            (Phase::Resting, Phase::Resting) => {
+            (Phase::Resting, Phase::Resting, _) => {
                 return Err(Error::Simulation {
                     time: t,
                     message: format!("collision predicted between resting grains {i} and {j}"),
@@ -919,10 +1009,23 @@ impl Simulation {
                 (mean + polar, mean - polar)
             }
         };
-        for (k, r, v, q) in [(i, ri, vi2, qi), (j, rj - shift, vj2, qj)] {
+        for (k, mut r, v, q) in [(i, ri, vi2, qi), (j, rj - shift, vj2, qj)] {
             self.grains[k].last_collision = t;
             if self.grains[k].is_flying() {
                 self.relaunch(k, r, v, q);
+            } else if dislodged == Some(k) {
+                // It leaves the plate as at a lift-off: with the contact
+                // charge of this instant, from where it rested.
+                let chi = self.screening_factor(k);
+                let radius = self.grains[k].radius;
+                let q = self
+                    .params
+                    .charging
+                    .bottom_charge(radius, self.params.field.value(t), chi);
+                r.z = radius;
+                self.update_resting_neighbors(k, false)?;
+                self.relaunch(k, r, v, q);
+                self.counters.dislodged += 1;
             } else {
                 self.grains[k].charge = q;
             }

@@ -64,16 +64,17 @@ impl RestingGrid {
         self.lists.remove(grain);
     }
 
-    /// Calls `visit(j)` for every resting neighbour `j != grain` of a grain
-    /// of radius `radius` at `r`; `place(j)` gives the position and radius
-    /// of `j`.
+    /// Calls `visit(j, d2, sigma)` for every resting neighbour `j != grain`
+    /// of a grain of radius `radius` at `r`, with `d2` their squared planar
+    /// distance (periodic minimum image) and `sigma` their contact
+    /// distance; `place(j)` gives the position and radius of `j`.
     pub fn for_each_neighbor(
         &self,
         grain: usize,
         r: &Vector3<f64>,
         radius: f64,
         place: impl Fn(usize) -> (Vector3<f64>, f64),
-        mut visit: impl FnMut(usize),
+        mut visit: impl FnMut(usize, f64, f64),
     ) {
         let cell = self.cell_at(r);
         let (cx, cy) = (cell % self.dims[0], cell / self.dims[0]);
@@ -100,8 +101,9 @@ impl RestingGrid {
                         *di -= l * (*di / l).round();
                     }
                     let reach = (radius + ak) * (1.0 + self.reach);
-                    if d[0] * d[0] + d[1] * d[1] < reach * reach {
-                        visit(k);
+                    let d2 = d[0] * d[0] + d[1] * d[1];
+                    if d2 < reach * reach {
+                        visit(k, d2, radius + ak);
                     }
                 });
             }

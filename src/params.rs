@@ -30,6 +30,10 @@ pub struct Parameters {
     pub plate_restitution: f64,
     /// Plate roughness `r`.
     pub plate_roughness: f64,
+    /// Tangential restitution at the plates `e_t` (1: off).
+    pub plate_tangential_restitution: f64,
+    /// Resting grains can be dislodged by impacts.
+    pub dislodge: bool,
     /// Grain restitution `e_g`.
     pub grain_restitution: f64,
     /// Settle speed, m/s.
@@ -64,6 +68,8 @@ impl Parameters {
             charging: ChargingLaw::new(&scene.screening),
             plate_restitution: scene.contact.plate_restitution,
             plate_roughness: scene.contact.plate_roughness,
+            plate_tangential_restitution: scene.contact.plate_tangential_restitution,
+            dislodge: scene.contact.dislodge,
             grain_restitution: scene.contact.grain_restitution,
             settle_speed: scene.contact.settle_speed,
             tc: scene.contact.tc,

@@ -194,6 +194,15 @@ pub struct ContactConfig {
     /// `"none"` (default) or `"conductor"`.
     #[serde(default)]
     pub charge_exchange: ChargeExchange,
+    /// Tangential restitution at the plates `e_t`: the tangential velocity
+    /// is multiplied by `e_t` at every plate rebound, before the roughness
+    /// kick (default 1: smooth plates keep it; docs/model-extensions.md).
+    #[serde(default = "one")]
+    pub plate_tangential_restitution: f64,
+    /// Resting grains that an impact can dislodge (default false: resting
+    /// grains are immobile; docs/model-extensions.md).
+    #[serde(default)]
+    pub dislodge: bool,
 }
 
 impl Default for ContactConfig {
@@ -205,6 +214,8 @@ impl Default for ContactConfig {
             settle_speed: 0.0,
             tc: 0.0,
             charge_exchange: ChargeExchange::None,
+            plate_tangential_restitution: 1.0,
+            dislodge: false,
         }
     }
 }
@@ -229,6 +240,26 @@ pub struct ScreeningConfig {
     /// Neighbour reach as a fraction of the contact distance (default 0.1).
     #[serde(default = "default_reach")]
     pub reach: f64,
+    /// How a resting neighbour's screening depends on its distance:
+    /// `"step"` (default, MODEL.md) or `"dipole"` (docs/model-extensions.md).
+    #[serde(default)]
+    pub kernel: ScreeningKernelKind,
+    /// Cutoff of the dipole kernel, in contact distances `a_i + a_j`
+    /// (default 3).
+    #[serde(default = "default_kernel_range")]
+    pub kernel_range: f64,
+}
+
+/// The distance dependence of screening by one resting neighbour.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ScreeningKernelKind {
+    /// Weight 1 within the neighbour reach, 0 beyond (MODEL.md).
+    #[default]
+    Step,
+    /// Weight `(sigma / d)^3` out to `kernel_range` contact distances: the
+    /// field of a charged grain and its image is a vertical dipole.
+    Dipole,
 }
 
 impl Default for ScreeningConfig {
@@ -238,6 +269,8 @@ impl Default for ScreeningConfig {
             min_factor: default_min_factor(),
             full_neighbors: default_full_neighbors(),
             reach: default_reach(),
+            kernel: ScreeningKernelKind::Step,
+            kernel_range: default_kernel_range(),
         }
     }
 }
@@ -250,6 +283,9 @@ fn default_full_neighbors() -> u32 {
 }
 fn default_reach() -> f64 {
     0.1
+}
+fn default_kernel_range() -> f64 {
+    3.0
 }
 
 /// `[run]`.
@@ -657,7 +693,7 @@ fn init_name(init: Init) -> &'static str {
 
 impl Scene {
     /// Every floating-point key with its value, in file order.
-    fn float_keys(&self) -> [(&'static str, f64); 19] {
+    fn float_keys(&self) -> [(&'static str, f64); 21] {
         [
             ("cell.gap", self.cell.gap),
             ("cell.size[0]", self.cell.size[0]),
@@ -674,8 +710,13 @@ impl Scene {
             ("contact.grain_restitution", self.contact.grain_restitution),
             ("contact.settle_speed", self.contact.settle_speed),
             ("contact.tc", self.contact.tc),
+            (
+                "contact.plate_tangential_restitution",
+                self.contact.plate_tangential_restitution,
+            ),
             ("screening.min_factor", self.screening.min_factor),
             ("screening.reach", self.screening.reach),
+            ("screening.kernel_range", self.screening.kernel_range),
             ("run.duration", self.run.duration),
             ("numerics.root_tolerance", self.numerics.root_tolerance),
         ]
@@ -866,6 +907,10 @@ impl Scene {
         non_negative("contact.plate_roughness", c.plate_roughness)?;
         non_negative("contact.settle_speed", c.settle_speed)?;
         non_negative("contact.tc", c.tc)?;
+        unit_interval(
+            "contact.plate_tangential_restitution",
+            c.plate_tangential_restitution,
+        )?;
         if self.cell.walls == Walls::Plates && c.plate_restitution < 1.0 && c.settle_speed == 0.0 {
             return Err(Error::scene(
                 "contact.settle_speed",
@@ -891,6 +936,15 @@ impl Scene {
             ));
         }
         non_negative("screening.reach", s.reach)?;
+        if s.kernel_range <= 1.0 {
+            return Err(Error::scene(
+                "screening.kernel_range",
+                format!(
+                    "must exceed 1 (it is in contact distances a_i + a_j), got {}",
+                    num(s.kernel_range)
+                ),
+            ));
+        }
 
         // [run], [numerics]
         non_negative("run.duration", self.run.duration)?;

@@ -1,0 +1,365 @@
+//! The model extensions of docs/model-extensions.md: the dipole screening
+//! kernel, dislodging resting grains by impacts, tangential restitution at
+//! the plates. Expected values are derived here from the definitions.
+
+use edgran::engine::{Simulation, Unmonitored};
+use edgran::error::Result;
+use edgran::events::{EventHandler, EventKind, EventRecord};
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+const EPS0: f64 = 8.8541878128e-12;
+const ZETA3: f64 = 1.2020569031595942;
+const A: f64 = 17.5e-6;
+const RHO: f64 = 8960.0;
+const G: f64 = 9.81;
+/// Heavy grains never lift: E1 grows as sqrt(rho).
+const HEAVY: f64 = 1e7;
+
+/// E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))) for copper grains.
+fn e1() -> f64 {
+    (RHO * G * A / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0))).sqrt()
+}
+
+#[derive(Default)]
+struct Events(Vec<EventRecord>);
+
+impl EventHandler for Events {
+    fn on_event(&mut self, e: &EventRecord) -> Result<()> {
+        self.0.push(*e);
+        Ok(())
+    }
+}
+
+fn folder(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("edgran-ext-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A grain of the init file: position, velocity, density.
+#[derive(Clone, Copy)]
+struct Row {
+    r: [f64; 3],
+    v: [f64; 3],
+    rho: f64,
+}
+
+fn resting(x: f64, y: f64, rho: f64) -> Row {
+    Row {
+        r: [x, y, A],
+        v: [0.0; 3],
+        rho,
+    }
+}
+
+/// Runs a 2 x 2 mm cell with the grains of `rows` and the extra sections.
+fn run(name: &str, rows: &[Row], extra: &str) -> Vec<EventRecord> {
+    let dir = folder(name);
+    let mut csv = String::from("x,y,z,vx,vy,vz,density\n");
+    for row in rows {
+        let [x, y, z] = row.r;
+        let [vx, vy, vz] = row.v;
+        csv.push_str(&format!(
+            "{x:?},{y:?},{z:?},{vx:?},{vy:?},{vz:?},{:?}\n",
+            row.rho
+        ));
+    }
+    std::fs::write(dir.join("grains.csv"), csv).unwrap();
+    let text = format!(
+        "[cell]\ngap = 1.5e-3\nsize = [2e-3, 2e-3]\n\
+         [grains]\nradius = {A:?}\ndensity = {RHO:?}\ninit = \"file\"\nfile = \"grains.csv\"\n\
+         {extra}"
+    );
+    let scene = edgran::scene::from_toml_str(&text, name, &dir, &[]).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
+    sim.set_audit(true);
+    let mut events = Events::default();
+    sim.run(&mut events, &mut Unmonitored).unwrap();
+    events.0
+}
+
+/// The lift-off time of grain 0 in field `E0 sin(w t)` with the given
+/// neighbours (heavy, resting) and screening section.
+fn liftoff_time(name: &str, neighbours: &[(f64, f64)], screening: &str, e0: f64, f: f64) -> f64 {
+    let c = (1e-3, 1e-3);
+    let mut rows = vec![resting(c.0, c.1, RHO)];
+    rows.extend(
+        neighbours
+            .iter()
+            .map(|&(x, y)| resting(c.0 + x, c.1 + y, HEAVY)),
+    );
+    let extra = format!(
+        "[field]\namplitude = {e0:?}\nfrequency = {f:?}\n[screening]\nenabled = true\n{screening}\n\
+         [run]\nduration = 0.02\n"
+    );
+    run(name, &rows, &extra)
+        .iter()
+        .find(|e| e.kind == EventKind::Liftoff && e.grain == 0)
+        .expect("the centre lifts")
+        .time
+}
+
+/// The points of a hexagonal lattice of spacing `d` (one at the origin
+/// excluded) within `rmax` of the origin.
+fn hex_patch(d: f64, rmax: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for i in -8i32..=8 {
+        for j in -8i32..=8 {
+            let x = d * (i as f64 + 0.5 * j as f64);
+            let y = d * (3f64.sqrt() / 2.0) * j as f64;
+            let r = (x * x + y * y).sqrt();
+            if (i, j) != (0, 0) && r <= rmax {
+                out.push((x, y));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn dipole_kernel_chi_of_constructed_configurations() {
+    // Weight of a neighbour at distance d: (sigma / d)^3 for d < range
+    // sigma, sigma = 2a; chi = 1 - (1 - chi_min) min(S, n_full) / n_full,
+    // and the centre lifts at |E| = E1 / sqrt(chi):
+    // t = asin(E1 / (sqrt(chi) E0)) / w.
+    let sigma = 2.0 * A;
+    let e0 = 2.0 * e1();
+    let f = 40.0;
+    let w = 2.0 * PI * f;
+    let chi = |s: f64| 1.0 - 0.5 * s.min(6.0) / 6.0;
+    let expect = |s: f64| (e1() / (chi(s).sqrt() * e0)).asin() / w;
+    let dipole = "kernel = \"dipole\"\nkernel_range = 2.9\nfull_neighbors = 6";
+    // One neighbour at 1.5 sigma: S = 1/1.5^3 = 0.2963.
+    let one = [(1.5 * sigma, 0.0)];
+    let t = liftoff_time("dip-one", &one, dipole, e0, f);
+    let want = expect(1.0 / 1.5f64.powi(3));
+    assert!((t - want).abs() <= 1e-12 * want, "{t} vs {want}");
+    // The step kernel (reach 0.1) does not see it: chi = 1.
+    let t = liftoff_time("step-one", &one, "", e0, f);
+    let want = expect(0.0);
+    assert!((t - want).abs() <= 1e-12 * want, "{t} vs {want}");
+    // Beyond the range it does not count: at 2.95 sigma, range 2.9.
+    let t = liftoff_time("dip-far", &[(2.95 * sigma, 0.0)], dipole, e0, f);
+    assert!((t - want).abs() <= 1e-12 * want, "{t} vs {want}");
+    // Two neighbours in a line at 1.05 sigma and 2.1 sigma on either side:
+    // S = 1/1.05^3 + 1/2.1^3.
+    let line = [(1.05 * sigma, 0.0), (-2.1 * sigma, 0.0)];
+    let t = liftoff_time("dip-line", &line, dipole, e0, f);
+    let want = expect(1.05f64.powi(-3) + 2.1f64.powi(-3));
+    assert!((t - want).abs() <= 1e-12 * want, "{t} vs {want}");
+    // The edge of a larger cluster screens more than the edge of a small
+    // one: a grain beside a seven-grain hexagon (spacing 1.02 sigma)
+    // against one beside a single grain at the same distance. Shells of
+    // the hexagon seen from the added grain, computed here by summing
+    // (sigma / d)^3 over the constructed points.
+    let d = 1.02 * sigma;
+    let hex7: Vec<(f64, f64)> = std::iter::once((0.0, 0.0))
+        .chain((0..6).map(|k| {
+            let p = PI / 3.0 * k as f64;
+            (d * p.cos(), d * p.sin())
+        }))
+        .map(|(x, y)| (x + 2.0 * d, y))
+        .collect();
+    let s_hex: f64 = hex7
+        .iter()
+        .map(|&(x, y)| (x * x + y * y).sqrt())
+        .filter(|&r| r < 2.9 * sigma)
+        .map(|r| (sigma / r).powi(3))
+        .sum();
+    // The nearest of the seven sits at d, the centre at 2d, two at
+    // sqrt(3) d: S = 1/1.02^3 (1 + 2 / 3^1.5 + 1/8) + farther ones.
+    assert!(s_hex > 1.02f64.powi(-3) * (1.0 + 2.0 / 3f64.powf(1.5) + 0.125));
+    let t_hex = liftoff_time("dip-hex", &hex7, dipole, e0, f);
+    let want = expect(s_hex);
+    assert!((t_hex - want).abs() <= 1e-12 * want, "{t_hex} vs {want}");
+    let t_single = liftoff_time("dip-single", &[(d, 0.0)], dipole, e0, f);
+    assert!(t_hex > t_single, "edge of a 7-cluster lifts later");
+    // Inside a hexagonal patch (spacing 1.02 sigma, radius 3 d) the sum
+    // exceeds n_full = 6: chi = chi_min = 1/2, as for the step kernel.
+    let patch = hex_patch(d, 3.0 * d);
+    let t = liftoff_time("dip-patch", &patch, dipole, e0, f);
+    let want = expect(6.0);
+    assert!((t - want).abs() <= 1e-12 * want, "{t} vs {want}");
+}
+
+/// A flier dropped from rest at height `h` above contact onto a resting
+/// grain directly below (no field): it hits at `sqrt(2 g h)`.
+fn head_on(name: &str, h: f64, extra: &str) -> Vec<EventRecord> {
+    let rows = [
+        resting(1e-3, 1e-3, RHO),
+        Row {
+            r: [1e-3, 1e-3, 3.0 * A + h],
+            v: [0.0; 3],
+            rho: RHO,
+        },
+    ];
+    run(name, &rows, extra)
+}
+
+#[test]
+fn impact_dislodges_a_resting_grain_above_the_threshold_speed() {
+    // Head-on impact of equal masses at speed u with restitution e_g: the
+    // target takes -(1 + e_g) u / 2 into the plate, which returns
+    // e_w (1 + e_g) u / 2. It leaves when that reaches the settle speed:
+    // u* = 2 v_s / (e_w (1 + e_g)).
+    let (ew, eg, vs) = (0.5, 0.8, 5e-3);
+    let u_star = 2.0 * vs / (ew * (1.0 + eg));
+    let extra = |dislodge: bool| {
+        format!(
+            "[contact]\nplate_restitution = {ew:?}\ngrain_restitution = {eg:?}\n\
+             settle_speed = {vs:?}\ndislodge = {dislodge}\n[run]\nduration = 0.005\n"
+        )
+    };
+    for (factor, leaves) in [(1.05, true), (0.95, false)] {
+        let u = factor * u_star;
+        let h = u * u / (2.0 * G);
+        let events = head_on(&format!("dislodge{factor}"), h, &extra(true));
+        let hit = events
+            .iter()
+            .find(|e| e.kind == EventKind::Collision && e.grain == 0)
+            .expect("the flier hits the resting grain");
+        let impact = events
+            .iter()
+            .find(|e| e.kind == EventKind::Collision && e.grain == 1)
+            .unwrap();
+        assert!((impact.normal_speed - u).abs() <= 1e-6 * u);
+        if leaves {
+            let want = ew * (1.0 + eg) * u / 2.0;
+            assert!(
+                (hit.velocity.z - want).abs() <= 1e-6 * want,
+                "target leaves at {} m/s, expected {want}",
+                hit.velocity.z
+            );
+            // The flier keeps (1 - e_g) u / 2 downward.
+            let keep = -(1.0 - eg) * u / 2.0;
+            assert!((impact.velocity.z - keep).abs() <= 1e-6 * u);
+        } else {
+            assert_eq!(hit.velocity.z, 0.0, "the target stays at rest");
+            // Fixed-sphere reflection: the flier leaves at e_g u upward.
+            assert!((impact.velocity.z - eg * u).abs() <= 1e-6 * u);
+        }
+    }
+    // Without the option the target never moves, whatever the speed.
+    let u = 3.0 * u_star;
+    let events = head_on("immobile", u * u / (2.0 * G), &extra(false));
+    assert!(events
+        .iter()
+        .filter(|e| e.grain == 0)
+        .all(|e| e.kind == EventKind::Collision && e.velocity.z == 0.0));
+}
+
+#[test]
+fn a_dislodged_grain_loses_its_place_in_the_neighbour_counts() {
+    // A copper grain beside a resting copper grain (n = 1, chi = 11/12)
+    // in a field 1.02 E1: alone it would lift at E1 (0.98 of the peak),
+    // screened it needs E1 sqrt(12/11) = 1.044 E1 > E0 and stays. Knock
+    // the neighbour away by a fast head-on impact before the first peak:
+    // the grain then lifts at |E| = E1 exactly.
+    // (A head-on impact would not do: the flier, slowed but still falling,
+    // pins the target, which re-settles in place.)
+    let e0 = 1.02 * e1();
+    let f = 40.0;
+    let x0 = 1e-3;
+    let rows = [
+        resting(x0, x0, RHO),
+        resting(x0 + 2.1 * A, x0, RHO),
+        // Falling onto it at 45 degrees from the -y side, just before
+        // contact: the impulse pushes it along +y, away from grain 0.
+        Row {
+            r: [x0 + 2.1 * A, x0 - 1.41 * A, A + 1.42 * A],
+            v: [0.0, 0.0, -0.3],
+            rho: RHO,
+        },
+    ];
+    let extra = format!(
+        "[field]\namplitude = {e0:?}\nfrequency = {f:?}\n[screening]\nenabled = true\n\
+         [contact]\nplate_restitution = 0.5\ngrain_restitution = 0.8\nsettle_speed = 5e-3\n\
+         dislodge = true\n[run]\nduration = 0.006\n"
+    );
+    let events = run("neighbour-leaves", &rows, &extra);
+    let knocked = events
+        .iter()
+        .find(|e| e.kind == EventKind::Collision && e.grain == 1)
+        .expect("the neighbour is hit");
+    assert!(knocked.velocity.z > 0.0, "and dislodged");
+    let lift = events
+        .iter()
+        .find(|e| e.kind == EventKind::Liftoff && e.grain == 0)
+        .expect("the grain left alone lifts");
+    let want = (e1() / e0).asin() / (2.0 * PI * f);
+    assert!(knocked.time < want);
+    assert!((lift.time - want).abs() <= 1e-12 * want, "{} vs {want}", lift.time);
+}
+
+#[test]
+fn tangential_restitution_scales_the_sliding_speed_at_each_rebound() {
+    // No field, a grain dropped with vx: at every plate rebound
+    // vx -> e_t vx (smooth plate, no kick), vz -> -e_w vz.
+    let (ew, et): (f64, f64) = (0.8, 0.6);
+    let vx = 0.01;
+    let rows = [Row {
+        r: [1e-3, 1e-3, A + 1e-4],
+        v: [vx, 0.0, 0.0],
+        rho: RHO,
+    }];
+    let extra = format!(
+        "[contact]\nplate_restitution = {ew:?}\nplate_tangential_restitution = {et:?}\n\
+         settle_speed = 1e-3\n[run]\nduration = 0.05\n"
+    );
+    let events = run("tangential", &rows, &extra);
+    let bounces: Vec<_> = events
+        .iter()
+        .filter(|e| e.kind == EventKind::Bottom)
+        .collect();
+    assert!(bounces.len() >= 3);
+    for (k, b) in bounces.iter().enumerate() {
+        let want = vx * et.powi(k as i32 + 1);
+        assert!(
+            (b.velocity.x - want).abs() <= 1e-12 * vx,
+            "bounce {k}: vx = {}, expected {want}",
+            b.velocity.x
+        );
+        assert!((b.velocity.z - ew * b.normal_speed).abs() <= 1e-12 * b.normal_speed);
+    }
+}
+
+#[test]
+fn disabled_extensions_give_the_same_events_as_omitted_keys() {
+    // The defaults written out must change nothing, event for event.
+    let rows: Vec<Row> = (0..40)
+        .map(|k| {
+            let x = 0.2e-3 + 0.04e-3 * (k % 10) as f64 * 4.0;
+            let y = 0.3e-3 + 0.3e-3 * (k / 10) as f64;
+            resting(x, y, RHO)
+        })
+        .collect();
+    let base = format!(
+        "[field]\namplitude = {:?}\nfrequency = 40.0\n[screening]\nenabled = true\n",
+        1.2 * e1()
+    );
+    let tail = "[run]\nduration = 0.1\nseed = 3\n";
+    let contact =
+        "plate_restitution = 0.5\nplate_roughness = 0.1\ngrain_restitution = 0.8\nsettle_speed = 5e-3\n";
+    let omitted = run(
+        "omitted",
+        &rows,
+        &format!("{base}[contact]\n{contact}{tail}"),
+    );
+    let explicit = run(
+        "explicit",
+        &rows,
+        &format!(
+            "{base}kernel = \"step\"\nkernel_range = 5.0\n[contact]\n{contact}\
+             plate_tangential_restitution = 1.0\ndislodge = false\n{tail}"
+        ),
+    );
+    assert!(omitted.len() > 100);
+    assert_eq!(omitted.len(), explicit.len());
+    for (a, b) in omitted.iter().zip(&explicit) {
+        assert_eq!(a.time.to_bits(), b.time.to_bits());
+        assert_eq!(a.position, b.position);
+        assert_eq!(a.velocity, b.velocity);
+        assert_eq!(a.charge.to_bits(), b.charge.to_bits());
+    }
+}
