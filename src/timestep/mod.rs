@@ -236,6 +236,28 @@ pub fn build_integrator(
                     "checks the event integrator only (overlaps are how the time-stepped contacts work)",
                 ));
             }
+            // The model extensions (docs/model-extensions.md) exist in the
+            // event engine only.
+            let c = &scene.contact;
+            let extension = [
+                ("contact.dislodge", c.dislodge),
+                (
+                    "contact.plate_tangential_restitution",
+                    c.plate_tangential_restitution != 1.0,
+                ),
+                (
+                    "screening.kernel",
+                    scene.screening.kernel != crate::scene::ScreeningKernelKind::Step,
+                ),
+            ]
+            .into_iter()
+            .find(|&(_, on)| on);
+            if let Some((key, _)) = extension {
+                return Err(Error::scene(
+                    key,
+                    "is a model extension of the event integrator; --integrator timestep does not implement it",
+                ));
+            }
             let options = TimeStepOptions {
                 dt,
                 contact_steps: contact_steps.unwrap_or(DEFAULT_CONTACT_STEPS),
