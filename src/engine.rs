@@ -10,10 +10,10 @@
 
 use crate::calendar::{event_time, CalendarKind, EventCalendar, IndexedHeap, ReferenceCalendar};
 use crate::cells::CellGrid;
+use crate::charge::{Screening, ScreeningKernel};
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
-use crate::charge::{Screening, ScreeningKernel};
 use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{
@@ -716,7 +716,11 @@ impl Simulation {
     /// The screening factor of grain `i` touching the bottom plate: from its
     /// maintained count when it rests, counted now when it lands.
     fn screening_factor(&self, i: usize) -> f64 {
-        let Some(screening) = self.params.charging.screening.filter(|_| self.resting.is_some())
+        let Some(screening) = self
+            .params
+            .charging
+            .screening
+            .filter(|_| self.resting.is_some())
         else {
             return 1.0;
         };
@@ -857,11 +861,13 @@ impl Simulation {
     /// does (docs/model-extensions.md). The impulse on it points into the
     /// plate (the flier is above its centre), and the plate returns the
     /// normal part with restitution `e_w`. Below the settle speed the grain
-    /// would settle at once, so it stays, and the impact is the
+    /// would settle at once, and below `contact.dislodge_speed` its
+    /// contacts hold it (cohesion), so it stays, and the impact is the
     /// fixed-sphere reflection of MODEL.md.
     fn dislodge_speed(&self, vt: Vector3<f64>) -> Option<f64> {
         let rebound = self.params.plate_restitution * (-vt.z).max(0.0);
-        (rebound > 0.0 && rebound >= self.params.settle_speed).then_some(rebound)
+        let least = self.params.settle_speed.max(self.params.dislodge_speed);
+        (rebound > 0.0 && rebound >= least).then_some(rebound)
     }
 
     fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {

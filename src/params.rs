@@ -34,6 +34,8 @@ pub struct Parameters {
     pub plate_tangential_restitution: f64,
     /// Resting grains can be dislodged by impacts.
     pub dislodge: bool,
+    /// Least rebound speed of a dislodged grain, m/s.
+    pub dislodge_speed: f64,
     /// Grain restitution `e_g`.
     pub grain_restitution: f64,
     /// Settle speed, m/s.
@@ -70,6 +72,7 @@ impl Parameters {
             plate_roughness: scene.contact.plate_roughness,
             plate_tangential_restitution: scene.contact.plate_tangential_restitution,
             dislodge: scene.contact.dislodge,
+            dislodge_speed: scene.contact.dislodge_speed,
             grain_restitution: scene.contact.grain_restitution,
             settle_speed: scene.contact.settle_speed,
             tc: scene.contact.tc,

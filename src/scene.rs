@@ -203,6 +203,11 @@ pub struct ContactConfig {
     /// grains are immobile; docs/model-extensions.md).
     #[serde(default)]
     pub dislodge: bool,
+    /// With `dislodge`: the least speed at which a dislodged grain leaves
+    /// the plate, m/s; slower rebounds leave it in place, as cohesion
+    /// would (default 0: the settle speed is the only threshold).
+    #[serde(default)]
+    pub dislodge_speed: f64,
 }
 
 impl Default for ContactConfig {
@@ -216,6 +221,7 @@ impl Default for ContactConfig {
             charge_exchange: ChargeExchange::None,
             plate_tangential_restitution: 1.0,
             dislodge: false,
+            dislodge_speed: 0.0,
         }
     }
 }
@@ -693,7 +699,7 @@ fn init_name(init: Init) -> &'static str {
 
 impl Scene {
     /// Every floating-point key with its value, in file order.
-    fn float_keys(&self) -> [(&'static str, f64); 21] {
+    fn float_keys(&self) -> [(&'static str, f64); 22] {
         [
             ("cell.gap", self.cell.gap),
             ("cell.size[0]", self.cell.size[0]),
@@ -714,6 +720,7 @@ impl Scene {
                 "contact.plate_tangential_restitution",
                 self.contact.plate_tangential_restitution,
             ),
+            ("contact.dislodge_speed", self.contact.dislodge_speed),
             ("screening.min_factor", self.screening.min_factor),
             ("screening.reach", self.screening.reach),
             ("screening.kernel_range", self.screening.kernel_range),
@@ -911,6 +918,7 @@ impl Scene {
             "contact.plate_tangential_restitution",
             c.plate_tangential_restitution,
         )?;
+        non_negative("contact.dislodge_speed", c.dislodge_speed)?;
         if self.cell.walls == Walls::Plates && c.plate_restitution < 1.0 && c.settle_speed == 0.0 {
             return Err(Error::scene(
                 "contact.settle_speed",

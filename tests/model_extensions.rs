@@ -240,6 +240,28 @@ fn impact_dislodges_a_resting_grain_above_the_threshold_speed() {
             assert!((impact.velocity.z - eg * u).abs() <= 1e-6 * u);
         }
     }
+    // Cohesion: with dislodge_speed = 2 v_s the threshold doubles, so
+    // 1.05 u* no longer dislodges while 2.1 u* does.
+    let cohesive = |dislodge_speed: f64| {
+        format!(
+            "[contact]\nplate_restitution = {ew:?}\ngrain_restitution = {eg:?}\n\
+             settle_speed = {vs:?}\ndislodge = true\ndislodge_speed = {dislodge_speed:?}\n\
+             [run]\nduration = 0.005\n"
+        )
+    };
+    for (factor, leaves) in [(1.05, false), (2.1, true)] {
+        let u = factor * u_star;
+        let events = head_on(
+            &format!("cohesion{factor}"),
+            u * u / (2.0 * G),
+            &cohesive(2.0 * vs),
+        );
+        let hit = events
+            .iter()
+            .find(|e| e.kind == EventKind::Collision && e.grain == 0)
+            .unwrap();
+        assert_eq!(hit.velocity.z > 0.0, leaves, "u = {factor} u*");
+    }
     // Without the option the target never moves, whatever the speed.
     let u = 3.0 * u_star;
     let events = head_on("immobile", u * u / (2.0 * G), &extra(false));
@@ -289,7 +311,11 @@ fn a_dislodged_grain_loses_its_place_in_the_neighbour_counts() {
         .expect("the grain left alone lifts");
     let want = (e1() / e0).asin() / (2.0 * PI * f);
     assert!(knocked.time < want);
-    assert!((lift.time - want).abs() <= 1e-12 * want, "{} vs {want}", lift.time);
+    assert!(
+        (lift.time - want).abs() <= 1e-12 * want,
+        "{} vs {want}",
+        lift.time
+    );
 }
 
 #[test]
