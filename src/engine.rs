@@ -743,35 +743,34 @@ impl Simulation {
     /// reproducible) rather than kept incrementally, so that no round-off
     /// accumulates over a long run.
     fn screening_weight(&self, i: usize, screening: &Screening) -> f64 {
+        let mut weight = 0.0;
+        self.for_each_resting_neighbor(i, |_, d2, sigma| {
+            weight += screening.neighbor_weight(d2, sigma)
+        });
+        weight
+    }
+
+    /// Calls `visit(k, d2, sigma)` for every resting grain `k` within the
+    /// resting grid's reach of grain `i` (squared planar distance `d2`,
+    /// contact distance `sigma`).
+    fn for_each_resting_neighbor(&self, i: usize, visit: impl FnMut(usize, f64, f64)) {
         let Some(grid) = &self.resting else {
-            return 0.0;
+            return;
         };
         let (r, _) = self.raw_state(i, self.now);
-        let mut weight = 0.0;
         grid.for_each_neighbor(
             i,
             &r,
             self.grains[i].radius,
             |k| (self.grains[k].flight.r0, self.grains[k].radius),
-            |_, d2, sigma| weight += screening.neighbor_weight(d2, sigma),
+            visit,
         );
-        weight
     }
 
     /// Resting neighbours of grain `i` at its current position.
     fn count_resting_neighbors(&self, i: usize) -> u32 {
-        let Some(grid) = &self.resting else {
-            return 0;
-        };
-        let (r, _) = self.raw_state(i, self.now);
         let mut n = 0;
-        grid.for_each_neighbor(
-            i,
-            &r,
-            self.grains[i].radius,
-            |k| (self.grains[k].flight.r0, self.grains[k].radius),
-            |_, _, _| n += 1,
-        );
+        self.for_each_resting_neighbor(i, |_, _, _| n += 1);
         n
     }
 
@@ -779,18 +778,12 @@ impl Simulation {
     /// neighbours gain or lose a neighbour, and their lift-off instants are
     /// predicted anew.
     fn update_resting_neighbors(&mut self, i: usize, arrives: bool) -> Result<()> {
-        let Some(grid) = &self.resting else {
+        if self.resting.is_none() {
             return Ok(());
-        };
+        }
         let r = self.grains[i].flight.r0;
         let mut around = Vec::new();
-        grid.for_each_neighbor(
-            i,
-            &r,
-            self.grains[i].radius,
-            |k| (self.grains[k].flight.r0, self.grains[k].radius),
-            |k, _, _| around.push(k),
-        );
+        self.for_each_resting_neighbor(i, |k, _, _| around.push(k));
         let grid = self.resting.as_mut().expect("checked above");
         if arrives {
             grid.insert(i, &r);

@@ -3,38 +3,15 @@
 //! the plates. Expected values are derived here from the definitions.
 
 use edgran::engine::{Simulation, Unmonitored};
-use edgran::error::Result;
-use edgran::events::{EventHandler, EventKind, EventRecord};
+use edgran::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-const EPS0: f64 = 8.8541878128e-12;
-const ZETA3: f64 = 1.2020569031595942;
-const A: f64 = 17.5e-6;
-const RHO: f64 = 8960.0;
-const G: f64 = 9.81;
-/// Heavy grains never lift: E1 grows as sqrt(rho).
-const HEAVY: f64 = 1e7;
-
-/// E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))) for copper grains.
-fn e1() -> f64 {
-    (RHO * G * A / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0))).sqrt()
-}
-
-#[derive(Default)]
-struct Events(Vec<EventRecord>);
-
-impl EventHandler for Events {
-    fn on_event(&mut self, e: &EventRecord) -> Result<()> {
-        self.0.push(*e);
-        Ok(())
-    }
-}
+mod common;
+use common::{e1, folder as scratch, Events, A, G, HEAVY, RHO};
 
 fn folder(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("edgran-ext-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    scratch("ext", name)
 }
 
 /// A grain of the init file: position, velocity, density.

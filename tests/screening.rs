@@ -2,43 +2,20 @@
 //! "Screening in clusters"): thresholds and who stays in a cluster.
 
 use edgran::engine::{Simulation, Unmonitored};
-use edgran::error::Result;
-use edgran::events::{EventHandler, EventKind, EventRecord};
+use edgran::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-const EPS0: f64 = 8.8541878128e-12;
-const ZETA3: f64 = 1.2020569031595942;
-const A: f64 = 17.5e-6;
-const RHO: f64 = 8960.0;
-const G: f64 = 9.81;
-/// Heavy grains never lift in these tests: E1 grows as sqrt(rho).
-const HEAVY: f64 = 1e7;
+mod common;
+use common::{e1, folder as scratch, Events, A, EPS0, HEAVY, RHO};
 
-/// E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))) for copper grains.
-fn e1() -> f64 {
-    (RHO * G * A / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0))).sqrt()
+fn folder(name: &str) -> PathBuf {
+    scratch("screening", name)
 }
 
 /// chi(n) = 1 - (1 - chi_min) min(n, n_full) / n_full with the defaults.
 fn chi(n: u32) -> f64 {
     1.0 - 0.5 * n.min(6) as f64 / 6.0
-}
-
-#[derive(Default)]
-struct Events(Vec<EventRecord>);
-
-impl EventHandler for Events {
-    fn on_event(&mut self, e: &EventRecord) -> Result<()> {
-        self.0.push(*e);
-        Ok(())
-    }
-}
-
-fn folder(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("edgran-screening-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Runs a scene with the grains of `rows` (x, y, z, vz, density) as init file.

@@ -1,0 +1,44 @@
+//! Helpers shared by the screening tests (`tests/screening.rs`,
+//! `tests/model_extensions.rs`): copper-grain constants, the first
+//! threshold E1, an event collector and a scratch folder.
+#![allow(dead_code)] // each test crate uses its own subset
+
+use edgran::error::Result;
+use edgran::events::{EventHandler, EventRecord};
+use std::path::PathBuf;
+
+/// eps0, F/m.
+pub const EPS0: f64 = 8.8541878128e-12;
+/// zeta(3).
+pub const ZETA3: f64 = 1.2020569031595942;
+/// Radius of a 35 um copper grain, m.
+pub const A: f64 = 17.5e-6;
+/// Density of copper, kg/m^3.
+pub const RHO: f64 = 8960.0;
+/// Gravity, m/s^2.
+pub const G: f64 = 9.81;
+/// Heavy grains never lift in these tests: E1 grows as sqrt(rho).
+pub const HEAVY: f64 = 1e7;
+
+/// E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))) for copper grains.
+pub fn e1() -> f64 {
+    (RHO * G * A / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0))).sqrt()
+}
+
+/// Collects every event of a run.
+#[derive(Default)]
+pub struct Events(pub Vec<EventRecord>);
+
+impl EventHandler for Events {
+    fn on_event(&mut self, e: &EventRecord) -> Result<()> {
+        self.0.push(*e);
+        Ok(())
+    }
+}
+
+/// A fresh scratch folder for the test `name` of the suite `suite`.
+pub fn folder(suite: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("edgran-{suite}-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
