@@ -849,6 +849,43 @@ impl Simulation {
         (vx + kx, vy + ky)
     }
 
+    /// With `contact.min_separation_speed = s > 0`: after a collision the
+    /// grains separate along `n` at least at `s`, the extra impulse shared
+    /// so that momentum is kept (all of it to a flier against a resting
+    /// grain). Two grains pressed together by the field (a grain perched on
+    /// one that lifts off from the plate) otherwise collide again and again
+    /// at vanishing speeds: a Zeno stall of the event loop. The settle
+    /// speed plays the same part at the plate.
+    fn floor_separation(
+        &self,
+        gi: &Grain,
+        gj: &Grain,
+        vi: Vector3<f64>,
+        vj: Vector3<f64>,
+        n: Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let floor = self.params.min_separation_speed;
+        if floor == 0.0 {
+            return (vi, vj);
+        }
+        let deficit = floor - (vi - vj).dot(&n);
+        if deficit <= 0.0 {
+            return (vi, vj);
+        }
+        match (gi.phase, gj.phase) {
+            (Phase::Flying, Phase::Flying) => {
+                let total = gi.mass + gj.mass;
+                (
+                    vi + n * (deficit * gj.mass / total),
+                    vj - n * (deficit * gi.mass / total),
+                )
+            }
+            (Phase::Flying, Phase::Resting) => (vi + n * deficit, vj),
+            (Phase::Resting, Phase::Flying) => (vi, vj - n * deficit),
+            (Phase::Resting, Phase::Resting) => (vi, vj),
+        }
+    }
+
     /// With `contact.dislodge`: the speed at which a resting grain that
     /// took velocity `vt` from a two-body impact leaves the plate, if it
     /// does (docs/model-extensions.md). The impulse on it points into the
@@ -999,6 +1036,7 @@ impl Simulation {
                 })
             }
         };
+        let (vi2, vj2) = self.floor_separation(&gi, &gj, vi2, vj2, n);
         let (qi, qj) = match self.params.charge_exchange {
             ChargeExchange::None => (gi.charge, gj.charge),
             ChargeExchange::Conductor => {

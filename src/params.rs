@@ -36,6 +36,8 @@ pub struct Parameters {
     pub dislodge: bool,
     /// Least rebound speed of a dislodged grain, m/s.
     pub dislodge_speed: f64,
+    /// Least separation speed after a grain-grain collision, m/s (0: off).
+    pub min_separation_speed: f64,
     /// Grain restitution `e_g`.
     pub grain_restitution: f64,
     /// Settle speed, m/s.
@@ -73,6 +75,7 @@ impl Parameters {
             plate_tangential_restitution: scene.contact.plate_tangential_restitution,
             dislodge: scene.contact.dislodge,
             dislodge_speed: scene.contact.dislodge_speed,
+            min_separation_speed: scene.contact.min_separation_speed,
             grain_restitution: scene.contact.grain_restitution,
             settle_speed: scene.contact.settle_speed,
             tc: scene.contact.tc,

@@ -208,6 +208,11 @@ pub struct ContactConfig {
     /// would (default 0: the settle speed is the only threshold).
     #[serde(default)]
     pub dislodge_speed: f64,
+    /// Least speed at which two grains separate after a collision, m/s
+    /// (default 0: off). A regularisation of sustained contacts, which a
+    /// hard-sphere event model cannot rest (docs/model-extensions.md).
+    #[serde(default)]
+    pub min_separation_speed: f64,
 }
 
 impl Default for ContactConfig {
@@ -222,6 +227,7 @@ impl Default for ContactConfig {
             plate_tangential_restitution: 1.0,
             dislodge: false,
             dislodge_speed: 0.0,
+            min_separation_speed: 0.0,
         }
     }
 }
@@ -699,7 +705,7 @@ fn init_name(init: Init) -> &'static str {
 
 impl Scene {
     /// Every floating-point key with its value, in file order.
-    fn float_keys(&self) -> [(&'static str, f64); 22] {
+    fn float_keys(&self) -> [(&'static str, f64); 23] {
         [
             ("cell.gap", self.cell.gap),
             ("cell.size[0]", self.cell.size[0]),
@@ -721,6 +727,10 @@ impl Scene {
                 self.contact.plate_tangential_restitution,
             ),
             ("contact.dislodge_speed", self.contact.dislodge_speed),
+            (
+                "contact.min_separation_speed",
+                self.contact.min_separation_speed,
+            ),
             ("screening.min_factor", self.screening.min_factor),
             ("screening.reach", self.screening.reach),
             ("screening.kernel_range", self.screening.kernel_range),
@@ -919,6 +929,7 @@ impl Scene {
             c.plate_tangential_restitution,
         )?;
         non_negative("contact.dislodge_speed", c.dislodge_speed)?;
+        non_negative("contact.min_separation_speed", c.min_separation_speed)?;
         if self.cell.walls == Walls::Plates && c.plate_restitution < 1.0 && c.settle_speed == 0.0 {
             return Err(Error::scene(
                 "contact.settle_speed",

@@ -366,3 +366,56 @@ fn disabled_extensions_give_the_same_events_as_omitted_keys() {
         assert_eq!(a.charge.to_bits(), b.charge.to_bits());
     }
 }
+
+#[test]
+fn separation_speed_floor_keeps_momentum_and_separates_at_the_floor() {
+    // Perfectly inelastic grains (e_g = 0) stick: without a floor they
+    // leave each other at relative speed 0. With min_separation_speed = s
+    // two equal free grains meeting head-on at +-u leave at -+ s/2
+    // (momentum zero), and a flier dropped on a resting grain leaves it at
+    // s upward (the resting grain takes nothing).
+    let s = 4e-3;
+    let u = 0.02;
+    let z = 0.7e-3;
+    let rows = [
+        Row {
+            r: [1e-3 - 1.1 * A, 1e-3, z],
+            v: [u, 0.0, 0.0],
+            rho: RHO,
+        },
+        Row {
+            r: [1e-3 + 1.1 * A, 1e-3, z],
+            v: [-u, 0.0, 0.0],
+            rho: RHO,
+        },
+    ];
+    let extra = format!(
+        "[physics]\ngravity = 0.0\n[contact]\ngrain_restitution = 0.0\n\
+         min_separation_speed = {s:?}\n[run]\nduration = 0.001\n"
+    );
+    let events = run("floor-free", &rows, &extra);
+    let hits: Vec<_> = events
+        .iter()
+        .filter(|e| e.kind == EventKind::Collision)
+        .collect();
+    assert_eq!(hits.len(), 2, "one collision, one row per grain");
+    let v0 = hits.iter().find(|e| e.grain == 0).unwrap().velocity;
+    let v1 = hits.iter().find(|e| e.grain == 1).unwrap().velocity;
+    assert!((v0.x + s / 2.0).abs() <= 1e-12, "{}", v0.x);
+    assert!((v1.x - s / 2.0).abs() <= 1e-12, "{}", v1.x);
+
+    let extra = format!(
+        "[contact]\ngrain_restitution = 0.0\nplate_restitution = 0.5\nsettle_speed = 1e-3\n\
+         min_separation_speed = {s:?}\n[run]\nduration = 0.004\n"
+    );
+    let events = head_on("floor-fixed", 1e-5, &extra);
+    let flier = events
+        .iter()
+        .find(|e| e.kind == EventKind::Collision && e.grain == 1)
+        .unwrap();
+    assert!(
+        (flier.velocity.z - s).abs() <= 1e-12,
+        "{}",
+        flier.velocity.z
+    );
+}
