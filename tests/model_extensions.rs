@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 mod common;
-use common::{e1, folder as scratch, Events, A, G, HEAVY, RHO};
+use common::{assert_time, e1, first_liftoff, folder as scratch, Events, A, G, HEAVY, RHO};
 
 fn folder(name: &str) -> PathBuf {
     scratch("ext", name)
@@ -282,17 +282,9 @@ fn a_dislodged_grain_loses_its_place_in_the_neighbour_counts() {
         .find(|e| e.kind == EventKind::Collision && e.grain == 1)
         .expect("the neighbour is hit");
     assert!(knocked.velocity.z > 0.0, "and dislodged");
-    let lift = events
-        .iter()
-        .find(|e| e.kind == EventKind::Liftoff && e.grain == 0)
-        .expect("the grain left alone lifts");
     let want = (e1() / e0).asin() / (2.0 * PI * f);
     assert!(knocked.time < want);
-    assert!(
-        (lift.time - want).abs() <= 1e-12 * want,
-        "{} vs {want}",
-        lift.time
-    );
+    assert_time(first_liftoff(&events, 0), want);
 }
 
 #[test]

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 mod common;
-use common::{e1, folder as scratch, Events, A, EPS0, HEAVY, RHO};
+use common::{assert_time, e1, first_liftoff, folder as scratch, Events, A, EPS0, HEAVY, RHO};
 
 fn folder(name: &str) -> PathBuf {
     scratch("screening", name)
@@ -125,16 +125,8 @@ fn grain_landing_in_a_cluster_stays_while_an_isolated_one_lifts() {
         mine[settle..].iter().all(|e| e.kind != EventKind::Liftoff),
         "a grain with six resting neighbours must stay at E0 = 1.2 E1"
     );
-    let lift = events
-        .iter()
-        .find(|e| e.grain == 1 && e.kind == EventKind::Liftoff)
-        .expect("the isolated grain lifts");
     let want = (e1() / e0).asin() / (2.0 * PI * f);
-    assert!(
-        (lift.time - want).abs() <= 1e-12 * want,
-        "{} vs {want}",
-        lift.time
-    );
+    assert_time(first_liftoff(&events, 1), want);
 }
 
 #[test]

@@ -42,3 +42,17 @@ pub fn folder(suite: &str, name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// The time of the first lift-off of `grain` in `events`.
+pub fn first_liftoff(events: &[EventRecord], grain: usize) -> f64 {
+    events
+        .iter()
+        .find(|e| e.kind == edgran::events::EventKind::Liftoff && e.grain == grain)
+        .unwrap_or_else(|| panic!("grain {grain} lifts"))
+        .time
+}
+
+/// Asserts an event time equals `want` to 1e-12 relative.
+pub fn assert_time(t: f64, want: f64) {
+    assert!((t - want).abs() <= 1e-12 * want, "{t} vs {want}");
+}
