@@ -2,13 +2,12 @@
 //! kernel, dislodging resting grains by impacts, tangential restitution at
 //! the plates. Expected values are derived here from the definitions.
 
-use edgran::engine::{Simulation, Unmonitored};
 use edgran::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
 mod common;
-use common::{assert_time, e1, first_liftoff, folder as scratch, Events, A, G, HEAVY, RHO};
+use common::{assert_time, e1, first_liftoff, folder as scratch, run_audited, A, G, HEAVY, RHO};
 
 fn folder(name: &str) -> PathBuf {
     scratch("ext", name)
@@ -48,12 +47,7 @@ fn run(name: &str, rows: &[Row], extra: &str) -> Vec<EventRecord> {
          [grains]\nradius = {A:?}\ndensity = {RHO:?}\ninit = \"file\"\nfile = \"grains.csv\"\n\
          {extra}"
     );
-    let scene = edgran::scene::from_toml_str(&text, name, &dir, &[]).unwrap();
-    let mut sim = Simulation::new(&scene).unwrap();
-    sim.set_audit(true);
-    let mut events = Events::default();
-    sim.run(&mut events, &mut Unmonitored).unwrap();
-    events.0
+    run_audited(&text, name, &dir)
 }
 
 /// The lift-off time of grain 0 in field `E0 sin(w t)` with the given

@@ -7,7 +7,9 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 mod common;
-use common::{assert_time, e1, first_liftoff, folder as scratch, Events, A, EPS0, HEAVY, RHO};
+use common::{
+    assert_time, e1, first_liftoff, folder as scratch, run_audited, Events, A, EPS0, HEAVY, RHO,
+};
 
 fn folder(name: &str) -> PathBuf {
     scratch("screening", name)
@@ -32,12 +34,7 @@ fn run(name: &str, rows: &[(f64, f64, f64, f64, f64)], extra: &str) -> Vec<Event
          [screening]\nenabled = true\n\
          {extra}"
     );
-    let scene = edgran::scene::from_toml_str(&text, name, &dir, &[]).unwrap();
-    let mut sim = Simulation::new(&scene).unwrap();
-    sim.set_audit(true);
-    let mut events = Events::default();
-    sim.run(&mut events, &mut Unmonitored).unwrap();
-    events.0
+    run_audited(&text, name, &dir)
 }
 
 /// The `n` points of a hexagon of radius `d` around `(x, y)`.

@@ -56,3 +56,15 @@ pub fn first_liftoff(events: &[EventRecord], grain: usize) -> f64 {
 pub fn assert_time(t: f64, want: f64) {
     assert!((t - want).abs() <= 1e-12 * want, "{t} vs {want}");
 }
+
+/// Loads the scene `text` (relative paths from `dir`), runs it with the
+/// audit on and returns every event.
+pub fn run_audited(text: &str, name: &str, dir: &std::path::Path) -> Vec<EventRecord> {
+    let scene = edgran::scene::from_toml_str(text, name, dir, &[]).unwrap();
+    let mut sim = edgran::engine::Simulation::new(&scene).unwrap();
+    sim.set_audit(true);
+    let mut events = Events::default();
+    sim.run(&mut events, &mut edgran::engine::Unmonitored)
+        .unwrap();
+    events.0
+}
