@@ -10,6 +10,8 @@
 
 use crate::calendar::{event_time, CalendarKind, EventCalendar, IndexedHeap, ReferenceCalendar};
 use crate::cells::{CellGrid, NeighborCell};
+
+use crate::charge::{Screening, ScreeningKernel};
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
@@ -278,6 +280,27 @@ impl PairScan {
     }
 }
 
+/// A collision of two free grains with restitution `e`: `n` the unit
+/// vector from `j` to `i`, `vn` the approach speed. Returns the velocities
+/// after it and the impulse.
+fn free_collision(
+    gi: &Grain,
+    gj: &Grain,
+    vi: Vector3<f64>,
+    vj: Vector3<f64>,
+    n: Vector3<f64>,
+    vn: f64,
+    e: f64,
+) -> (Vector3<f64>, Vector3<f64>, f64) {
+    let mu = gi.mass * gj.mass / (gi.mass + gj.mass);
+    let impulse = (1.0 + e) * vn.max(0.0) * mu;
+    (
+        vi + n * (impulse / gi.mass),
+        vj - n * (impulse / gj.mass),
+        impulse,
+    )
+}
+
 /// Per-stage counters of a run (rapier's counters).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counters {
@@ -303,6 +326,8 @@ pub struct Counters {
     pub calendar_updates: u64,
     /// Calendar entries processed by the event loop.
     pub calendar_pops: u64,
+    /// Resting grains dislodged by impacts (`contact.dislodge`).
+    pub dislodged: u64,
 }
 
 impl Counters {
@@ -514,7 +539,7 @@ impl Simulation {
         let resting = match params.charging.screening {
             Some(s) if params.has_plates() => {
                 let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
-                let mut grid = RestingGrid::new(params.size, max_radius, s.reach, n);
+                let mut grid = RestingGrid::new(params.size, max_radius, s.search_reach(), n);
                 for (i, g) in grains.iter().enumerate() {
                     if !g.is_flying() {
                         grid.insert(i, &g.flight.r0);
@@ -846,8 +871,19 @@ impl Simulation {
     /// The screening factor of grain `i` touching the bottom plate: from its
     /// maintained count when it rests, counted now when it lands.
     fn screening_factor(&self, i: usize) -> f64 {
-        if self.resting.is_none() {
+        let Some(screening) = self
+            .params
+            .charging
+            .screening
+            .filter(|_| self.resting.is_some())
+        else {
             return 1.0;
+        };
+        if let ScreeningKernel::Dipole { .. } = screening.kernel {
+            return self
+                .params
+                .charging
+                .screening_factor_of_weight(self.screening_weight(i, &screening));
         }
         let n = if self.grains[i].is_flying() {
             self.count_resting_neighbors(i)
@@ -857,20 +893,39 @@ impl Simulation {
         self.params.charging.screening_factor(n)
     }
 
-    /// Resting neighbours of grain `i` at its current position.
-    fn count_resting_neighbors(&self, i: usize) -> u32 {
+    /// The summed kernel weight of the resting neighbours of grain `i` at
+    /// its current position, summed afresh (in grid order, so a run is
+    /// reproducible) rather than kept incrementally, so that no round-off
+    /// accumulates over a long run.
+    fn screening_weight(&self, i: usize, screening: &Screening) -> f64 {
+        let mut weight = 0.0;
+        self.for_each_resting_neighbor(i, |_, d2, sigma| {
+            weight += screening.neighbor_weight(d2, sigma)
+        });
+        weight
+    }
+
+    /// Calls `visit(k, d2, sigma)` for every resting grain `k` within the
+    /// resting grid's reach of grain `i` (squared planar distance `d2`,
+    /// contact distance `sigma`).
+    fn for_each_resting_neighbor(&self, i: usize, visit: impl FnMut(usize, f64, f64)) {
         let Some(grid) = &self.resting else {
-            return 0;
+            return;
         };
         let (r, _) = self.raw_state(i, self.now);
-        let mut n = 0;
         grid.for_each_neighbor(
             i,
             &r,
             self.grains[i].radius,
             |k| (self.grains[k].flight.r0, self.grains[k].radius),
-            |_| n += 1,
+            visit,
         );
+    }
+
+    /// Resting neighbours of grain `i` at its current position.
+    fn count_resting_neighbors(&self, i: usize) -> u32 {
+        let mut n = 0;
+        self.for_each_resting_neighbor(i, |_, _, _| n += 1);
         n
     }
 
@@ -878,18 +933,12 @@ impl Simulation {
     /// neighbours gain or lose a neighbour, and their lift-off instants are
     /// predicted anew.
     fn update_resting_neighbors(&mut self, i: usize, arrives: bool) -> Result<()> {
-        let Some(grid) = &self.resting else {
+        if self.resting.is_none() {
             return Ok(());
-        };
+        }
         let r = self.grains[i].flight.r0;
         let mut around = Vec::new();
-        grid.for_each_neighbor(
-            i,
-            &r,
-            self.grains[i].radius,
-            |k| (self.grains[k].flight.r0, self.grains[k].radius),
-            |k| around.push(k),
-        );
+        self.for_each_resting_neighbor(i, |k, _, _| around.push(k));
         let grid = self.resting.as_mut().expect("checked above");
         if arrives {
             grid.insert(i, &r);
@@ -941,6 +990,71 @@ impl Simulation {
         (r * rebound * xi_x, r * rebound * xi_y)
     }
 
+    /// Tangential velocity after a plate rebound at speed `rebound`: the
+    /// incoming one times the tangential restitution `e_t`, plus the
+    /// roughness kick.
+    fn rebound_tangential(&mut self, vx: f64, vy: f64, rebound: f64) -> (f64, f64) {
+        let et = self.params.plate_tangential_restitution;
+        let (vx, vy) = if et == 1.0 {
+            (vx, vy)
+        } else {
+            (et * vx, et * vy)
+        };
+        let (kx, ky) = self.roughness_kick(rebound);
+        (vx + kx, vy + ky)
+    }
+
+    /// With `contact.min_separation_speed = s > 0`: after a collision the
+    /// grains separate along `n` at least at `s`, the extra impulse shared
+    /// so that momentum is kept (all of it to a flier against a resting
+    /// grain). Two grains pressed together by the field (a grain perched on
+    /// one that lifts off from the plate) otherwise collide again and again
+    /// at vanishing speeds: a Zeno stall of the event loop. The settle
+    /// speed plays the same part at the plate.
+    fn floor_separation(
+        &self,
+        gi: &Grain,
+        gj: &Grain,
+        vi: Vector3<f64>,
+        vj: Vector3<f64>,
+        n: Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let floor = self.params.min_separation_speed;
+        if floor == 0.0 {
+            return (vi, vj);
+        }
+        let deficit = floor - (vi - vj).dot(&n);
+        if deficit <= 0.0 {
+            return (vi, vj);
+        }
+        match (gi.phase, gj.phase) {
+            (Phase::Flying, Phase::Flying) => {
+                let total = gi.mass + gj.mass;
+                (
+                    vi + n * (deficit * gj.mass / total),
+                    vj - n * (deficit * gi.mass / total),
+                )
+            }
+            (Phase::Flying, Phase::Resting) => (vi + n * deficit, vj),
+            (Phase::Resting, Phase::Flying) => (vi, vj - n * deficit),
+            (Phase::Resting, Phase::Resting) => (vi, vj),
+        }
+    }
+
+    /// With `contact.dislodge`: the speed at which a resting grain that
+    /// took velocity `vt` from a two-body impact leaves the plate, if it
+    /// does (docs/model-extensions.md). The impulse on it points into the
+    /// plate (the flier is above its centre), and the plate returns the
+    /// normal part with restitution `e_w`. Below the settle speed the grain
+    /// would settle at once, and below `contact.dislodge_speed` its
+    /// contacts hold it (cohesion), so it stays, and the impact is the
+    /// fixed-sphere reflection of MODEL.md.
+    fn dislodge_speed(&self, vt: Vector3<f64>) -> Option<f64> {
+        let rebound = self.params.plate_restitution * (-vt.z).max(0.0);
+        let least = self.params.settle_speed.max(self.params.dislodge_speed);
+        (rebound > 0.0 && rebound >= least).then_some(rebound)
+    }
+
     fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
         let (mut r, mut v) = self.raw_state(i, t);
@@ -965,9 +1079,7 @@ impl Simulation {
             gr.version = gr.version.wrapping_add(1);
             EventKind::Settle
         } else {
-            let (kx, ky) = self.roughness_kick(rebound);
-            v.x += kx;
-            v.y += ky;
+            (v.x, v.y) = self.rebound_tangential(v.x, v.y, rebound);
             v.z = rebound;
             self.relaunch_at_phase(i, r, v, q, phase);
             EventKind::Bottom
@@ -997,9 +1109,7 @@ impl Simulation {
         let e = self.params.field.value_at_phase(phase.0);
         let q = self.params.charging.top_charge(g.radius, e);
         let rebound = self.params.plate_restitution * vn;
-        let (kx, ky) = self.roughness_kick(rebound);
-        v.x += kx;
-        v.y += ky;
+        (v.x, v.y) = self.rebound_tangential(v.x, v.y, rebound);
         v.z = -rebound;
         self.relaunch_at_phase(i, r, v, q, phase);
         self.counters.events[EventKind::Top.index()] += 1;
@@ -1041,31 +1151,49 @@ impl Simulation {
         } else {
             self.params.grain_restitution
         };
-        let (vi2, vj2, impulse) = match (gi.phase, gj.phase) {
-            (Phase::Flying, Phase::Flying) => {
-                let mu = gi.mass * gj.mass / (gi.mass + gj.mass);
-                let impulse = (1.0 + e) * vn.max(0.0) * mu;
-                (
-                    vi + n * (impulse / gi.mass),
-                    vj - n * (impulse / gj.mass),
-                    impulse,
-                )
+        // A resting partner that the impact dislodges (contact.dislodge):
+        // which one, and the speed it leaves the plate with.
+        let free = free_collision(&gi, &gj, vi, vj, n, vn, e);
+        let mut dislodged = None;
+        let rebound = match (gi.phase, gj.phase) {
+            (Phase::Flying, Phase::Resting) if self.params.dislodge => {
+                self.dislodge_speed(free.1).map(|s| (j, s))
             }
-            (Phase::Flying, Phase::Resting) => {
+            (Phase::Resting, Phase::Flying) if self.params.dislodge => {
+                self.dislodge_speed(free.0).map(|s| (i, s))
+            }
+            _ => None,
+        };
+        let (vi2, vj2, impulse) = match (gi.phase, gj.phase, rebound) {
+            (Phase::Flying, Phase::Flying, _) => free,
+            (_, _, Some((target, speed))) => {
+                let (vi2, vj2, impulse) = free;
+                let vt = if target == j { vj2 } else { vi2 };
+                let (vx, vy) = self.rebound_tangential(vt.x, vt.y, speed);
+                let vt = Vector3::new(vx, vy, speed);
+                dislodged = Some(target);
+                if target == j {
+                    (vi2, vt, impulse)
+                } else {
+                    (vt, vj2, impulse)
+                }
+            }
+            (Phase::Flying, Phase::Resting, None) => {
                 let dv = (1.0 + e) * vn.max(0.0);
                 (vi + n * dv, vj, gi.mass * dv)
             }
-            (Phase::Resting, Phase::Flying) => {
+            (Phase::Resting, Phase::Flying, None) => {
                 let dv = (1.0 + e) * vn.max(0.0);
                 (vi, vj - n * dv, gj.mass * dv)
             }
-            (Phase::Resting, Phase::Resting) => {
+            (Phase::Resting, Phase::Resting, _) => {
                 return Err(Error::Simulation {
                     time: t,
                     message: format!("collision predicted between resting grains {i} and {j}"),
                 })
             }
         };
+        let (vi2, vj2) = self.floor_separation(&gi, &gj, vi2, vj2, n);
         let (qi, qj) = match self.params.charge_exchange {
             ChargeExchange::None => (gi.charge, gj.charge),
             ChargeExchange::Conductor => {
@@ -1075,10 +1203,23 @@ impl Simulation {
                 (mean + polar, mean - polar)
             }
         };
-        for (k, r, v, q) in [(i, ri, vi2, qi), (j, rj - shift, vj2, qj)] {
+        for (k, mut r, v, q) in [(i, ri, vi2, qi), (j, rj - shift, vj2, qj)] {
             self.grains[k].last_collision = t;
             if self.grains[k].is_flying() {
                 self.relaunch(k, r, v, q);
+            } else if dislodged == Some(k) {
+                // It leaves the plate as at a lift-off: with the contact
+                // charge of this instant, from where it rested.
+                let chi = self.screening_factor(k);
+                let radius = self.grains[k].radius;
+                let q = self
+                    .params
+                    .charging
+                    .bottom_charge(radius, self.params.field.value(t), chi);
+                r.z = radius;
+                self.update_resting_neighbors(k, false)?;
+                self.relaunch(k, r, v, q);
+                self.counters.dislodged += 1;
             } else {
                 self.grains[k].charge = q;
             }

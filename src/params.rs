@@ -35,6 +35,14 @@ pub struct Parameters {
     pub plate_restitution: f64,
     /// Plate roughness `r`.
     pub plate_roughness: f64,
+    /// Tangential restitution at the plates `e_t` (1: off).
+    pub plate_tangential_restitution: f64,
+    /// Resting grains can be dislodged by impacts.
+    pub dislodge: bool,
+    /// Least rebound speed of a dislodged grain, m/s.
+    pub dislodge_speed: f64,
+    /// Least separation speed after a grain-grain collision, m/s (0: off).
+    pub min_separation_speed: f64,
     /// Grain restitution `e_g`.
     pub grain_restitution: f64,
     /// Settle speed, m/s.
@@ -67,6 +75,10 @@ impl Parameters {
             charging: ChargingLaw::new(&scene.screening),
             plate_restitution: scene.contact.plate_restitution,
             plate_roughness: scene.contact.plate_roughness,
+            plate_tangential_restitution: scene.contact.plate_tangential_restitution,
+            dislodge: scene.contact.dislodge,
+            dislodge_speed: scene.contact.dislodge_speed,
+            min_separation_speed: scene.contact.min_separation_speed,
             grain_restitution: scene.contact.grain_restitution,
             settle_speed: scene.contact.settle_speed,
             tc: scene.contact.tc,

@@ -211,6 +211,25 @@ pub struct ContactConfig {
     /// `"none"` (default) or `"conductor"`.
     #[serde(default)]
     pub charge_exchange: ChargeExchange,
+    /// Tangential restitution at the plates `e_t`: the tangential velocity
+    /// is multiplied by `e_t` at every plate rebound, before the roughness
+    /// kick (default 1: smooth plates keep it; docs/model-extensions.md).
+    #[serde(default = "one")]
+    pub plate_tangential_restitution: f64,
+    /// Resting grains that an impact can dislodge (default false: resting
+    /// grains are immobile; docs/model-extensions.md).
+    #[serde(default)]
+    pub dislodge: bool,
+    /// With `dislodge`: the least speed at which a dislodged grain leaves
+    /// the plate, m/s; slower rebounds leave it in place, as cohesion
+    /// would (default 0: the settle speed is the only threshold).
+    #[serde(default)]
+    pub dislodge_speed: f64,
+    /// Least speed at which two grains separate after a collision, m/s
+    /// (default 0: off). A regularisation of sustained contacts, which a
+    /// hard-sphere event model cannot rest (docs/model-extensions.md).
+    #[serde(default)]
+    pub min_separation_speed: f64,
 }
 
 impl Default for ContactConfig {
@@ -222,6 +241,10 @@ impl Default for ContactConfig {
             settle_speed: 0.0,
             tc: 0.0,
             charge_exchange: ChargeExchange::None,
+            plate_tangential_restitution: 1.0,
+            dislodge: false,
+            dislodge_speed: 0.0,
+            min_separation_speed: 0.0,
         }
     }
 }
@@ -246,6 +269,26 @@ pub struct ScreeningConfig {
     /// Neighbour reach as a fraction of the contact distance (default 0.1).
     #[serde(default = "default_reach")]
     pub reach: f64,
+    /// How a resting neighbour's screening depends on its distance:
+    /// `"step"` (default, MODEL.md) or `"dipole"` (docs/model-extensions.md).
+    #[serde(default)]
+    pub kernel: ScreeningKernelKind,
+    /// Cutoff of the dipole kernel, in contact distances `a_i + a_j`
+    /// (default 3).
+    #[serde(default = "default_kernel_range")]
+    pub kernel_range: f64,
+}
+
+/// The distance dependence of screening by one resting neighbour.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ScreeningKernelKind {
+    /// Weight 1 within the neighbour reach, 0 beyond (MODEL.md).
+    #[default]
+    Step,
+    /// Weight `(sigma / d)^3` out to `kernel_range` contact distances: the
+    /// field of a charged grain and its image is a vertical dipole.
+    Dipole,
 }
 
 impl Default for ScreeningConfig {
@@ -255,6 +298,8 @@ impl Default for ScreeningConfig {
             min_factor: default_min_factor(),
             full_neighbors: default_full_neighbors(),
             reach: default_reach(),
+            kernel: ScreeningKernelKind::Step,
+            kernel_range: default_kernel_range(),
         }
     }
 }
@@ -267,6 +312,9 @@ fn default_full_neighbors() -> u32 {
 }
 fn default_reach() -> f64 {
     0.1
+}
+fn default_kernel_range() -> f64 {
+    3.0
 }
 
 /// `[run]`.
@@ -735,7 +783,7 @@ impl Scene {
     }
 
     /// Every floating-point key with its value, in file order.
-    fn float_keys(&self) -> [(&'static str, f64); 19] {
+    fn float_keys(&self) -> [(&'static str, f64); 23] {
         [
             ("cell.gap", self.cell.gap),
             ("cell.size[0]", self.cell.size[0]),
@@ -752,8 +800,18 @@ impl Scene {
             ("contact.grain_restitution", self.contact.grain_restitution),
             ("contact.settle_speed", self.contact.settle_speed),
             ("contact.tc", self.contact.tc),
+            (
+                "contact.plate_tangential_restitution",
+                self.contact.plate_tangential_restitution,
+            ),
+            ("contact.dislodge_speed", self.contact.dislodge_speed),
+            (
+                "contact.min_separation_speed",
+                self.contact.min_separation_speed,
+            ),
             ("screening.min_factor", self.screening.min_factor),
             ("screening.reach", self.screening.reach),
+            ("screening.kernel_range", self.screening.kernel_range),
             ("run.duration", self.run.duration),
             ("numerics.root_tolerance", self.numerics.root_tolerance),
         ]
@@ -945,6 +1003,12 @@ impl Scene {
         non_negative("contact.plate_roughness", c.plate_roughness)?;
         non_negative("contact.settle_speed", c.settle_speed)?;
         non_negative("contact.tc", c.tc)?;
+        unit_interval(
+            "contact.plate_tangential_restitution",
+            c.plate_tangential_restitution,
+        )?;
+        non_negative("contact.dislodge_speed", c.dislodge_speed)?;
+        non_negative("contact.min_separation_speed", c.min_separation_speed)?;
         if self.cell.walls == Walls::Plates && c.plate_restitution < 1.0 && c.settle_speed == 0.0 {
             return Err(Error::scene(
                 "contact.settle_speed",
@@ -970,6 +1034,15 @@ impl Scene {
             ));
         }
         non_negative("screening.reach", s.reach)?;
+        if s.kernel_range <= 1.0 {
+            return Err(Error::scene(
+                "screening.kernel_range",
+                format!(
+                    "must exceed 1 (it is in contact distances a_i + a_j), got {}",
+                    num(s.kernel_range)
+                ),
+            ));
+        }
 
         // [run], [numerics]
         non_negative("run.duration", self.run.duration)?;
