@@ -123,6 +123,9 @@ pub struct Summary {
     pub physical_events: u64,
     /// Physical events per wall-clock second.
     pub events_per_second: f64,
+    /// Resting grains knocked loose by impacts (`contact.dislodge`; each is
+    /// also a `collision` row, never a `liftoff`).
+    pub dislodged: u64,
     /// Grain-grain collisions per grain per simulated second.
     pub collisions_per_grain_per_second: f64,
     /// Mean normal approach speed of grain-grain collisions, m/s.
@@ -222,6 +225,7 @@ impl Statistics {
             } else {
                 0.0
             },
+            dislodged: counters.dislodged,
             collisions_per_grain_per_second: if facts.grains > 0 {
                 per_time(2.0 * self.grain_impacts as f64) / facts.grains as f64
             } else {
@@ -276,6 +280,12 @@ impl Summary {
             "plates: mean impact speed {:.6e} m/s, pressure bottom {:.6e} Pa, top {:.6e} Pa, current {:.6e} A\n",
             self.mean_plate_impact_speed, self.bottom_pressure, self.top_pressure, self.mean_current
         ));
+        if self.dislodged > 0 {
+            s.push_str(&format!(
+                "resting grains dislodged by impacts: {}\n",
+                self.dislodged
+            ));
+        }
         if let Some(z) = self.compressibility {
             s.push_str(&format!("compressibility factor Z = {z:.6}\n"));
         }
@@ -316,6 +326,7 @@ impl Summary {
                     "events_per_second".into(),
                     format!("{:?}", self.events_per_second),
                 ),
+                ("dislodged".into(), self.dislodged.to_string()),
                 (
                     "collisions_per_grain_per_second".into(),
                     format!("{:?}", self.collisions_per_grain_per_second),
