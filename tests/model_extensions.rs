@@ -405,3 +405,46 @@ fn separation_speed_floor_keeps_momentum_and_separates_at_the_floor() {
         flier.velocity.z
     );
 }
+
+#[test]
+fn the_run_summary_counts_dislodged_grains() {
+    // The head-on drop of the dislodge test above, through `edgran run`:
+    // just above the threshold speed u* the target leaves (one dislodged
+    // grain), just below it stays (none).
+    let (ew, eg, vs) = (0.5, 0.8, 5e-3);
+    let u_star = 2.0 * vs / (ew * (1.0 + eg));
+    for (factor, want) in [(1.05, 1), (0.95, 0)] {
+        let u = factor * u_star;
+        let h = u * u / (2.0 * G);
+        let dir = folder(&format!("summary{factor}"));
+        std::fs::write(
+            dir.join("grains.csv"),
+            format!(
+                "x,y,z,vx,vy,vz\n1e-3,1e-3,{A:?},0,0,0\n1e-3,1e-3,{:?},0,0,0\n",
+                3.0 * A + h
+            ),
+        )
+        .unwrap();
+        std::fs::write(
+            dir.join("scene.toml"),
+            format!(
+                "[cell]\ngap = 1.5e-3\nsize = [2e-3, 2e-3]\n\
+                 [grains]\nradius = {A:?}\ndensity = {RHO:?}\ninit = \"file\"\nfile = \"grains.csv\"\n\
+                 [contact]\nplate_restitution = {ew:?}\ngrain_restitution = {eg:?}\n\
+                 settle_speed = {vs:?}\ndislodge = true\n[run]\nduration = 0.005\n"
+            ),
+        )
+        .unwrap();
+        let summary = dir.join("summary.json");
+        let args = [
+            "run".to_string(),
+            dir.join("scene.toml").display().to_string(),
+            "--summary".to_string(),
+            summary.display().to_string(),
+        ];
+        common::ok(common::edgran(&args));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+        assert_eq!(json["dislodged"], want, "u = {factor} u*");
+    }
+}
