@@ -16,35 +16,15 @@ use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
+
+mod common;
+use common::Scratch;
 
 const A: f64 = 17.5e-6;
 const BOX: [f64; 2] = [7e-3, 7e-3];
 const REACH: f64 = 0.1;
-
-/// A fresh folder per test, removed when dropped.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Self {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("edgran-analysis-{test}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("scratch folder");
-        Scratch(dir)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 fn disk(x: f64, y: f64) -> PlaneDisk {
     PlaneDisk { x, y, radius: A }
@@ -344,8 +324,8 @@ fn a_state_csv_reads_back_equal_and_loads_as_an_init_file() {
         "[cell]\ngap = 1.5e-3\nsize = [7e-3, 7e-3]\n\n[grains]\nradius = 17.5e-6\ndensity = 8960\ninit = \"file\"\nfile = \"{}\"\n\n[run]\nduration = 0.01\n",
         path.display()
     );
-    let scene = edgran::scene::from_toml_str(&scene_text, "continue.toml", dir.0.as_path(), &[])
-        .expect("scene");
+    let scene =
+        edgran::scene::from_toml_str(&scene_text, "continue.toml", dir.dir(), &[]).expect("scene");
     let init = scene.initial_grains().expect("init file");
     assert_eq!(init.len(), state.grains.len());
     for (g, s) in init.iter().zip(&state.grains) {

@@ -7,40 +7,14 @@
 use edgran::engine::Unmonitored;
 use edgran::hysteresis::{run_loop, ModelThresholds, Staircase};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+mod common;
+use common::{edgran, Scratch};
 
 fn input(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/inputs/good")
         .join(name)
-}
-
-fn edgran(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_edgran"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-/// A fresh folder per test, removed when dropped.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("edgran-hyst-{test}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("scratch folder");
-        Scratch(dir)
-    }
-    fn path(&self, name: &str) -> String {
-        self.0.join(name).display().to_string()
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
 }
 
 #[test]
@@ -97,7 +71,7 @@ fn phase_diagram_does_not_depend_on_the_threads() {
     let scene = scene.to_str().unwrap();
     let mut outputs = Vec::new();
     for threads in ["1", "2"] {
-        let csv = dir.path(&format!("pd-{threads}.csv"));
+        let csv = dir.path(&format!("pd-{threads}.csv")).display().to_string();
         let out = edgran(&[
             "phase-diagram",
             scene,
@@ -149,9 +123,9 @@ fn hysteresis_writes_its_csv_and_plots() {
     let dir = Scratch::new("files");
     let scene = input("hysteresis_small.toml");
     let (csv, png, svg) = (
-        dir.path("loop.csv"),
-        dir.path("loop.png"),
-        dir.path("loop.svg"),
+        dir.path("loop.csv").display().to_string(),
+        dir.path("loop.png").display().to_string(),
+        dir.path("loop.svg").display().to_string(),
     );
     for plot in [&png, &svg] {
         let out = edgran(&[

@@ -10,8 +10,10 @@ use edgran::events::{EventHandler, EventKind, EventRecord};
 use edgran::output::{RunFacts, Statistics};
 use edgran::scene::{self, Scene};
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::Path;
+
+mod common;
+use common::Scratch;
 
 // ---------------------------------------------------------------------------
 // MODEL.md constants and the letter's grain and cell
@@ -201,18 +203,6 @@ impl Default for Spec {
     }
 }
 
-/// A folder of its own for each scene written by this test binary.
-fn scratch_dir() -> PathBuf {
-    static NEXT: AtomicUsize = AtomicUsize::new(0);
-    let dir = std::env::temp_dir().join(format!(
-        "edgran-single-grain-{}-{}",
-        std::process::id(),
-        NEXT.fetch_add(1, Ordering::Relaxed)
-    ));
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
-}
-
 impl Spec {
     /// The scene file text (floats in round-trip form).
     fn toml(&self) -> String {
@@ -241,7 +231,7 @@ impl Spec {
 
     /// A simulation of this scene at `t = 0`.
     fn simulation(&self) -> Simulation {
-        let dir = scratch_dir();
+        let dir = Scratch::new("scene");
         if let Start::File(rows) = &self.start {
             let mut csv = String::from("x,y,z,vx,vy,vz\n");
             for r in rows {
@@ -250,12 +240,11 @@ impl Spec {
                     r[0], r[1], r[2], r[3], r[4], r[5]
                 ));
             }
-            std::fs::write(dir.join("init.csv"), csv).expect("init file");
+            std::fs::write(dir.path("init.csv"), csv).expect("init file");
         }
-        let scene = scene::from_toml_str(&self.toml(), "test scene", &dir, &[]).expect("scene");
-        let sim = Simulation::new(&scene).expect("simulation");
-        let _ = std::fs::remove_dir_all(&dir);
-        sim
+        let scene =
+            scene::from_toml_str(&self.toml(), "test scene", dir.dir(), &[]).expect("scene");
+        Simulation::new(&scene).expect("simulation")
     }
 
     /// All events of the run.

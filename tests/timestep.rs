@@ -12,9 +12,11 @@ use edgran::output::{RunFacts, Statistics};
 use edgran::scene::{self, Scene};
 use edgran::timestep::{TimeStepOptions, TimeStepper};
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
+
+mod common;
+use common::Scratch;
 
 /// Vacuum permittivity, F/m.
 const EPS0: f64 = 8.8541878128e-12;
@@ -46,33 +48,10 @@ fn shipped(name: &str) -> Scene {
     scene::load(&path, &[]).expect("shipped scene loads")
 }
 
-/// A folder of its own for each scene written by this test binary, removed
-/// when dropped.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new() -> Self {
-        static NEXT: AtomicUsize = AtomicUsize::new(0);
-        let dir = std::env::temp_dir().join(format!(
-            "edgran-timestep-{}-{}",
-            std::process::id(),
-            NEXT.fetch_add(1, Ordering::Relaxed)
-        ));
-        std::fs::create_dir_all(&dir).expect("scratch folder");
-        Scratch(dir)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 /// The time-stepped simulation of a scene from TOML text (`[grains]`
 /// without its file key) and init rows `x, y, z, vx, vy, vz`.
 fn stepper_with_grains(toml: &str, rows: &[[f64; 6]], dt: f64) -> TimeStepper {
-    let scratch = Scratch::new();
+    let scratch = Scratch::new("scene");
     let mut csv = String::from("x,y,z,vx,vy,vz\n");
     for r in rows {
         csv.push_str(&format!(
@@ -80,11 +59,11 @@ fn stepper_with_grains(toml: &str, rows: &[[f64; 6]], dt: f64) -> TimeStepper {
             r[0], r[1], r[2], r[3], r[4], r[5]
         ));
     }
-    std::fs::write(scratch.0.join("init.csv"), csv).expect("init file");
+    std::fs::write(scratch.path("init.csv"), csv).expect("init file");
     let text = format!(
         "{toml}\n[grains]\nradius = {A:?}\ndensity = {RHO:?}\ninit = \"file\"\nfile = \"init.csv\"\n"
     );
-    let scene = scene::from_toml_str(&text, "test scene", &scratch.0, &[]).expect("scene");
+    let scene = scene::from_toml_str(&text, "test scene", scratch.dir(), &[]).expect("scene");
     TimeStepper::new(&scene, dt).expect("stepper")
 }
 

@@ -9,20 +9,28 @@ use edgran::events::{EventHandler, EventRecord};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
-/// A fresh folder per test, removed when dropped.
+/// A fresh folder per use, removed when dropped.
 pub struct Scratch(PathBuf);
 
 impl Scratch {
-    /// An empty folder named after the test crate, `test` and the process.
+    /// An empty folder named after the test crate, `test`, the process and
+    /// a counter (so one name can be used by several tests at once).
     pub fn new(test: &str) -> Self {
+        static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
         let dir = std::env::temp_dir().join(format!(
-            "edgran-{}-{test}-{}",
+            "edgran-{}-{test}-{}-{}",
             env!("CARGO_CRATE_NAME"),
-            std::process::id()
+            std::process::id(),
+            NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
         ));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("scratch folder");
         Scratch(dir)
+    }
+
+    /// The folder.
+    pub fn dir(&self) -> &std::path::Path {
+        &self.0
     }
 
     /// `name` inside the folder.
