@@ -1,6 +1,6 @@
 //! The event stream as CSV: `t,kind,i,j,x,y,z,vx,vy,vz,q,vn`.
 
-use super::write_float;
+use super::{write_float, write_integer};
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventRecord};
 use std::io::Write;
@@ -45,9 +45,11 @@ impl<W: Write> EventHandler for EventCsvWriter<W> {
         write_float(r, e.time);
         r.push(b',');
         r.extend_from_slice(e.kind.name().as_bytes());
-        let _ = write!(r, ",{},", e.grain);
+        r.push(b',');
+        write_integer(r, e.grain);
+        r.push(b',');
         if let Some(j) = e.partner {
-            let _ = write!(r, "{j}");
+            write_integer(r, j);
         }
         for x in [
             e.position.x,
