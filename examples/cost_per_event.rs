@@ -6,13 +6,17 @@
 //! ([`edgran::perf::melting_events`]), then runs `EVENTS` (default 200 000)
 //! events and prints the engine's counters per event, the wall time per
 //! event and the memory per grain. With `--csv` the events are written as
-//! the event CSV to a sink (the cost of output). Under
+//! the event CSV to a sink (the cost of output); `--calendar KIND` picks
+//! the event calendar (`numerics.calendar`: `heap`, `reference`,
+//! `calendar-queue`). Under
 //! `valgrind --tool=callgrind --toggle-collect='*measured_run*'` it gives
 //! instruction counts per stage of the measured events alone.
 
 use edgran::events::{EventHandler, NoOutput};
 use edgran::output::EventCsvWriter;
-use edgran::perf::{advance, hard_sphere_box, melting_events, CostPerEvent};
+use edgran::calendar::CalendarKind;
+use edgran::perf::{advance, hard_sphere_box_with_calendar, melting_events, CostPerEvent};
+use serde::Deserialize;
 use std::time::Instant;
 
 /// The measured events, in a function of their own so that
@@ -28,14 +32,24 @@ fn measured_run(
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let usage = "usage: cost_per_event N ETA [EVENTS] [--csv] [--calendar KIND]";
+    let calendar = match args.iter().position(|a| a == "--calendar") {
+        Some(k) => {
+            let kind = args.get(k + 1).ok_or(usage)?.clone();
+            args.drain(k..k + 2);
+            CalendarKind::deserialize(serde::de::value::StrDeserializer::<
+                serde::de::value::Error,
+            >::new(&kind))?
+        }
+        None => CalendarKind::default(),
+    };
     let csv = args.iter().any(|a| a == "--csv");
     let args: Vec<&String> = args.iter().filter(|a| *a != "--csv").collect();
-    let usage = "usage: cost_per_event N ETA [EVENTS] [--csv]";
     let n: usize = args.first().ok_or(usage)?.parse()?;
     let eta: f64 = args.get(1).ok_or(usage)?.parse()?;
     let events: u64 = args.get(2).map_or(Ok(200_000), |s| s.parse())?;
-    let mut sim = hard_sphere_box(n, eta)?;
+    let mut sim = hard_sphere_box_with_calendar(n, eta, calendar)?;
     advance(&mut sim, melting_events(n), &mut NoOutput)?;
     let mut output: Box<dyn EventHandler> = if csv {
         Box::new(EventCsvWriter::new(std::io::sink())?)
@@ -48,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let wall = start.elapsed().as_secs_f64();
     let cost = CostPerEvent::between(&before, sim.counters());
     println!(
-        "N = {n}, eta = {eta}, {} events, csv output: {csv}",
+        "N = {n}, eta = {eta}, {} events, csv output: {csv}, calendar: {calendar:?}",
         cost.events
     );
     println!("{cost:#?}");

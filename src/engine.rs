@@ -8,7 +8,7 @@
 //! on a grain records its partner's version, and is stale once the partner's
 //! trajectory has changed (it is then re-predicted instead of applied).
 
-use crate::calendar::{event_time, CalendarKind, EventCalendar, IndexedHeap, ReferenceCalendar};
+use crate::calendar::{event_time, Calendar};
 use crate::cells::{CellGrid, NeighborCell};
 
 use crate::charge::{Screening, ScreeningKernel};
@@ -362,43 +362,6 @@ pub enum RunEnd {
     Interrupted,
 }
 
-/// The two calendars behind one type, chosen by `numerics.calendar`.
-#[derive(Debug, Clone)]
-enum Calendar {
-    Heap(IndexedHeap),
-    Reference(ReferenceCalendar),
-}
-
-impl Calendar {
-    fn new(kind: CalendarKind, n: usize) -> Self {
-        match kind {
-            CalendarKind::Heap => Calendar::Heap(IndexedHeap::with_grains(n)),
-            CalendarKind::Reference => Calendar::Reference(ReferenceCalendar::with_grains(n)),
-        }
-    }
-    #[inline]
-    fn schedule(&mut self, g: usize, t: crate::calendar::EventTime) {
-        match self {
-            Calendar::Heap(c) => c.schedule(g, t),
-            Calendar::Reference(c) => c.schedule(g, t),
-        }
-    }
-    #[inline]
-    fn cancel(&mut self, g: usize) {
-        match self {
-            Calendar::Heap(c) => c.cancel(g),
-            Calendar::Reference(c) => c.cancel(g),
-        }
-    }
-    #[inline]
-    fn peek(&self) -> Option<(usize, crate::calendar::EventTime)> {
-        match self {
-            Calendar::Heap(c) => c.peek(),
-            Calendar::Reference(c) => c.peek(),
-        }
-    }
-}
-
 /// Largest stretch of simulated time one search looks ahead before it
 /// asks again, in field periods (bounds the work of a search that finds
 /// nothing, e.g. without gravity).
@@ -624,9 +587,6 @@ impl Simulation {
             + size_of::<f64>()
             + size_of::<PairCandidate>()
             + size_of::<PlateCache>()
-            // indexed heap: slot, time and heap entry
-            + size_of::<u32>() * 2
-            + size_of::<f64>()
             // cell lists: next, prev, cell_of
             + if self.cells.is_some() { 3 * size_of::<u32>() } else { 0 }
             + if self.resting.is_some() { 3 * size_of::<u32>() } else { 0 };
@@ -634,7 +594,7 @@ impl Simulation {
             .cells
             .as_ref()
             .map_or(0, |c| c.len() * size_of::<u32>());
-        per_grain as f64 + shared as f64 / n
+        per_grain as f64 + shared as f64 / n + self.calendar.bytes_per_grain()
     }
 
     /// Position (wrapped into the box) and velocity of grain `i` at `t`.

@@ -6,6 +6,7 @@
 //! [`Counters`] into operations per event. It runs the engine only through
 //! its public interface and changes nothing in it.
 
+use crate::calendar::CalendarKind;
 use crate::engine::{Counters, Simulation};
 use crate::error::Result;
 use crate::events::EventHandler;
@@ -20,6 +21,15 @@ const RADIUS: f64 = 0.5e-3;
 /// in a cubic periodic box sized for packing fraction `eta`, started on an
 /// FCC lattice with random velocities (seed 1).
 pub fn hard_sphere_box(n: usize, eta: f64) -> Result<Simulation> {
+    hard_sphere_box_with_calendar(n, eta, CalendarKind::default())
+}
+
+/// [`hard_sphere_box`] with the given event calendar.
+pub fn hard_sphere_box_with_calendar(
+    n: usize,
+    eta: f64,
+    calendar: CalendarKind,
+) -> Result<Simulation> {
     let a = RADIUS;
     let side = (n as f64 * 4.0 / 3.0 * PI * a * a * a / eta).cbrt();
     let text = format!(
@@ -28,7 +38,8 @@ pub fn hard_sphere_box(n: usize, eta: f64) -> Result<Simulation> {
          [grains]\ncount = {n}\nradius = {a:?}\ndensity = 1000.0\ninit = \"lattice\"\nspeed = 1.0\n\
          [run]\nduration = 1e9\nseed = 1\n"
     );
-    let scene = crate::scene::from_toml_str(&text, "hard-sphere bench", Path::new("."), &[])?;
+    let mut scene = crate::scene::from_toml_str(&text, "hard-sphere bench", Path::new("."), &[])?;
+    scene.numerics.calendar = calendar;
     Simulation::new(&scene)
 }
 

@@ -17,6 +17,15 @@ pub struct IndexedHeap {
 }
 
 impl IndexedHeap {
+    /// Memory per grain, bytes: time, position and heap slot.
+    pub fn bytes_per_grain(&self) -> f64 {
+        let n = self.slot.len().max(1) as f64;
+        let bytes = self.times.len() * std::mem::size_of::<f64>()
+            + self.slot.len() * std::mem::size_of::<u32>()
+            + self.heap.capacity() * std::mem::size_of::<u32>();
+        bytes as f64 / n
+    }
+
     #[inline]
     fn less(&self, a: u32, b: u32) -> bool {
         let (ta, tb) = (self.times[a as usize], self.times[b as usize]);

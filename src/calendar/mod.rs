@@ -6,9 +6,11 @@
 //! are broken by the smaller grain index, so every implementation pops the
 //! same sequence.
 
+mod calendar_queue;
 mod indexed_heap;
 mod reference;
 
+pub use calendar_queue::CalendarQueue;
 pub use indexed_heap::IndexedHeap;
 pub use reference::ReferenceCalendar;
 
@@ -51,6 +53,75 @@ pub enum CalendarKind {
     Heap,
     /// The `priority-queue` crate, kept as the reference.
     Reference,
+    /// The calendar queue: time buckets, `O(1)` per update.
+    CalendarQueue,
+}
+
+/// The calendars behind one type, chosen by a [`CalendarKind`].
+#[derive(Debug, Clone)]
+pub enum Calendar {
+    /// [`CalendarKind::Heap`].
+    Heap(IndexedHeap),
+    /// [`CalendarKind::Reference`].
+    Reference(ReferenceCalendar),
+    /// [`CalendarKind::CalendarQueue`].
+    CalendarQueue(CalendarQueue),
+}
+
+impl Calendar {
+    /// A calendar of the given kind for grains `0..n`, all without an entry.
+    pub fn new(kind: CalendarKind, n: usize) -> Self {
+        match kind {
+            CalendarKind::Heap => Calendar::Heap(IndexedHeap::with_grains(n)),
+            CalendarKind::Reference => Calendar::Reference(ReferenceCalendar::with_grains(n)),
+            CalendarKind::CalendarQueue => {
+                Calendar::CalendarQueue(CalendarQueue::with_grains(n))
+            }
+        }
+    }
+
+    /// Sets (or replaces) the entry of `grain`.
+    #[inline]
+    pub fn schedule(&mut self, grain: usize, time: EventTime) {
+        match self {
+            Calendar::Heap(c) => c.schedule(grain, time),
+            Calendar::Reference(c) => c.schedule(grain, time),
+            Calendar::CalendarQueue(c) => c.schedule(grain, time),
+        }
+    }
+
+    /// Removes the entry of `grain`, if any.
+    #[inline]
+    pub fn cancel(&mut self, grain: usize) {
+        match self {
+            Calendar::Heap(c) => c.cancel(grain),
+            Calendar::Reference(c) => c.cancel(grain),
+            Calendar::CalendarQueue(c) => c.cancel(grain),
+        }
+    }
+
+    /// The earliest entry `(grain, time)` without removing it.
+    #[inline]
+    pub fn peek(&self) -> Option<(usize, EventTime)> {
+        match self {
+            Calendar::Heap(c) => c.peek(),
+            Calendar::Reference(c) => c.peek(),
+            Calendar::CalendarQueue(c) => c.peek(),
+        }
+    }
+
+    /// Memory per grain, bytes (the reference's is an estimate: the
+    /// crate's index map and heap, one entry each).
+    pub fn bytes_per_grain(&self) -> f64 {
+        match self {
+            Calendar::Heap(c) => c.bytes_per_grain(),
+            Calendar::Reference(_) => {
+                // Entry (hash, key, priority), map index, heap slot, heap position.
+                (8 + std::mem::size_of::<(usize, EventTime, usize)>() + 3 * 8) as f64
+            }
+            Calendar::CalendarQueue(c) => c.bytes_per_grain(),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -82,16 +153,15 @@ mod tests {
     }
 
     #[test]
-    fn heap_and_reference_pop_the_same_sequence() {
+    fn all_calendars_pop_the_same_sequence() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
         let n = 50;
         // Coarse times produce many ties.
         let ops: Vec<(usize, f64)> = (0..5000)
             .map(|_| (rng.random_range(0..n), rng.random_range(0..20) as f64))
             .collect();
-        assert_eq!(
-            drain::<IndexedHeap>(&ops, n),
-            drain::<ReferenceCalendar>(&ops, n)
-        );
+        let reference = drain::<ReferenceCalendar>(&ops, n);
+        assert_eq!(drain::<IndexedHeap>(&ops, n), reference);
+        assert_eq!(drain::<CalendarQueue>(&ops, n), reference);
     }
 }
