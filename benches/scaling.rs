@@ -10,16 +10,23 @@
 //! those events alone, after a warm-up. While the systems are built, the
 //! engine's operations per event and the memory per grain are printed.
 //!
+//! The group `heap_calendar_eta0.45` runs the same systems at packing
+//! fraction 0.45 with the indexed-heap calendar instead of the default
+//! calendar queue, for the comparison in the same run.
+//!
 //! The time measured is the CPU time of the benchmark thread
 //! ([`edgran::perf::thread_cpu_time`]), not wall time.
 
 use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
 };
+use edgran::calendar::CalendarKind;
 use edgran::engine::Simulation;
 use edgran::events::{EventHandler, NoOutput};
 use edgran::output::EventCsvWriter;
-use edgran::perf::{advance, hard_sphere_box, melting_events, thread_cpu_time, CostPerEvent};
+use edgran::perf::{
+    advance, hard_sphere_box_with_calendar, melting_events, thread_cpu_time, CostPerEvent,
+};
 use std::time::Duration;
 
 /// Physical events per measured iteration.
@@ -30,13 +37,19 @@ const COUNTS: [usize; 4] = [1_000, 10_000, 100_000, 1_000_000];
 
 /// A melted system, with its operations per event over 20 000 events.
 fn melted(n: usize, eta: f64) -> Simulation {
-    let mut sim = hard_sphere_box(n, eta).expect("hard-sphere scene builds");
+    melted_with_calendar(n, eta, CalendarKind::default())
+}
+
+/// [`melted`] with the given event calendar.
+fn melted_with_calendar(n: usize, eta: f64, calendar: CalendarKind) -> Simulation {
+    let mut sim =
+        hard_sphere_box_with_calendar(n, eta, calendar).expect("hard-sphere scene builds");
     advance(&mut sim, melting_events(n), &mut NoOutput).expect("melts");
     let before = *sim.counters();
     advance(&mut sim, EVENTS, &mut NoOutput).expect("runs");
     let cost = CostPerEvent::between(&before, sim.counters());
     eprintln!(
-        "N = {n}, eta = {eta}: {:.1} bytes/grain; per event: {:.1} pair tests, \
+        "N = {n}, eta = {eta}, {calendar:?}: {:.1} bytes/grain; per event: {:.1} pair tests, \
          {:.2} predictions ({:.2} full scans), {:.3} cell exits, {:.3} stale, \
          {:.2} calendar updates",
         sim.bytes_per_grain(),
@@ -91,6 +104,20 @@ fn scaling(c: &mut Criterion) {
         }
         group.finish();
     }
+    // The indexed heap, the calendar before the calendar queue, side by
+    // side in the same run (eta = 0.45).
+    let mut group = c.benchmark_group("heap_calendar_eta0.45");
+    configure(&mut group);
+    for n in COUNTS {
+        let mut sim = melted_with_calendar(n, 0.45, CalendarKind::Heap);
+        time_events(
+            &mut group,
+            BenchmarkId::from_parameter(n),
+            &mut sim,
+            &mut NoOutput,
+        );
+    }
+    group.finish();
     let mut group = c.benchmark_group("event_csv_eta0.45");
     configure(&mut group);
     let mut sim = melted(4000, 0.45);

@@ -4,18 +4,20 @@
 //! `cargo run --release --example cost_per_event -- N ETA [EVENTS] [--csv]`
 //! builds `N` spheres at packing fraction `ETA`, melts the lattice
 //! ([`edgran::perf::melting_events`]), then runs `EVENTS` (default 200 000)
-//! events and prints the engine's counters per event, the wall time per
-//! event and the memory per grain. With `--csv` the events are written as
+//! events and prints the engine's counters per event, the wall and CPU
+//! time per event and the memory per grain. With `--csv` the events are written as
 //! the event CSV to a sink (the cost of output); `--calendar KIND` picks
 //! the event calendar (`numerics.calendar`: `heap`, `reference`,
 //! `calendar-queue`). Under
 //! `valgrind --tool=callgrind --toggle-collect='*measured_run*'` it gives
 //! instruction counts per stage of the measured events alone.
 
+use edgran::calendar::CalendarKind;
 use edgran::events::{EventHandler, NoOutput};
 use edgran::output::EventCsvWriter;
-use edgran::calendar::CalendarKind;
-use edgran::perf::{advance, hard_sphere_box_with_calendar, melting_events, CostPerEvent};
+use edgran::perf::{
+    advance, hard_sphere_box_with_calendar, melting_events, thread_cpu_time, CostPerEvent,
+};
 use serde::Deserialize;
 use std::time::Instant;
 
@@ -38,9 +40,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(k) => {
             let kind = args.get(k + 1).ok_or(usage)?.clone();
             args.drain(k..k + 2);
-            CalendarKind::deserialize(serde::de::value::StrDeserializer::<
-                serde::de::value::Error,
-            >::new(&kind))?
+            CalendarKind::deserialize(
+                serde::de::value::StrDeserializer::<serde::de::value::Error>::new(&kind),
+            )?
         }
         None => CalendarKind::default(),
     };
@@ -58,7 +60,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let before = *sim.counters();
     let start = Instant::now();
+    let cpu_start = thread_cpu_time();
     measured_run(&mut sim, events, &mut *output)?;
+    let cpu = (thread_cpu_time() - cpu_start).as_secs_f64();
     let wall = start.elapsed().as_secs_f64();
     let cost = CostPerEvent::between(&before, sim.counters());
     println!(
@@ -70,6 +74,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "wall: {:.1} ns/event ({:.0} events/s)",
         wall / cost.events as f64 * 1e9,
         cost.events as f64 / wall
+    );
+    println!(
+        "cpu: {:.1} ns/event (thread CPU time)",
+        cpu / cost.events as f64 * 1e9
     );
     println!("memory: {:.1} bytes/grain", sim.bytes_per_grain());
     Ok(())

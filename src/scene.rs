@@ -384,7 +384,8 @@ pub struct NumericsConfig {
     /// round-off).
     #[serde(default)]
     pub root_tolerance: f64,
-    /// Event calendar: `"heap"` (default) or `"reference"`.
+    /// Event calendar: `"calendar-queue"` (default), `"heap"` or
+    /// `"reference"`.
     #[serde(default)]
     pub calendar: crate::calendar::CalendarKind,
 }

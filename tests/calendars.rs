@@ -1,12 +1,15 @@
-//! The indexed-heap calendar (`numerics.calendar = "heap"`, the default) and
-//! the reference calendar (`"reference"`, the `priority-queue` crate) order
-//! grains alike (ties broken by the smaller grain index), so a run must give
-//! exactly the same event sequence with either: every record equal field
-//! by field, floats bit for bit, and the same bookkeeping counters.
+//! The indexed-heap calendar (`numerics.calendar = "heap"`), the calendar
+//! queue (`"calendar-queue"`) and the reference calendar (`"reference"`,
+//! the `priority-queue` crate) order grains alike (ties broken by the
+//! smaller grain index), so a run must give exactly the same event sequence
+//! with each: every record equal field by field, floats bit for bit, and
+//! the same bookkeeping counters.
 //!
 //! Property test over random small scenes: 2 to 60 grains, a periodic box or
 //! plates, no field, an AC or a DC field, random restitutions, roughness,
-//! TC model, charge exchange and seeds.
+//! TC model, charge exchange and seeds. Up to 5000 events per case: the
+//! calendar queue leaves its start as a plain heap after its first
+//! measurement window (1024 pops) and runs on buckets from then on.
 
 use edgran::engine::{Counters, Simulation};
 use edgran::error::Result;
@@ -228,8 +231,7 @@ proptest! {
     })]
 
     #[test]
-    fn heap_and_reference_calendars_give_the_same_events(case in case()) {
-        let heap = run(&case, "heap");
+    fn every_calendar_gives_the_reference_events(case in case()) {
         let reference = run(&case, "reference");
         println!(
             "n = {:2}, {}, {:?}: {} records, {:?}, error {:?}",
@@ -240,22 +242,26 @@ proptest! {
                 (false, false) => "plates, rest",
             },
             case.drive,
-            heap.0.len(),
-            heap.1.events,
-            heap.3
+            reference.0.len(),
+            reference.1.events,
+            reference.3
         );
-        let first = heap.0.iter().zip(&reference.0).position(|(a, b)| a != b);
-        prop_assert!(
-            first.is_none(),
-            "record {} differs:\nheap      {:?}\nreference {:?}\n{}",
-            first.unwrap_or(0),
-            heap.0.get(first.unwrap_or(0)),
-            reference.0.get(first.unwrap_or(0)),
-            case.toml("heap")
-        );
-        prop_assert_eq!(heap.0.len(), reference.0.len(), "record counts\n{}", case.toml("heap"));
-        prop_assert_eq!(heap.1, reference.1, "counters\n{}", case.toml("heap"));
-        prop_assert_eq!(heap.2, reference.2, "final time\n{}", case.toml("heap"));
-        prop_assert_eq!(&heap.3, &reference.3, "errors\n{}", case.toml("heap"));
+        for calendar in ["heap", "calendar-queue"] {
+            let other = run(&case, calendar);
+            let first = other.0.iter().zip(&reference.0).position(|(a, b)| a != b);
+            prop_assert!(
+                first.is_none(),
+                "{calendar}: record {} differs:\n{calendar} {:?}\nreference {:?}\n{}",
+                first.unwrap_or(0),
+                other.0.get(first.unwrap_or(0)),
+                reference.0.get(first.unwrap_or(0)),
+                case.toml(calendar)
+            );
+            let toml = case.toml(calendar);
+            prop_assert_eq!(other.0.len(), reference.0.len(), "record counts\n{}", toml);
+            prop_assert_eq!(other.1, reference.1, "counters\n{}", toml);
+            prop_assert_eq!(other.2, reference.2, "final time\n{}", toml);
+            prop_assert_eq!(&other.3, &reference.3, "errors\n{}", toml);
+        }
     }
 }

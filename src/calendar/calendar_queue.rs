@@ -359,7 +359,7 @@ impl EventCalendar for CalendarQueue {
                 n
             ],
             heads: vec![NIL; ring + 1],
-            heap: IndexedHeap::with_grains(n),
+            heap: IndexedHeap::for_few_of(n),
             len: 0,
             ring,
             heap_only: true,
@@ -480,7 +480,11 @@ mod tests {
         // of width 1; two are at infinity (they tie: by index).
         let entries: Vec<(usize, f64)> = (0..n)
             .map(|g| {
-                let t = if g % 17 == 5 { f64::INFINITY } else { (g * g * g) as f64 };
+                let t = if g % 17 == 5 {
+                    f64::INFINITY
+                } else {
+                    (g * g * g) as f64
+                };
                 (g, t)
             })
             .collect();

@@ -17,6 +17,17 @@ pub struct IndexedHeap {
 }
 
 impl IndexedHeap {
+    /// A heap for grains `0..n` that will hold only a few of them at a
+    /// time (the current bucket of a calendar queue): the heap itself
+    /// grows as needed instead of reserving a slot per grain.
+    pub fn for_few_of(n: usize) -> Self {
+        IndexedHeap {
+            heap: Vec::new(),
+            times: vec![f64::INFINITY; n],
+            slot: vec![ABSENT; n],
+        }
+    }
+
     /// Memory per grain, bytes: time, position and heap slot.
     pub fn bytes_per_grain(&self) -> f64 {
         let n = self.slot.len().max(1) as f64;
@@ -79,11 +90,9 @@ impl IndexedHeap {
 
 impl EventCalendar for IndexedHeap {
     fn with_grains(n: usize) -> Self {
-        IndexedHeap {
-            heap: Vec::with_capacity(n),
-            times: vec![f64::INFINITY; n],
-            slot: vec![ABSENT; n],
-        }
+        let mut heap = Self::for_few_of(n);
+        heap.heap.reserve_exact(n);
+        heap
     }
 
     fn schedule(&mut self, grain: usize, time: EventTime) {

@@ -1,10 +1,12 @@
 //! The event calendar: which grain has the earliest pending event.
 //!
 //! Owns only the ordering of grains by the time of their next event (the
-//! sorter, in DynamO's terms). What the events are, and whether they are still
-//! valid, is the engine's business. Each grain has at most one entry; ties
-//! are broken by the smaller grain index, so every implementation pops the
-//! same sequence.
+//! sorter, in DynamO's terms), and the choice among its implementations
+//! ([`Calendar`], by [`CalendarKind`]): the calendar queue (default), the
+//! indexed heap and the reference. What the events are, and whether they
+//! are still valid, is the engine's business. Each grain has at most one
+//! entry; ties are broken by the smaller grain index, so every
+//! implementation pops the same sequence.
 
 mod calendar_queue;
 mod indexed_heap;
@@ -48,12 +50,13 @@ pub trait EventCalendar {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CalendarKind {
-    /// The indexed binary heap (default).
-    #[default]
+    /// The indexed binary heap, `O(log n)` per update.
     Heap,
     /// The `priority-queue` crate, kept as the reference.
     Reference,
-    /// The calendar queue: time buckets, `O(1)` per update.
+    /// The calendar queue: time buckets, `O(1)` per update (default: the
+    /// fastest from 10^3 to 10^6 grains, README "Performance").
+    #[default]
     CalendarQueue,
 }
 
@@ -74,9 +77,7 @@ impl Calendar {
         match kind {
             CalendarKind::Heap => Calendar::Heap(IndexedHeap::with_grains(n)),
             CalendarKind::Reference => Calendar::Reference(ReferenceCalendar::with_grains(n)),
-            CalendarKind::CalendarQueue => {
-                Calendar::CalendarQueue(CalendarQueue::with_grains(n))
-            }
+            CalendarKind::CalendarQueue => Calendar::CalendarQueue(CalendarQueue::with_grains(n)),
         }
     }
 
