@@ -89,27 +89,13 @@ fn configure(group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::W
     group.measurement_time(Duration::from_secs(3));
 }
 
-fn scaling(c: &mut Criterion) {
-    for eta in [0.26, 0.45] {
-        let mut group = c.benchmark_group(format!("hard_spheres_eta{eta}"));
-        configure(&mut group);
-        for n in COUNTS {
-            let mut sim = melted(n, eta);
-            time_events(
-                &mut group,
-                BenchmarkId::from_parameter(n),
-                &mut sim,
-                &mut NoOutput,
-            );
-        }
-        group.finish();
-    }
-    // The indexed heap, the calendar before the calendar queue, side by
-    // side in the same run (eta = 0.45).
-    let mut group = c.benchmark_group("heap_calendar_eta0.45");
+/// One group: the systems of `COUNTS` at packing fraction `eta` with the
+/// given calendar.
+fn time_counts(c: &mut Criterion, name: &str, eta: f64, calendar: CalendarKind) {
+    let mut group = c.benchmark_group(name);
     configure(&mut group);
     for n in COUNTS {
-        let mut sim = melted_with_calendar(n, 0.45, CalendarKind::Heap);
+        let mut sim = melted_with_calendar(n, eta, calendar);
         time_events(
             &mut group,
             BenchmarkId::from_parameter(n),
@@ -118,6 +104,16 @@ fn scaling(c: &mut Criterion) {
         );
     }
     group.finish();
+}
+
+fn scaling(c: &mut Criterion) {
+    for eta in [0.26, 0.45] {
+        let name = format!("hard_spheres_eta{eta}");
+        time_counts(c, &name, eta, CalendarKind::default());
+    }
+    // The indexed heap, the calendar before the calendar queue, side by
+    // side in the same run.
+    time_counts(c, "heap_calendar_eta0.45", 0.45, CalendarKind::Heap);
     let mut group = c.benchmark_group("event_csv_eta0.45");
     configure(&mut group);
     let mut sim = melted(4000, 0.45);

@@ -455,6 +455,29 @@ mod tests {
         }
     }
 
+    /// Schedules `g` at `t` in the calendar and in the brute force.
+    fn schedule_both(cal: &mut CalendarQueue, brute: &mut Brute, g: usize, t: f64) {
+        cal.schedule(g, at(t));
+        brute.schedule(g, t);
+    }
+
+    /// The hold model: `pops` times, checks the front against the brute
+    /// force and puts it back up to `longest` later.
+    fn hold(
+        cal: &mut CalendarQueue,
+        brute: &mut Brute,
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        pops: usize,
+        longest: f64,
+    ) {
+        for _ in 0..pops {
+            let (g, t) = cal.peek().unwrap();
+            assert_eq!(Some((g, t.into_inner())), brute.front());
+            let later = t.into_inner() + rng.random_range(0.0..longest);
+            schedule_both(cal, brute, g, later);
+        }
+    }
+
     /// Pops everything, returning `(grain, time)` in order.
     fn drain(cal: &mut CalendarQueue) -> Vec<(usize, f64)> {
         let mut out = Vec::new();
@@ -509,18 +532,11 @@ mod tests {
         let mut brute = Brute::default();
         for g in 0..n {
             let t = rng.random_range(0.0..10.0);
-            cal.schedule(g, at(t));
-            brute.schedule(g, t);
+            schedule_both(&mut cal, &mut brute, g, t);
         }
         cal.rebuild(1.0);
         let turns_before = cal.current / cal.ring as u64;
-        for _ in 0..20_000 {
-            let (g, t) = cal.peek().unwrap();
-            assert_eq!(Some((g, t.into_inner())), brute.front());
-            let later = t.into_inner() + rng.random_range(0.0..40.0);
-            cal.schedule(g, at(later));
-            brute.schedule(g, later);
-        }
+        hold(&mut cal, &mut brute, &mut rng, 20_000, 40.0);
         // The width follows the pop rate (n / 20 per unit time), so the
         // ring has turned many times.
         assert!(cal.current / cal.ring as u64 > turns_before + 10);
@@ -585,8 +601,7 @@ mod tests {
         let mut cal = CalendarQueue::with_grains(n);
         let mut brute = Brute::default();
         for g in 0..n {
-            cal.schedule(g, at(g as f64 * 1e-3));
-            brute.schedule(g, g as f64 * 1e-3);
+            schedule_both(&mut cal, &mut brute, g, g as f64 * 1e-3);
         }
         assert!(cal.bucket_width().is_infinite(), "starts as a plain heap");
         for m in [1.0, 1e-3, 10.0] {
@@ -594,16 +609,9 @@ mod tests {
             let now = cal.peek().unwrap().1.into_inner();
             for g in 0..n {
                 let t = now + rng.random_range(0.0..2.0 * m);
-                cal.schedule(g, at(t));
-                brute.schedule(g, t);
+                schedule_both(&mut cal, &mut brute, g, t);
             }
-            for _ in 0..30_000 {
-                let (g, t) = cal.peek().unwrap();
-                assert_eq!(Some((g, t.into_inner())), brute.front());
-                let later = t.into_inner() + rng.random_range(0.0..2.0 * m);
-                cal.schedule(g, at(later));
-                brute.schedule(g, later);
-            }
+            hold(&mut cal, &mut brute, &mut rng, 30_000, 2.0 * m);
             let expected = POPS_PER_BUCKET * m / n as f64;
             let ratio = cal.bucket_width() / expected;
             assert!(
@@ -646,13 +654,11 @@ mod tests {
                 // Coarse times make ties; some land at "now", some far off.
                 0..=5 => {
                     let t = now + (rng.random_range(0..40) as f64) * 0.25;
-                    cal.schedule(g, at(t));
-                    brute.schedule(g, t);
+                    schedule_both(&mut cal, &mut brute, g, t);
                 }
                 6 => {
                     let t = now + rng.random_range(0.0..1e4);
-                    cal.schedule(g, at(t));
-                    brute.schedule(g, t);
+                    schedule_both(&mut cal, &mut brute, g, t);
                 }
                 7 => {
                     cal.cancel(g);
