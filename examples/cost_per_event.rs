@@ -4,15 +4,21 @@
 //! `cargo run --release --example cost_per_event -- N ETA [EVENTS] [--csv]`
 //! builds `N` spheres at packing fraction `ETA`, melts the lattice
 //! ([`edgran::perf::melting_events`]), then runs `EVENTS` (default 200 000)
-//! events and prints the engine's counters per event, the wall time per
-//! event and the memory per grain. With `--csv` the events are written as
-//! the event CSV to a sink (the cost of output). Under
+//! events and prints the engine's counters per event, the wall and CPU
+//! time per event and the memory per grain. With `--csv` the events are written as
+//! the event CSV to a sink (the cost of output); `--calendar KIND` picks
+//! the event calendar (`numerics.calendar`: `heap`, `reference`,
+//! `calendar-queue`). Under
 //! `valgrind --tool=callgrind --toggle-collect='*measured_run*'` it gives
 //! instruction counts per stage of the measured events alone.
 
+use edgran::calendar::CalendarKind;
 use edgran::events::{EventHandler, NoOutput};
 use edgran::output::EventCsvWriter;
-use edgran::perf::{advance, hard_sphere_box, melting_events, CostPerEvent};
+use edgran::perf::{
+    advance, hard_sphere_box_with_calendar, melting_events, thread_cpu_time, CostPerEvent,
+};
+use serde::Deserialize;
 use std::time::Instant;
 
 /// The measured events, in a function of their own so that
@@ -28,14 +34,24 @@ fn measured_run(
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let usage = "usage: cost_per_event N ETA [EVENTS] [--csv] [--calendar KIND]";
+    let calendar = match args.iter().position(|a| a == "--calendar") {
+        Some(k) => {
+            let kind = args.get(k + 1).ok_or(usage)?.clone();
+            args.drain(k..k + 2);
+            CalendarKind::deserialize(
+                serde::de::value::StrDeserializer::<serde::de::value::Error>::new(&kind),
+            )?
+        }
+        None => CalendarKind::default(),
+    };
     let csv = args.iter().any(|a| a == "--csv");
     let args: Vec<&String> = args.iter().filter(|a| *a != "--csv").collect();
-    let usage = "usage: cost_per_event N ETA [EVENTS] [--csv]";
     let n: usize = args.first().ok_or(usage)?.parse()?;
     let eta: f64 = args.get(1).ok_or(usage)?.parse()?;
     let events: u64 = args.get(2).map_or(Ok(200_000), |s| s.parse())?;
-    let mut sim = hard_sphere_box(n, eta)?;
+    let mut sim = hard_sphere_box_with_calendar(n, eta, calendar)?;
     advance(&mut sim, melting_events(n), &mut NoOutput)?;
     let mut output: Box<dyn EventHandler> = if csv {
         Box::new(EventCsvWriter::new(std::io::sink())?)
@@ -44,11 +60,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let before = *sim.counters();
     let start = Instant::now();
+    let cpu_start = thread_cpu_time();
     measured_run(&mut sim, events, &mut *output)?;
+    let cpu = (thread_cpu_time() - cpu_start).as_secs_f64();
     let wall = start.elapsed().as_secs_f64();
     let cost = CostPerEvent::between(&before, sim.counters());
     println!(
-        "N = {n}, eta = {eta}, {} events, csv output: {csv}",
+        "N = {n}, eta = {eta}, {} events, csv output: {csv}, calendar: {calendar:?}",
         cost.events
     );
     println!("{cost:#?}");
@@ -56,6 +74,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "wall: {:.1} ns/event ({:.0} events/s)",
         wall / cost.events as f64 * 1e9,
         cost.events as f64 / wall
+    );
+    println!(
+        "cpu: {:.1} ns/event (thread CPU time)",
+        cpu / cost.events as f64 * 1e9
     );
     println!("memory: {:.1} bytes/grain", sim.bytes_per_grain());
     Ok(())

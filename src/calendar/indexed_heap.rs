@@ -17,6 +17,26 @@ pub struct IndexedHeap {
 }
 
 impl IndexedHeap {
+    /// A heap for grains `0..n` that will hold only a few of them at a
+    /// time (the current bucket of a calendar queue): the heap itself
+    /// grows as needed instead of reserving a slot per grain.
+    pub fn for_few_of(n: usize) -> Self {
+        IndexedHeap {
+            heap: Vec::new(),
+            times: vec![f64::INFINITY; n],
+            slot: vec![ABSENT; n],
+        }
+    }
+
+    /// Memory per grain, bytes: time, position and heap slot.
+    pub fn bytes_per_grain(&self) -> f64 {
+        let n = self.slot.len().max(1) as f64;
+        let bytes = self.times.len() * std::mem::size_of::<f64>()
+            + self.slot.len() * std::mem::size_of::<u32>()
+            + self.heap.capacity() * std::mem::size_of::<u32>();
+        bytes as f64 / n
+    }
+
     #[inline]
     fn less(&self, a: u32, b: u32) -> bool {
         let (ta, tb) = (self.times[a as usize], self.times[b as usize]);
@@ -70,11 +90,9 @@ impl IndexedHeap {
 
 impl EventCalendar for IndexedHeap {
     fn with_grains(n: usize) -> Self {
-        IndexedHeap {
-            heap: Vec::with_capacity(n),
-            times: vec![f64::INFINITY; n],
-            slot: vec![ABSENT; n],
-        }
+        let mut heap = Self::for_few_of(n);
+        heap.heap.reserve_exact(n);
+        heap
     }
 
     fn schedule(&mut self, grain: usize, time: EventTime) {
