@@ -60,6 +60,16 @@ impl RootTolerance {
     }
 }
 
+/// A crossing found by [`earliest_crossing`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    /// Time after the anchor, s.
+    pub time: f64,
+    /// Vertical velocity `z'` at that time, m/s (from the last sample of
+    /// the search, so that callers need not evaluate the flight again).
+    pub velocity: f64,
+}
+
 /// The earliest `T` in `[0, horizon]` at which `z(T)` crosses `level` in
 /// `direction`. A grain already on the far side of the level and moving
 /// further that way crosses at `T = 0`; one on the level moving away does
@@ -71,7 +81,7 @@ pub fn earliest_crossing(
     horizon: f64,
     t0: f64,
     tol: RootTolerance,
-) -> Option<f64> {
+) -> Option<Crossing> {
     if horizon.is_nan() || horizon < 0.0 {
         return None;
     }
@@ -83,23 +93,88 @@ pub fn earliest_crossing(
             0.5 * acc,
             direction,
             horizon,
-        );
+        )
+        .map(|time| Crossing {
+            time,
+            velocity: motion.vz0 + acc * time,
+        });
     }
+    let piece = Piece::new(motion, level, direction, t0, tol);
     let w = motion.omega;
     let b = motion.electric;
-    // Drift parabola C(T) - level = d0 + d1 T - g T^2 / 2 and band half-width A.
-    let d0 = motion.z0 + b / (w * w) * motion.sin0 - level;
-    let d1 = motion.vz0 + b / w * motion.cos0;
+    // Drift parabola C(T) - level = d0 + d1 T - g T^2 / 2 and the band
+    // half-widths of the height (b / w^2) and of the velocity (b / w).
+    let b_w = b / w;
+    let b_w2 = b_w / w;
+    let d0 = motion.z0 + b_w2 * motion.sin0 - level;
+    let d1 = motion.vz0 + b_w * motion.cos0;
     let g = motion.gravity;
     // Widened a little so that round-off in the decomposition can never
     // exclude a true root.
-    let band = b.abs() / (w * w) * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs());
+    let band = b_w2.abs() * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs());
+    let drift = Drift { d0, d1, g, band };
+    if let Some(found) = crossing_while_monotone(&piece, &drift, b_w.abs(), horizon) {
+        return Some(found);
+    }
     let mut found = None;
     for_each_band_window(d0, d1, g, band, horizon, |lo, hi| {
-        found = earliest_in_window(motion, level, direction, lo, hi, t0, tol);
+        found = earliest_in_window(&piece, lo, hi);
         found.is_some()
     });
     found
+}
+
+/// The drift parabola `D(T) = C(T) - level = d0 + d1 T - g T^2 / 2` of a
+/// crossing question and the band half-width `band >= |b| / w^2` about it
+/// in which the height lies.
+struct Drift {
+    d0: f64,
+    d1: f64,
+    g: f64,
+    band: f64,
+}
+
+/// The common case decided in closed form, without sampling the band
+/// windows: the anchor is short of the level (`h(0) < 0`), the band puts
+/// the height certainly past the level at a time `X` (`h(X) > 0`), and
+/// the velocity band `|z' - D'| <= |b| / w` keeps `h` strictly rising on
+/// `[0, X]`. Then the one sign change of `h` on `[0, X]` is the earliest
+/// crossing, and it is polished from a first guess at the drift's own
+/// crossing. `None` when any premise fails (the general search decides).
+fn crossing_while_monotone(
+    piece: &Piece,
+    drift: &Drift,
+    velocity_band: f64,
+    horizon: f64,
+) -> Option<Crossing> {
+    let motion = piece.motion;
+    let Drift { d0, d1, g, band } = *drift;
+    let start = piece.sample(0.0);
+    if !(start.h < 0.0 && g > 0.0) {
+        return None;
+    }
+    let velocity_band = velocity_band * (1.0 + 1e-9) + 1e-15 * motion.vz0.abs();
+    let rising = piece.sign > 0.0;
+    // Up: the first time D = band; down: the last time D = -band.
+    let (x, guess, monotone) = if rising {
+        let (past, _) = quadratic_roots(d0 - band, d1, -0.5 * g)?;
+        let guess = quadratic_roots(d0, d1, -0.5 * g).map_or(f64::NAN, |r| r.0);
+        // z' >= D' - |b|/w, and D' falls: its least value on [0, X] is at X.
+        (past, guess, d1 - g * past > velocity_band)
+    } else {
+        let (_, past) = quadratic_roots(d0 + band, d1, -0.5 * g)?;
+        let guess = quadratic_roots(d0, d1, -0.5 * g).map_or(f64::NAN, |r| r.1);
+        // z' <= D' + |b|/w, and D' is largest at T = 0.
+        (past, guess, d1 + velocity_band < 0.0)
+    };
+    if !(monotone && x > 0.0 && x <= horizon) {
+        return None;
+    }
+    let end = RootEnd {
+        t: x,
+        jet: None,
+    };
+    Some(piece.polish(start.root_end(), end, Some(guess)))
 }
 
 /// Calls `visit(lo, hi)` in time order on the parts of `[0, horizon]` where
@@ -218,25 +293,7 @@ pub fn earliest_crossing_quadratic(
 
 /// The earliest crossing inside one band window `[lo, hi]`: split at the
 /// instants where the acceleration changes sign, then at stationary points.
-fn earliest_in_window(
-    motion: &VerticalMotion,
-    level: f64,
-    direction: Direction,
-    lo: f64,
-    hi: f64,
-    t0: f64,
-    tol: RootTolerance,
-) -> Option<f64> {
-    let piece = Piece {
-        motion,
-        level,
-        sign: match direction {
-            Direction::Up => 1.0,
-            Direction::Down => -1.0,
-        },
-        t0,
-        tol,
-    };
+fn earliest_in_window(piece: &Piece, lo: f64, hi: f64) -> Option<Crossing> {
     let first = piece.sample(lo);
     let last = if hi == lo { first } else { piece.sample(hi) };
     match piece.inflections(&first, &last) {
@@ -247,7 +304,7 @@ fn earliest_in_window(
                 .earliest(first, middle)
                 .or_else(|| piece.earliest(middle, last))
         }
-        Inflections::Unknown => earliest_in_long_window(&piece, first, hi),
+        Inflections::Unknown => earliest_in_long_window(piece, first, hi),
     }
 }
 
@@ -265,7 +322,7 @@ enum Inflections {
 /// The general split of a window that starts at `first` and ends at `hi`:
 /// at every instant where the acceleration changes sign, found from the
 /// phase of the field.
-fn earliest_in_long_window(piece: &Piece, first: Sample, hi: f64) -> Option<f64> {
+fn earliest_in_long_window(piece: &Piece, first: Sample, hi: f64) -> Option<Crossing> {
     let motion = piece.motion;
     let w = motion.omega;
     let theta0 = motion.sin0.atan2(motion.cos0);
@@ -303,8 +360,8 @@ fn earliest_in_long_window(piece: &Piece, first: Sample, hi: f64) -> Option<f64>
     while at_start.t < hi {
         let end = next_break(at_start.t).min(hi);
         let at_end = piece.sample(end);
-        if let Some(t) = piece.earliest(at_start, at_end) {
-            return Some(t);
+        if let Some(found) = piece.earliest(at_start, at_end) {
+            return Some(found);
         }
         if end <= at_start.t {
             break;
@@ -327,6 +384,28 @@ struct Sample {
     jerk: f64,
 }
 
+impl Sample {
+    /// `h` and its derivatives.
+    #[inline]
+    fn jet(&self) -> Jet {
+        Jet {
+            g: self.h,
+            dg: self.v,
+            ddg: self.a,
+            dddg: self.jerk,
+        }
+    }
+
+    /// This sample as a bracket end for the crossing `h = 0`.
+    #[inline]
+    fn root_end(&self) -> RootEnd {
+        RootEnd {
+            t: self.t,
+            jet: Some(self.jet()),
+        }
+    }
+}
+
 /// The crossing question on one window, for its convex or concave pieces.
 struct Piece<'a> {
     motion: &'a VerticalMotion,
@@ -336,9 +415,37 @@ struct Piece<'a> {
     sign: f64,
     t0: f64,
     tol: RootTolerance,
+    /// How far the cubic Taylor model of `h` may stand in for a sample.
+    taylor: TaylorReach,
 }
 
-impl Piece<'_> {
+impl<'a> Piece<'a> {
+    fn new(
+        motion: &'a VerticalMotion,
+        level: f64,
+        direction: Direction,
+        t0: f64,
+        tol: RootTolerance,
+    ) -> Self {
+        let w = motion.omega;
+        Piece {
+            motion,
+            level,
+            sign: match direction {
+                Direction::Up => 1.0,
+                Direction::Down => -1.0,
+            },
+            t0,
+            tol,
+            // The fourth derivative of h is b w^2 sin(theta) at most; a
+            // thousandth of the round-off of a height is negligible.
+            taylor: TaylorReach {
+                fourth: motion.electric.abs() * (w * w),
+                negligible: 1e-3 * f64::EPSILON * (level.abs() + motion.z0.abs()),
+            },
+        }
+    }
+
     /// `h` and its derivatives at `t`.
     #[inline]
     fn sample(&self, t: f64) -> Sample {
@@ -352,9 +459,37 @@ impl Piece<'_> {
         }
     }
 
+    /// A crossing at the time of `s`, which is already past the level.
+    #[inline]
+    fn crossing_at(&self, s: &Sample) -> Crossing {
+        Crossing {
+            time: s.t,
+            velocity: self.sign * s.v,
+        }
+    }
+
+    /// The crossing bracketed by `low` (`h < 0`) and `high` (`h >= 0`),
+    /// `h` monotone in between, polished to the tolerance.
+    #[inline]
+    fn polish(&self, low: RootEnd, high: RootEnd, guess: Option<f64>) -> Crossing {
+        let root = polish_root(
+            |t| self.sample(t).jet(),
+            low,
+            high,
+            guess,
+            self.taylor,
+            self.t0,
+            self.tol,
+        );
+        Crossing {
+            time: root.t,
+            velocity: self.sign * root.dg,
+        }
+    }
+
     /// See [`earliest_in_piece`].
     #[inline]
-    fn earliest(&self, start: Sample, end: Sample) -> Option<f64> {
+    fn earliest(&self, start: Sample, end: Sample) -> Option<Crossing> {
         earliest_in_piece(self, start, end)
     }
 
@@ -409,12 +544,7 @@ impl Piece<'_> {
 /// The velocity is monotone on the piece, so `z` has at most one interior
 /// extremum. Most pieces are decided from the end values alone; the
 /// extremum is located only when the answer depends on it.
-fn earliest_in_piece(piece: &Piece, start: Sample, end: Sample) -> Option<f64> {
-    let (t0, tol) = (piece.t0, piece.tol);
-    let eval = |t: f64| {
-        let s = piece.sample(t);
-        (s.h, s.v, s.a)
-    };
+fn earliest_in_piece(piece: &Piece, start: Sample, end: Sample) -> Option<Crossing> {
     if start.v * end.v >= 0.0 {
         // Monotone: h rises through 0 only if it rises and ends at >= 0.
         let rising = if start.v != 0.0 {
@@ -426,20 +556,20 @@ fn earliest_in_piece(piece: &Piece, start: Sample, end: Sample) -> Option<f64> {
             return None;
         }
         return Some(if start.h >= 0.0 {
-            start.t
+            piece.crossing_at(&start)
         } else {
-            polish_root(eval, start.bound(), end.bound(), t0, tol)
+            piece.polish(start.root_end(), end.root_end(), None)
         });
     }
     if start.v > 0.0 {
         // h rises to a maximum, then falls: the crossing is on the rise,
         // and happens iff the maximum reaches 0.
         if start.h >= 0.0 {
-            return Some(start.t);
+            return Some(piece.crossing_at(&start));
         }
         if end.h >= 0.0 {
             // Below at the start, at or above at the end: the only sign change.
-            return Some(polish_root(eval, start.bound(), end.bound(), t0, tol));
+            return Some(piece.polish(start.root_end(), end.root_end(), None));
         }
         // The maximum lies under both tangents' intersection.
         if tangent_bound(&start, &end) < 0.0 {
@@ -449,7 +579,7 @@ fn earliest_in_piece(piece: &Piece, start: Sample, end: Sample) -> Option<f64> {
         if peak.h < 0.0 {
             return None;
         }
-        Some(polish_root(eval, start.bound(), peak.bound(), t0, tol))
+        Some(piece.polish(start.root_end(), peak.root_end(), None))
     } else {
         // h falls to a minimum, then rises: the crossing is on the rise, if
         // it ends at or above 0.
@@ -457,15 +587,15 @@ fn earliest_in_piece(piece: &Piece, start: Sample, end: Sample) -> Option<f64> {
             return None;
         }
         if start.h < 0.0 {
-            return Some(polish_root(eval, start.bound(), end.bound(), t0, tol));
+            return Some(piece.polish(start.root_end(), end.root_end(), None));
         }
         // At or above 0 at both ends: beyond the level already; a minimum
         // that stays >= 0 means it never came back (a crossing now).
         let trough = piece.sample(stationary_point(piece, &start, &end));
         if trough.h >= 0.0 {
-            return Some(start.t);
+            return Some(piece.crossing_at(&start));
         }
-        Some(polish_root(eval, trough.bound(), end.bound(), t0, tol))
+        Some(piece.polish(trough.root_end(), end.root_end(), None))
     }
 }
 
@@ -486,44 +616,104 @@ fn tangent_bound(start: &Sample, end: &Sample) -> f64 {
 /// values (of `h = sign (z - level)`) have opposite signs.
 fn stationary_point(piece: &Piece, start: &Sample, end: &Sample) -> f64 {
     let flip = if start.v < 0.0 { 1.0 } else { -1.0 };
-    let velocity = |s: &Sample| RootBound {
-        t: s.t,
+    let w = piece.motion.omega;
+    let gravity = piece.sign * piece.motion.gravity;
+    // The velocity's jet: h', h'', h''' and h'''' = -w^2 (h'' + sign g).
+    let velocity = |s: &Sample| Jet {
         g: flip * s.v,
         dg: flip * s.a,
         ddg: flip * s.jerk,
+        dddg: -flip * w * w * (s.a + gravity),
+    };
+    let end_of = |s: &Sample| RootEnd {
+        t: s.t,
+        jet: Some(velocity(s)),
     };
     polish_root(
-        |t| {
-            let s = piece.sample(t);
-            (flip * s.v, flip * s.a, flip * s.jerk)
-        },
-        velocity(start),
-        velocity(end),
+        |t| velocity(&piece.sample(t)),
+        end_of(start),
+        end_of(end),
+        None,
+        TaylorReach::NEVER,
         piece.t0,
         piece.tol,
     )
+    .t
 }
 
-/// One end of a root bracket: the function and its first two derivatives.
+/// A function `g` and its first three derivatives at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct RootBound {
-    t: f64,
+struct Jet {
     g: f64,
     dg: f64,
     ddg: f64,
+    dddg: f64,
 }
 
-impl Sample {
-    /// This sample as a bracket end for the crossing `h = 0`.
+impl Jet {
+    /// `g` and `g'` of the cubic Taylor model about this instant, `d` later.
     #[inline]
-    fn bound(&self) -> RootBound {
-        RootBound {
-            t: self.t,
-            g: self.h,
-            dg: self.v,
-            ddg: self.a,
+    fn model(&self, d: f64) -> (f64, f64) {
+        let g = self.g + d * (self.dg + d * (0.5 * self.ddg + d * (self.dddg * (1.0 / 6.0))));
+        let dg = self.dg + d * (self.ddg + d * (0.5 * self.dddg));
+        (g, dg)
+    }
+
+    /// The step to the root of the cubic Taylor model nearest this instant:
+    /// Halley's step on `g`, refined by one Newton step on the model (an
+    /// error of fourth order in the distance to the root).
+    #[inline]
+    fn model_step(&self) -> f64 {
+        let d = -halley_step(self.g, self.dg, self.ddg);
+        let (g, dg) = self.model(d);
+        let refined = d - g / dg;
+        // A refinement is a small correction, or the model is not to be trusted.
+        if (refined - d).abs() <= 0.5 * d.abs() {
+            refined
+        } else {
+            d
         }
     }
+}
+
+/// One end of a root bracket: its time and, when it was sampled, `g` and
+/// its derivatives there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RootEnd {
+    t: f64,
+    jet: Option<Jet>,
+}
+
+/// How far from a sample the cubic Taylor model of `g` is as good as a
+/// sample: while its remainder `|g''''| d^4 / 24` is negligible.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TaylorReach {
+    /// A bound on `|g''''|`.
+    fourth: f64,
+    /// A negligible error in `g`.
+    negligible: f64,
+}
+
+impl TaylorReach {
+    /// The model never stands in for a sample.
+    const NEVER: TaylorReach = TaylorReach {
+        fourth: f64::INFINITY,
+        negligible: 0.0,
+    };
+
+    /// True when the model's remainder `d` away is negligible.
+    #[inline]
+    fn reaches(&self, d: f64) -> bool {
+        let d2 = d * d;
+        self.fourth * (d2 * d2) <= 24.0 * self.negligible
+    }
+}
+
+/// The root found by [`polish_root`]: its time and `g'` there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RootPoint {
+    t: f64,
+    dg: f64,
 }
 
 /// Halley's correction `x - x_next` at a point with `g`, `g'`, `g''`:
@@ -539,35 +729,53 @@ fn halley_step(g: f64, dg: f64, ddg: f64) -> f64 {
     }
 }
 
-/// Safeguarded Halley iteration on `g` with `g(lo) < 0 <= g(hi)` and a
-/// single sign change between; `eval` gives `g`, `g'` and `g''`. Returns a
+/// Safeguarded iteration on `g` with `g(low) < 0 <= g(high)` and a single
+/// sign change between; `eval` gives `g` and its first three derivatives.
+/// Each step goes to the root of the cubic Taylor model about the last
+/// sample (fourth-order convergence); once that root is so close that the
+/// model's remainder is negligible (`taylor`), the model's values on
+/// either side of it close the bracket without further samples. Returns a
 /// point where `g >= 0` within the tolerance of the crossing (the first
-/// representable instant at or past it).
+/// representable instant at or past it), and `g'` there. `guess` is the
+/// first point to sample, if it lies inside the bracket.
 fn polish_root(
-    eval: impl Fn(f64) -> (f64, f64, f64),
-    low: RootBound,
-    high: RootBound,
+    eval: impl Fn(f64) -> Jet,
+    low: RootEnd,
+    high: RootEnd,
+    guess: Option<f64>,
+    taylor: TaylorReach,
     t0: f64,
     tol: RootTolerance,
-) -> f64 {
+) -> RootPoint {
     let (mut lo, mut hi) = (low.t, high.t);
-    // Start from a Halley step off the end nearer the root (by Newton's
-    // distance), else from the false-position point.
-    let from_low = (low.g / low.dg).abs();
-    let from_high = (high.g / high.dg).abs();
-    let mut x = if from_low <= from_high {
-        lo - halley_step(low.g, low.dg, low.ddg)
-    } else {
-        hi - halley_step(high.g, high.dg, high.ddg)
+    let mut hi_dg = high.jet.map(|j| j.dg);
+    let inside = |x: f64, lo: f64, hi: f64| x > lo && x < hi;
+    // Start from the guess, else from a model step off the end nearer the
+    // root (by Newton's distance), else from the false-position point.
+    let off = |end: &RootEnd| {
+        end.jet
+            .map(|j| (end.t + j.model_step(), (j.g / j.dg).abs()))
     };
-    if !(x > lo && x < hi) {
-        x = if high.g > low.g {
-            lo + (hi - lo) * (-low.g / (high.g - low.g))
-        } else {
-            0.5 * (lo + hi)
+    let mut x = match (guess, off(&low), off(&high)) {
+        (Some(x), _, _) if inside(x, lo, hi) => x,
+        (_, Some(l), Some(h)) => {
+            if l.1 <= h.1 {
+                l.0
+            } else {
+                h.0
+            }
+        }
+        (_, Some(l), None) => l.0,
+        (_, None, Some(h)) => h.0,
+        (_, None, None) => f64::NAN,
+    };
+    if !inside(x, lo, hi) {
+        x = match (low.jet, high.jet) {
+            (Some(l), Some(h)) if h.g > l.g => lo + (hi - lo) * (-l.g / (h.g - l.g)),
+            _ => 0.5 * (lo + hi),
         };
     }
-    if !(x > lo && x < hi) {
+    if !inside(x, lo, hi) {
         x = 0.5 * (lo + hi);
     }
     for _ in 0..200 {
@@ -575,40 +783,63 @@ fn polish_root(
         if hi - lo <= width {
             break;
         }
-        let (gx, dgx, ddgx) = eval(x);
-        if gx >= 0.0 {
+        let s = eval(x);
+        if s.g >= 0.0 {
             hi = x;
+            hi_dg = Some(s.dg);
         } else {
             lo = x;
         }
         if hi - lo <= width {
             break;
         }
-        let next = x - halley_step(gx, dgx, ddgx);
-        if next.is_finite() && next > lo && next < hi {
-            if (next - x).abs() <= width {
-                // Converged from one side: one probe on the other side of
-                // the root estimate, as close as still closes the bracket.
-                let probe = if gx >= 0.0 {
-                    (next - 0.5 * width).max(hi - width)
-                } else {
-                    (next + 0.5 * width).min(lo + width)
-                };
-                let probe = probe.clamp(lo, hi);
-                if eval(probe).0 >= 0.0 {
-                    hi = probe;
-                } else {
-                    lo = probe;
-                }
-                x = 0.5 * (lo + hi);
-            } else {
-                x = next;
-            }
-        } else {
+        let d = s.model_step();
+        let next = x + d;
+        if !(next.is_finite() && inside(next, lo, hi)) {
             x = 0.5 * (lo + hi);
+        } else if taylor.reaches(d.abs() + width) {
+            // The model is as good as a sample this close: its values a
+            // quarter of the tolerance either side of its root close the
+            // bracket.
+            for p in [next - 0.25 * width, next + 0.25 * width] {
+                if inside(p, lo, hi) {
+                    let (gp, dgp) = s.model(p - x);
+                    if gp >= 0.0 {
+                        hi = p;
+                        hi_dg = Some(dgp);
+                    } else {
+                        lo = p;
+                    }
+                }
+            }
+            x = if inside(next, lo, hi) {
+                next
+            } else {
+                0.5 * (lo + hi)
+            };
+        } else if d.abs() <= width {
+            // Converged from one side: one probe on the other side of the
+            // root estimate, as close as still closes the bracket.
+            let probe = if s.g >= 0.0 {
+                (next - 0.5 * width).max(hi - width)
+            } else {
+                (next + 0.5 * width).min(lo + width)
+            };
+            let probe = probe.clamp(lo, hi);
+            let p = eval(probe);
+            if p.g >= 0.0 {
+                hi = probe;
+                hi_dg = Some(p.dg);
+            } else {
+                lo = probe;
+            }
+            x = 0.5 * (lo + hi);
+        } else {
+            x = next;
         }
     }
-    hi
+    let dg = hi_dg.unwrap_or_else(|| eval(hi).dg);
+    RootPoint { t: hi, dg }
 }
 
 #[cfg(test)]
@@ -686,7 +917,8 @@ pub(crate) mod tests {
                 0.05,
                 0.0,
                 RootTolerance::default(),
-            );
+            )
+            .map(|c| c.time);
             let want = brute(&m, level, Direction::Down, 0.05, 2_000_000);
             match (got, want) {
                 (Some(g), Some(w)) => assert!((g - w).abs() < 0.05 / 2e6 * 1.01, "{g} vs {w}"),
@@ -734,7 +966,8 @@ mod random_tests {
             let horizon = 0.2;
             let n = 400_000;
             for (level, dir) in [(a, Direction::Down), (h - a, Direction::Up)] {
-                let got = earliest_crossing(&m, level, dir, horizon, 0.0, RootTolerance::default());
+                let got = earliest_crossing(&m, level, dir, horizon, 0.0, RootTolerance::default())
+                    .map(|c| c.time);
                 let want = brute(&m, level, dir, horizon, n);
                 if let Some(w) = want {
                     let g = got.unwrap_or_else(|| {
@@ -768,7 +1001,8 @@ mod random_tests {
             let horizon = rng.random_range(0.05..1.0) / f;
             let n = 40_000;
             for (level, dir) in [(a, Direction::Down), (h - a, Direction::Up)] {
-                let got = earliest_crossing(&m, level, dir, horizon, 0.0, RootTolerance::default());
+                let got = earliest_crossing(&m, level, dir, horizon, 0.0, RootTolerance::default())
+                    .map(|c| c.time);
                 match (got, brute(&m, level, dir, horizon, n)) {
                     (Some(g), Some(w)) => {
                         found += 1;

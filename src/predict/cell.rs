@@ -68,8 +68,8 @@ pub fn time_of_exit_grain_cell(
         if closed {
             continue;
         }
-        if let Some(dt) = earliest_crossing(&rebased, level, dir, span - dt_now, now, tol) {
-            let t = now + dt;
+        if let Some(c) = earliest_crossing(&rebased, level, dir, span - dt_now, now, tol) {
+            let t = now + c.time;
             if t < best.time {
                 best = CellExit {
                     time: t,

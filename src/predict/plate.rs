@@ -22,6 +22,9 @@ pub struct PlateHit {
     pub status: PlateStatus,
     /// Time after the anchor, s (the horizon when `Neither`).
     pub time: f64,
+    /// Vertical velocity at the hit, m/s (from the search's last sample; 0
+    /// when `Neither`).
+    pub velocity: f64,
 }
 
 /// A time before which a flier at `distance >= 0` from a plate level, moving
@@ -53,7 +56,7 @@ pub fn time_of_impact_grain_plates(
     // the one behind is skipped when it cannot be reached that soon.
     let (top, bottom) = if motion.vz0 < 0.0 {
         let bottom = earliest_crossing(motion, bottom_level, Direction::Down, horizon, t0, tol);
-        let top_horizon = bottom.unwrap_or(horizon);
+        let top_horizon = bottom.map_or(horizon, |c| c.time);
         let top = (top_horizon >= earliest_return(motion, top_level - motion.z0, -motion.vz0))
             .then(|| earliest_crossing(motion, top_level, Direction::Up, top_horizon, t0, tol))
             .flatten();
@@ -61,7 +64,7 @@ pub fn time_of_impact_grain_plates(
     } else {
         // The top first also at rest: its band window is usually empty.
         let top = earliest_crossing(motion, top_level, Direction::Up, horizon, t0, tol);
-        let bottom_horizon = top.unwrap_or(horizon);
+        let bottom_horizon = top.map_or(horizon, |c| c.time);
         let bottom = (bottom_horizon
             >= earliest_return(motion, motion.z0 - bottom_level, motion.vz0))
         .then(|| {
@@ -78,17 +81,20 @@ pub fn time_of_impact_grain_plates(
         (top, bottom)
     };
     match (bottom, top) {
-        (_, Some(t)) if bottom.is_none_or(|b| t < b) => PlateHit {
+        (_, Some(t)) if bottom.is_none_or(|b| t.time < b.time) => PlateHit {
             status: PlateStatus::Top,
-            time: t,
+            time: t.time,
+            velocity: t.velocity,
         },
         (Some(b), _) => PlateHit {
             status: PlateStatus::Bottom,
-            time: b,
+            time: b.time,
+            velocity: b.velocity,
         },
         _ => PlateHit {
             status: PlateStatus::Neither,
             time: horizon,
+            velocity: 0.0,
         },
     }
 }
