@@ -78,6 +78,8 @@ struct PlateCache {
     t0: f64,
     status: PlateStatus,
     time: f64,
+    /// Vertical velocity at the hit (the search's last sample).
+    velocity: f64,
     horizon: f64,
 }
 
@@ -87,6 +89,7 @@ impl PlateCache {
         t0: f64::NAN,
         status: PlateStatus::Neither,
         time: f64::INFINITY,
+        velocity: 0.0,
         horizon: f64::NEG_INFINITY,
     };
 }
@@ -1055,11 +1058,31 @@ impl Simulation {
         (rebound > 0.0 && rebound >= least).then_some(rebound)
     }
 
+    /// Position (at height `level`) and velocity of flier `i` at its plate
+    /// hit now. The vertical velocity is the plate search's, when the
+    /// search was for this flight and this instant.
+    fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let g = &self.grains[i];
+        let hit = &self.plate_cache[i];
+        let (mut r, v) = if hit.version == g.version && hit.t0 == g.flight.t0 && hit.time == self.now
+        {
+            let f = &g.flight;
+            let dt = self.now - f.t0;
+            (
+                Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
+                Vector3::new(f.v0.x, f.v0.y, hit.velocity),
+            )
+        } else {
+            self.raw_state(i, self.now)
+        };
+        r.z = level;
+        (r, v)
+    }
+
     fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
-        let (mut r, mut v) = self.raw_state(i, t);
         let g = self.grains[i];
-        r.z = g.radius;
+        let (r, mut v) = self.plate_hit_state(i, g.radius);
         let vn = v.z.abs();
         let chi = self.screening_factor(i);
         let phase = self.params.field.sin_cos_at(t);
@@ -1101,9 +1124,8 @@ impl Simulation {
 
     fn top_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
-        let (mut r, mut v) = self.raw_state(i, t);
         let g = self.grains[i];
-        r.z = self.params.gap - g.radius;
+        let (r, mut v) = self.plate_hit_state(i, self.params.gap - g.radius);
         let vn = v.z.abs();
         let phase = self.params.field.sin_cos_at(t);
         let e = self.params.field.value_at_phase(phase.0);
@@ -1347,6 +1369,7 @@ impl Simulation {
             t0: g.flight.t0,
             status: hit.status,
             time,
+            velocity: hit.velocity,
             horizon,
         };
         (hit.status != PlateStatus::Neither).then_some((time, hit.status))

@@ -104,6 +104,26 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `x - floor(x)`, bit for bit, without a call: at the portable x86-64
+/// baseline `floor` is a library call, and the field phase takes it at
+/// every event. Truncation is exact below `2^52`, where it differs from
+/// `floor` only for negative non-integers (by one).
+#[inline]
+pub fn fraction(x: f64) -> f64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let f = x - (x as i64 as f64);
+        // (+ 0.0 turns the -0.0 of x = -0.0 into the 0.0 of x - floor(x).)
+        if f < 0.0 {
+            f + 1.0
+        } else {
+            f + 0.0
+        }
+    } else {
+        // Integers, infinities and NaN.
+        x - x.floor()
+    }
+}
+
 /// `sin x`, `cos x` and the cancellation-free complements `1 - cos x` and
 /// `x - sin x`, which the flight height needs at small `x`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -273,6 +293,23 @@ mod tests {
             }
         }
         assert_eq!(sin_cos_terms(0.0).one_minus_cos, 0.0);
+    }
+
+    #[test]
+    fn fraction_is_x_minus_floor() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        for k in 0..100_000 {
+            let x: f64 = match k % 3 {
+                0 => rng.random_range(-10.0..10.0),
+                1 => rng.random_range(-1e15..1e15),
+                _ => rng.random_range(-1000i64..1000) as f64,
+            };
+            assert_eq!(fraction(x).to_bits(), (x - x.floor()).to_bits(), "x = {x}");
+        }
+        for x in [0.0, -0.0, 4.5e15, -4.5e15, 1e300, f64::INFINITY] {
+            assert_eq!(fraction(x).to_bits(), (x - x.floor()).to_bits(), "x = {x}");
+        }
+        assert!(fraction(f64::NAN).is_nan());
     }
 
     #[test]

@@ -36,7 +36,7 @@ impl Field {
     /// reduced to its fraction first so that long runs keep full precision.
     pub fn phase_at(&self, t: f64) -> f64 {
         let cycles = self.frequency * t;
-        (TAU * (cycles - cycles.floor()) + self.phase).rem_euclid(TAU)
+        (TAU * crate::fastmath::fraction(cycles) + self.phase).rem_euclid(TAU)
     }
 
     /// `E(t)` in V/m.
@@ -67,7 +67,7 @@ impl Field {
             // The fraction of the cycle keeps full precision on long runs;
             // no reduction to [0, 2 pi) is needed for sin and cos.
             let cycles = self.frequency * t;
-            crate::fastmath::sin_cos(TAU * (cycles - cycles.floor()) + self.phase)
+            crate::fastmath::sin_cos(TAU * crate::fastmath::fraction(cycles) + self.phase)
         }
     }
 
@@ -82,7 +82,7 @@ impl Field {
             self.phase
         } else {
             let cycles = frequency * t;
-            (self.phase_at(t) - TAU * (cycles - cycles.floor())).rem_euclid(TAU)
+            (self.phase_at(t) - TAU * crate::fastmath::fraction(cycles)).rem_euclid(TAU)
         };
         Field {
             amplitude,

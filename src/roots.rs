@@ -756,18 +756,20 @@ fn polish_root(
         end.jet
             .map(|j| (end.t + j.model_step(), (j.g / j.dg).abs()))
     };
-    let mut x = match (guess, off(&low), off(&high)) {
-        (Some(x), _, _) if inside(x, lo, hi) => x,
-        (_, Some(l), Some(h)) => {
-            if l.1 <= h.1 {
-                l.0
-            } else {
-                h.0
+    let mut x = match guess {
+        Some(x) if inside(x, lo, hi) => x,
+        _ => match (off(&low), off(&high)) {
+            (Some(l), Some(h)) => {
+                if l.1 <= h.1 {
+                    l.0
+                } else {
+                    h.0
+                }
             }
-        }
-        (_, Some(l), None) => l.0,
-        (_, None, Some(h)) => h.0,
-        (_, None, None) => f64::NAN,
+            (Some(l), None) => l.0,
+            (None, Some(h)) => h.0,
+            (None, None) => f64::NAN,
+        },
     };
     if !inside(x, lo, hi) {
         x = match (low.jet, high.jet) {
