@@ -25,7 +25,7 @@
 //! This module knows heights and times only; it knows nothing of grains,
 //! plates or events.
 
-use crate::trajectory::VerticalMotion;
+use crate::trajectory::{AcMotion, VerticalKinematics, VerticalMotion};
 use std::f64::consts::{PI, TAU};
 
 /// Which way the height must cross the level.
@@ -100,22 +100,11 @@ pub fn earliest_crossing(
         });
     }
     let piece = Piece::new(motion, level, direction, t0, tol);
-    let w = motion.omega;
-    let b = motion.electric;
-    // Drift parabola C(T) - level = d0 + d1 T - g T^2 / 2 and the band
-    // half-widths of the height (b / w^2) and of the velocity (b / w).
-    let b_w = b / w;
-    let b_w2 = b_w / w;
-    let d0 = motion.z0 + b_w2 * motion.sin0 - level;
-    let d1 = motion.vz0 + b_w * motion.cos0;
-    let g = motion.gravity;
-    // Widened a little so that round-off in the decomposition can never
-    // exclude a true root.
-    let band = b_w2.abs() * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs());
-    let drift = Drift { d0, d1, g, band };
-    if let Some(found) = crossing_while_monotone(&piece, &drift, b_w.abs(), horizon) {
+    let drift = Drift::new(motion, level);
+    if let Some(found) = crossing_while_monotone(&piece, &drift, horizon) {
         return Some(found);
     }
+    let Drift { d0, d1, g, band, .. } = drift;
     let mut found = None;
     for_each_band_window(d0, d1, g, band, horizon, |lo, hi| {
         found = earliest_in_window(&piece, lo, hi);
@@ -125,13 +114,33 @@ pub fn earliest_crossing(
 }
 
 /// The drift parabola `D(T) = C(T) - level = d0 + d1 T - g T^2 / 2` of a
-/// crossing question and the band half-width `band >= |b| / w^2` about it
-/// in which the height lies.
+/// crossing question, the band half-width `band >= |b| / w^2` about it in
+/// which the height lies, and the half-width `velocity_band >= |b| / w`
+/// of the velocity about `D'`.
 struct Drift {
     d0: f64,
     d1: f64,
     g: f64,
     band: f64,
+    velocity_band: f64,
+}
+
+impl Drift {
+    /// The drift and bands of an AC `motion` about `level`, widened a
+    /// little so that round-off in the decomposition can never exclude a
+    /// true root.
+    fn new(motion: &VerticalMotion, level: f64) -> Self {
+        let w = motion.omega;
+        let b_w = motion.electric / w;
+        let b_w2 = b_w / w;
+        Drift {
+            d0: motion.z0 + b_w2 * motion.sin0 - level,
+            d1: motion.vz0 + b_w * motion.cos0,
+            g: motion.gravity,
+            band: b_w2.abs() * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs()),
+            velocity_band: b_w.abs() * (1.0 + 1e-9) + 1e-15 * motion.vz0.abs(),
+        }
+    }
 }
 
 /// The common case decided in closed form, without sampling the band
@@ -141,19 +150,18 @@ struct Drift {
 /// `[0, X]`. Then the one sign change of `h` on `[0, X]` is the earliest
 /// crossing, and it is polished from a first guess at the drift's own
 /// crossing. `None` when any premise fails (the general search decides).
-fn crossing_while_monotone(
-    piece: &Piece,
-    drift: &Drift,
-    velocity_band: f64,
-    horizon: f64,
-) -> Option<Crossing> {
-    let motion = piece.motion;
-    let Drift { d0, d1, g, band } = *drift;
-    let start = piece.sample(0.0);
+fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option<Crossing> {
+    let Drift {
+        d0,
+        d1,
+        g,
+        band,
+        velocity_band,
+    } = *drift;
+    let start = piece.sample_at_anchor();
     if !(start.h < 0.0 && g > 0.0) {
         return None;
     }
-    let velocity_band = velocity_band * (1.0 + 1e-9) + 1e-15 * motion.vz0.abs();
     let rising = piece.sign > 0.0;
     // Up: the first time D = band; down: the last time D = -band.
     let (x, guess, monotone) = if rising {
@@ -409,6 +417,8 @@ impl Sample {
 /// The crossing question on one window, for its convex or concave pieces.
 struct Piece<'a> {
     motion: &'a VerticalMotion,
+    /// The same motion, ready to sample.
+    ac: AcMotion,
     level: f64,
     /// +1 for an upward crossing, -1 for a downward one: the crossing is
     /// always `h = sign (z - level)` rising through 0.
@@ -430,6 +440,7 @@ impl<'a> Piece<'a> {
         let w = motion.omega;
         Piece {
             motion,
+            ac: AcMotion::new(motion),
             level,
             sign: match direction {
                 Direction::Up => 1.0,
@@ -449,7 +460,18 @@ impl<'a> Piece<'a> {
     /// `h` and its derivatives at `t`.
     #[inline]
     fn sample(&self, t: f64) -> Sample {
-        let k = self.motion.kinematics(t);
+        self.sample_of(t, self.ac.kinematics(t))
+    }
+
+    /// `h` and its derivatives at the anchor (no sine or cosine to take).
+    #[inline]
+    fn sample_at_anchor(&self) -> Sample {
+        self.sample_of(0.0, self.motion.kinematics(0.0))
+    }
+
+    /// `h` and its derivatives from the kinematics `k` at `t`.
+    #[inline]
+    fn sample_of(&self, t: f64, k: VerticalKinematics) -> Sample {
         Sample {
             t,
             h: self.sign * (k.height - self.level),
@@ -1029,6 +1051,80 @@ mod random_tests {
         assert!(
             found > 150,
             "only {found} crossings: the cases test too little"
+        );
+    }
+
+    /// The root of `m.height - level` in `[lo, hi]` (a sign change, rising
+    /// for `Up`) by bisection to the last representable instant.
+    fn bisected(m: &VerticalMotion, level: f64, dir: Direction, mut lo: f64, mut hi: f64) -> f64 {
+        let above = |t: f64| match dir {
+            Direction::Up => m.height(t) >= level,
+            Direction::Down => m.height(t) <= level,
+        };
+        loop {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                return hi;
+            }
+            if above(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+    }
+
+    /// Flights from one plate level to the other (the shuttle of the
+    /// letter's cell and the like), which the closed-form monotone case
+    /// decides: it must answer most of them, agree with brute force on
+    /// the crossing, put it at the bisected root to a few ulps, and give
+    /// the velocity there.
+    #[test]
+    fn monotone_flights_match_brute_force_and_bisection() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(13);
+        let (a, h) = (17.5e-6, 1.5e-3);
+        let mut decided = 0;
+        let cases = 400;
+        for case in 0..cases {
+            let f = [40.0, 10.0, 250.0, 1000.0][case % 4];
+            let up = case % 2 == 0;
+            let speed = rng.random_range(0.1..1.0);
+            let mut m = random_motion(&mut rng, if up { a } else { h - a }, 1.0, 30.0, f);
+            m.vz0 = if up { speed } else { -speed };
+            let (level, dir) = if up {
+                (h - a, Direction::Up)
+            } else {
+                (a, Direction::Down)
+            };
+            let horizon = 0.1;
+            let t0 = rng.random_range(0.0..100.0);
+            let tol = RootTolerance::default();
+            let got = earliest_crossing(&m, level, dir, horizon, t0, tol);
+            let want = brute(&m, level, dir, horizon, 200_000);
+            let piece = Piece::new(&m, level, dir, t0, tol);
+            let fast = crossing_while_monotone(&piece, &Drift::new(&m, level), horizon);
+            if let Some(c) = fast {
+                decided += 1;
+                assert_eq!(Some(c), got, "case {case}");
+            }
+            match (got, want) {
+                (Some(c), Some(wt)) => {
+                    let step = horizon / 200_000.0;
+                    assert!(c.time <= wt && c.time >= wt - 1.001 * step, "case {case}");
+                    let exact = bisected(&m, level, dir, wt - step, wt);
+                    // Round-off of the absolute time t0 + T, plus that of T.
+                    let ulps = (c.time - exact).abs() / (f64::EPSILON * (t0 + c.time));
+                    assert!(ulps <= 8.0, "case {case}: {ulps} ulps");
+                    let v = m.velocity(c.time);
+                    assert!((c.velocity - v).abs() <= 1e-12 * v.abs(), "case {case}");
+                }
+                (None, None) => {}
+                other => panic!("case {case}: {other:?}"),
+            }
+        }
+        assert!(
+            decided > cases * 3 / 4,
+            "the closed form decided only {decided} of {cases}"
         );
     }
 }

@@ -53,31 +53,6 @@ impl VerticalMotion {
         }
     }
 
-    /// `Phi(T)` and its first three derivatives, from one evaluation of
-    /// sine and cosine (their cancellation-free complements at small `w T`).
-    #[inline]
-    fn electric_terms(&self, dt: f64) -> ElectricTerms {
-        if self.omega == 0.0 {
-            // DC: E = E0 constant, sin0 = 1.
-            ElectricTerms {
-                phi: 0.5 * dt * dt * self.sin0,
-                dphi: dt * self.sin0,
-                ddphi: self.sin0,
-                dddphi: 0.0,
-            }
-        } else {
-            let w = self.omega;
-            let t = crate::fastmath::sin_cos_terms(w * dt);
-            let inv_w = 1.0 / w;
-            ElectricTerms {
-                phi: (self.sin0 * t.one_minus_cos + self.cos0 * t.x_minus_sin) * (inv_w * inv_w),
-                dphi: (self.sin0 * t.sin + self.cos0 * t.one_minus_cos) * inv_w,
-                ddphi: self.sin0 * t.cos + self.cos0 * t.sin,
-                dddphi: w * (self.cos0 * t.cos - self.sin0 * t.sin),
-            }
-        }
-    }
-
     /// Height, velocity, acceleration and jerk at `T`, from one evaluation
     /// of the field phase.
     #[inline]
@@ -91,23 +66,26 @@ impl VerticalMotion {
                 jerk: self.electric * (self.omega * self.cos0),
             };
         }
-        let drift_height = self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt;
-        let drift_velocity = self.vz0 - self.gravity * dt;
         if self.electric == 0.0 {
             return VerticalKinematics {
-                height: drift_height,
-                velocity: drift_velocity,
+                height: self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt,
+                velocity: self.vz0 - self.gravity * dt,
                 acceleration: -self.gravity,
                 jerk: 0.0,
             };
         }
-        let e = self.electric_terms(dt);
-        VerticalKinematics {
-            height: drift_height + self.electric * e.phi,
-            velocity: drift_velocity + self.electric * e.dphi,
-            acceleration: self.electric * e.ddphi - self.gravity,
-            jerk: self.electric * e.dddphi,
+        if self.omega == 0.0 {
+            // DC: E = E0 constant, sin0 = 1.
+            let b = self.electric;
+            return VerticalKinematics {
+                height: self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt
+                    + b * (0.5 * dt * dt * self.sin0),
+                velocity: (self.vz0 - self.gravity * dt) + b * (dt * self.sin0),
+                acceleration: b * self.sin0 - self.gravity,
+                jerk: 0.0,
+            };
         }
+        AcMotion::new(self).kinematics(dt)
     }
 
     /// Height `z(T)`, m.
@@ -171,14 +149,54 @@ impl VerticalMotion {
     }
 }
 
-/// The electric part `Phi` of the height and its time derivatives (per
-/// unit electric acceleration `b`).
+/// An AC vertical motion (`w > 0`, `b != 0`) with its constants worked
+/// out once, for the searches that sample one flight many times:
+/// `z(T) = z0 + vz0 T - g T^2 / 2 + s (1 - cos wT) + c (wT - sin wT)`
+/// with `s = b sin(theta0) / w^2` and `c = b cos(theta0) / w^2`, the
+/// complements cancellation-free at small `wT`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct ElectricTerms {
-    phi: f64,
-    dphi: f64,
-    ddphi: f64,
-    dddphi: f64,
+pub struct AcMotion {
+    z0: f64,
+    vz0: f64,
+    gravity: f64,
+    omega: f64,
+    /// `b sin(theta0) / w^2`, m.
+    s: f64,
+    /// `b cos(theta0) / w^2`, m.
+    c: f64,
+}
+
+impl AcMotion {
+    /// The constants of an AC `motion`.
+    #[inline]
+    pub fn new(motion: &VerticalMotion) -> Self {
+        let w = motion.omega;
+        let b_w2 = motion.electric / (w * w);
+        AcMotion {
+            z0: motion.z0,
+            vz0: motion.vz0,
+            gravity: motion.gravity,
+            omega: w,
+            s: b_w2 * motion.sin0,
+            c: b_w2 * motion.cos0,
+        }
+    }
+
+    /// Height, velocity, acceleration and jerk at `T`, from one evaluation
+    /// of sine and cosine.
+    #[inline]
+    pub fn kinematics(&self, dt: f64) -> VerticalKinematics {
+        let w = self.omega;
+        let t = crate::fastmath::sin_cos_terms(w * dt);
+        let (s, c) = (self.s, self.c);
+        VerticalKinematics {
+            height: (self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt)
+                + (s * t.one_minus_cos + c * t.x_minus_sin),
+            velocity: (self.vz0 - self.gravity * dt) + w * (s * t.sin + c * t.one_minus_cos),
+            acceleration: (w * w) * (s * t.cos + c * t.sin) - self.gravity,
+            jerk: (w * w * w) * (c * t.cos - s * t.sin),
+        }
+    }
 }
 
 /// The vertical state of a flier at one instant.
