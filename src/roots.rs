@@ -760,6 +760,7 @@ fn halley_step(g: f64, dg: f64, ddg: f64) -> f64 {
 /// point where `g >= 0` within the tolerance of the crossing (the first
 /// representable instant at or past it), and `g'` there. `guess` is the
 /// first point to sample, if it lies inside the bracket.
+#[inline(always)]
 fn polish_root(
     eval: impl Fn(f64) -> Jet,
     low: RootEnd,
