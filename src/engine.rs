@@ -1064,17 +1064,17 @@ impl Simulation {
     fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>) {
         let g = &self.grains[i];
         let hit = &self.plate_cache[i];
-        let (mut r, v) = if hit.version == g.version && hit.t0 == g.flight.t0 && hit.time == self.now
-        {
-            let f = &g.flight;
-            let dt = self.now - f.t0;
-            (
-                Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
-                Vector3::new(f.v0.x, f.v0.y, hit.velocity),
-            )
-        } else {
-            self.raw_state(i, self.now)
-        };
+        let (mut r, v) =
+            if hit.version == g.version && hit.t0 == g.flight.t0 && hit.time == self.now {
+                let f = &g.flight;
+                let dt = self.now - f.t0;
+                (
+                    Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
+                    Vector3::new(f.v0.x, f.v0.y, hit.velocity),
+                )
+            } else {
+                self.raw_state(i, self.now)
+            };
         r.z = level;
         (r, v)
     }

@@ -104,7 +104,9 @@ pub fn earliest_crossing(
     if let Some(found) = crossing_while_monotone(&piece, &drift, horizon) {
         return Some(found);
     }
-    let Drift { d0, d1, g, band, .. } = drift;
+    let Drift {
+        d0, d1, g, band, ..
+    } = drift;
     let mut found = None;
     for_each_band_window(d0, d1, g, band, horizon, |lo, hi| {
         found = earliest_in_window(&piece, lo, hi);
@@ -178,10 +180,7 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
     if !(monotone && x > 0.0 && x <= horizon) {
         return None;
     }
-    let end = RootEnd {
-        t: x,
-        jet: None,
-    };
+    let end = RootEnd { t: x, jet: None };
     Some(piece.polish(start.root_end(), end, Some(guess)))
 }
 
