@@ -16,9 +16,16 @@
 //!    one such instant, decided by the end values and placed from their
 //!    phase; longer windows step through the instants by the field phase.
 //! 3. On a monotone part a crossing is bracketed by a sign change and polished
-//!    by safeguarded Halley iteration (every trajectory sample gives height,
-//!    velocity and acceleration from one sine-cosine evaluation) to
-//!    round-off of the absolute time.
+//!    to round-off of the absolute time by safeguarded steps to the root of
+//!    the cubic Taylor model of each sample (every trajectory sample gives
+//!    height and its first three derivatives from one sine-cosine
+//!    evaluation); once that root is so close that the model's remainder is
+//!    negligible, the model's own values close the bracket.
+//!
+//! Most flights never need the windows' samples: the velocity lies within
+//! `|b| / w` of the drift's slope, so when that band keeps the height moving
+//! towards the level until the height band puts it past the level, the
+//! crossing is the one sign change in between, decided in closed form.
 //!
 //! Parabolic motion (DC or no field) is solved in closed form.
 //!
