@@ -173,20 +173,20 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
     }
     let rising = piece.sign > 0.0;
     // Up: the first time D = band; down: the last time D = -band.
-    let (x, guess, monotone) = if rising {
+    let (x, monotone) = if rising {
         let (past, _) = quadratic_roots(d0 - band, d1, -0.5 * g)?;
-        let guess = quadratic_roots(d0, d1, -0.5 * g).map_or(f64::NAN, |r| r.0);
         // z' >= D' - |b|/w, and D' falls: its least value on [0, X] is at X.
-        (past, guess, d1 - g * past > velocity_band)
+        (past, d1 - g * past > velocity_band)
     } else {
         let (_, past) = quadratic_roots(d0 + band, d1, -0.5 * g)?;
-        let guess = quadratic_roots(d0, d1, -0.5 * g).map_or(f64::NAN, |r| r.1);
         // z' <= D' + |b|/w, and D' is largest at T = 0.
-        (past, guess, d1 + velocity_band < 0.0)
+        (past, d1 + velocity_band < 0.0)
     };
     if !(monotone && x > 0.0 && x <= horizon) {
         return None;
     }
+    // First guess: the drift's own crossing, by a Newton step back from X.
+    let guess = x - band / (d1 - g * x).abs();
     let end = RootEnd { t: x, jet: None };
     Some(piece.polish(start.root_end(), end, Some(guess)))
 }
