@@ -388,7 +388,7 @@ fn earliest_in_long_window(piece: &Piece, first: Sample, hi: f64) -> Option<Cros
     None
 }
 
-/// `h = sign (z - level)` and its first three derivatives at time `t`.
+/// `h = sign (z - level)` and its first four derivatives at time `t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Sample {
     t: f64,
@@ -396,6 +396,8 @@ struct Sample {
     v: f64,
     a: f64,
     jerk: f64,
+    /// `h'''' = -w^2 (h'' + sign g)`.
+    snap: f64,
 }
 
 impl Sample {
@@ -407,6 +409,7 @@ impl Sample {
             dg: self.v,
             ddg: self.a,
             dddg: self.jerk,
+            ddddg: self.snap,
         }
     }
 
@@ -478,12 +481,14 @@ impl<'a> Piece<'a> {
     /// `h` and its derivatives from the kinematics `k` at `t`.
     #[inline]
     fn sample_of(&self, t: f64, k: VerticalKinematics) -> Sample {
+        let w = self.motion.omega;
         Sample {
             t,
             h: self.sign * (k.height - self.level),
             v: self.sign * k.velocity,
             a: self.sign * k.acceleration,
             jerk: self.sign * k.jerk,
+            snap: -(w * w) * (self.sign * (k.acceleration + self.motion.gravity)),
         }
     }
 
@@ -645,13 +650,13 @@ fn tangent_bound(start: &Sample, end: &Sample) -> f64 {
 fn stationary_point(piece: &Piece, start: &Sample, end: &Sample) -> f64 {
     let flip = if start.v < 0.0 { 1.0 } else { -1.0 };
     let w = piece.motion.omega;
-    let gravity = piece.sign * piece.motion.gravity;
-    // The velocity's jet: h', h'', h''' and h'''' = -w^2 (h'' + sign g).
+    // The velocity's jet: h' to h'''' and h''''' = -w^2 h'''.
     let velocity = |s: &Sample| Jet {
         g: flip * s.v,
         dg: flip * s.a,
         ddg: flip * s.jerk,
-        dddg: -flip * w * w * (s.a + gravity),
+        dddg: flip * s.snap,
+        ddddg: -(w * w) * (flip * s.jerk),
     };
     let end_of = |s: &Sample| RootEnd {
         t: s.t,
@@ -669,21 +674,24 @@ fn stationary_point(piece: &Piece, start: &Sample, end: &Sample) -> f64 {
     .t
 }
 
-/// A function `g` and its first three derivatives at one instant.
+/// A function `g` and its first four derivatives at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Jet {
     g: f64,
     dg: f64,
     ddg: f64,
     dddg: f64,
+    ddddg: f64,
 }
 
 impl Jet {
-    /// `g` and `g'` of the cubic Taylor model about this instant, `d` later.
+    /// `g` and `g'` `d` later from their cubic Taylor models about this
+    /// instant (errors of fourth order in `d`).
     #[inline]
     fn model(&self, d: f64) -> (f64, f64) {
-        let g = self.g + d * (self.dg + d * (0.5 * self.ddg + d * (self.dddg * (1.0 / 6.0))));
-        let dg = self.dg + d * (self.ddg + d * (0.5 * self.dddg));
+        let sixth = 1.0 / 6.0;
+        let g = self.g + d * (self.dg + d * (0.5 * self.ddg + d * (self.dddg * sixth)));
+        let dg = self.dg + d * (self.ddg + d * (0.5 * self.dddg + d * (self.ddddg * sixth)));
         (g, dg)
     }
 
@@ -713,7 +721,8 @@ struct RootEnd {
 }
 
 /// How far from a sample the cubic Taylor model of `g` is as good as a
-/// sample: while its remainder `|g''''| d^4 / 24` is negligible.
+/// sample: while its remainder `|g''''| d^4 / 24` is negligible (that of
+/// `g'` is smaller by the factor `w d`, for the motions here).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct TaylorReach {
     /// A bound on `|g''''|`.
@@ -758,7 +767,7 @@ fn halley_step(g: f64, dg: f64, ddg: f64) -> f64 {
 }
 
 /// Safeguarded iteration on `g` with `g(low) < 0 <= g(high)` and a single
-/// sign change between; `eval` gives `g` and its first three derivatives.
+/// sign change between; `eval` gives `g` and its first four derivatives.
 /// Each step goes to the root of the cubic Taylor model about the last
 /// sample (fourth-order convergence); once that root is so close that the
 /// model's remainder is negligible (`taylor`), the model's values on
@@ -1123,7 +1132,13 @@ mod random_tests {
                     let ulps = (c.time - exact).abs() / (f64::EPSILON * (t0 + c.time));
                     assert!(ulps <= 8.0, "case {case}: {ulps} ulps");
                     let v = m.velocity(c.time);
-                    assert!((c.velocity - v).abs() <= 1e-12 * v.abs(), "case {case}");
+                    // To round-off of the terms that make it up.
+                    let scale = m.vz0.abs() + (m.electric / m.omega).abs() + m.gravity * c.time;
+                    assert!(
+                        (c.velocity - v).abs() <= 1e-14 * scale,
+                        "case {case}: velocity {} against {v}",
+                        c.velocity
+                    );
                 }
                 (None, None) => {}
                 other => panic!("case {case}: {other:?}"),
