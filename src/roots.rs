@@ -835,7 +835,9 @@ fn polish_root(
         }
         let d = s.model_step();
         let next = x + d;
-        if !(next.is_finite() && inside(next, lo, hi)) {
+        // (A step that lands on an end, d = 0 included, has converged: it
+        // goes to the probes, not to bisection.)
+        if !next.is_finite() {
             x = 0.5 * (lo + hi);
         } else if taylor.reaches(d.abs() + width) {
             // The model is as good as a sample this close: its values a
@@ -874,8 +876,10 @@ fn polish_root(
                 lo = probe;
             }
             x = 0.5 * (lo + hi);
-        } else {
+        } else if inside(next, lo, hi) {
             x = next;
+        } else {
+            x = 0.5 * (lo + hi);
         }
     }
     let dg = hi_dg.unwrap_or_else(|| eval(hi).dg);
