@@ -785,9 +785,11 @@ fn polish_root(
     t0: f64,
     tol: RootTolerance,
 ) -> RootPoint {
-    let (mut lo, mut hi) = (low.t, high.t);
-    let mut hi_dg = high.jet.map(|j| j.dg);
-    let inside = |x: f64, lo: f64, hi: f64| x > lo && x < hi;
+    let mut b = Bracket {
+        lo: low.t,
+        hi: high.t,
+        hi_dg: high.jet.map(|j| j.dg),
+    };
     // Start from the guess, else from a model step off the end nearer the
     // root (by Newton's distance), else from the false-position point.
     let off = |end: &RootEnd| {
@@ -795,7 +797,7 @@ fn polish_root(
             .map(|j| (end.t + j.model_step(), (j.g / j.dg).abs()))
     };
     let mut x = match guess {
-        Some(x) if inside(x, lo, hi) => x,
+        Some(x) if b.inside(x) => x,
         _ => match (off(&low), off(&high)) {
             (Some(l), Some(h)) => {
                 if l.1 <= h.1 {
@@ -809,81 +811,98 @@ fn polish_root(
             (None, None) => f64::NAN,
         },
     };
-    if !inside(x, lo, hi) {
+    if !b.inside(x) {
         x = match (low.jet, high.jet) {
-            (Some(l), Some(h)) if h.g > l.g => lo + (hi - lo) * (-l.g / (h.g - l.g)),
-            _ => 0.5 * (lo + hi),
+            (Some(l), Some(h)) if h.g > l.g => b.lo + (b.hi - b.lo) * (-l.g / (h.g - l.g)),
+            _ => b.middle(),
         };
     }
-    if !inside(x, lo, hi) {
-        x = 0.5 * (lo + hi);
+    if !b.inside(x) {
+        x = b.middle();
     }
     for _ in 0..200 {
-        let width = tol.width(t0 + hi);
-        if hi - lo <= width {
+        let width = tol.width(t0 + b.hi);
+        if b.hi - b.lo <= width {
             break;
         }
         let s = eval(x);
-        if s.g >= 0.0 {
-            hi = x;
-            hi_dg = Some(s.dg);
-        } else {
-            lo = x;
-        }
-        if hi - lo <= width {
+        b.narrow(x, s.g, s.dg);
+        if b.hi - b.lo <= width {
             break;
         }
         let d = s.model_step();
         let next = x + d;
         // (A step that lands on an end, d = 0 included, has converged: it
         // goes to the probes, not to bisection.)
-        if !next.is_finite() {
-            x = 0.5 * (lo + hi);
+        x = if !next.is_finite() {
+            b.middle()
         } else if taylor.reaches(d.abs() + width) {
             // The model is as good as a sample this close: its values a
             // quarter of the tolerance either side of its root close the
             // bracket.
             for p in [next - 0.25 * width, next + 0.25 * width] {
-                if inside(p, lo, hi) {
+                if b.inside(p) {
                     let (gp, dgp) = s.model(p - x);
-                    if gp >= 0.0 {
-                        hi = p;
-                        hi_dg = Some(dgp);
-                    } else {
-                        lo = p;
-                    }
+                    b.narrow(p, gp, dgp);
                 }
             }
-            x = if inside(next, lo, hi) {
+            if b.inside(next) {
                 next
             } else {
-                0.5 * (lo + hi)
-            };
+                b.middle()
+            }
         } else if d.abs() <= width {
             // Converged from one side: one probe on the other side of the
             // root estimate, as close as still closes the bracket.
             let probe = if s.g >= 0.0 {
-                (next - 0.5 * width).max(hi - width)
+                (next - 0.5 * width).max(b.hi - width)
             } else {
-                (next + 0.5 * width).min(lo + width)
+                (next + 0.5 * width).min(b.lo + width)
             };
-            let probe = probe.clamp(lo, hi);
+            let probe = probe.clamp(b.lo, b.hi);
             let p = eval(probe);
-            if p.g >= 0.0 {
-                hi = probe;
-                hi_dg = Some(p.dg);
-            } else {
-                lo = probe;
-            }
-            x = 0.5 * (lo + hi);
-        } else if inside(next, lo, hi) {
-            x = next;
+            b.narrow(probe, p.g, p.dg);
+            b.middle()
+        } else if b.inside(next) {
+            next
         } else {
-            x = 0.5 * (lo + hi);
+            b.middle()
+        };
+    }
+    let dg = b.hi_dg.unwrap_or_else(|| eval(b.hi).dg);
+    RootPoint { t: b.hi, dg }
+}
+
+/// The bracket of [`polish_root`]: `g < 0` at `lo`, `g >= 0` at `hi`, and
+/// `g'` at `hi` once it has been sampled there.
+struct Bracket {
+    lo: f64,
+    hi: f64,
+    hi_dg: Option<f64>,
+}
+
+impl Bracket {
+    /// True strictly inside.
+    #[inline]
+    fn inside(&self, x: f64) -> bool {
+        x > self.lo && x < self.hi
+    }
+
+    #[inline]
+    fn middle(&self) -> f64 {
+        0.5 * (self.lo + self.hi)
+    }
+
+    /// The bracket after learning `g` and `g'` at `x` inside it.
+    #[inline]
+    fn narrow(&mut self, x: f64, g: f64, dg: f64) {
+        if g >= 0.0 {
+            self.hi = x;
+            self.hi_dg = Some(dg);
+        } else {
+            self.lo = x;
         }
     }
-    let dg = hi_dg.unwrap_or_else(|| eval(hi).dg);
-    RootPoint { t: hi, dg }
 }
 
 #[cfg(test)]
