@@ -298,15 +298,13 @@ mod tests {
     #[test]
     fn fraction_is_x_minus_floor() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
-        for k in 0..100_000 {
-            let x: f64 = match k % 3 {
-                0 => rng.random_range(-10.0..10.0),
-                1 => rng.random_range(-1e15..1e15),
-                _ => rng.random_range(-1000i64..1000) as f64,
-            };
-            assert_eq!(fraction(x).to_bits(), (x - x.floor()).to_bits(), "x = {x}");
-        }
-        for x in [0.0, -0.0, 4.5e15, -4.5e15, 1e300, f64::INFINITY] {
+        // Small and huge fractional values, and integers (where truncation
+        // and floor agree), of both signs; then the edges.
+        let small: Vec<f64> = (0..50_000).map(|_| rng.random_range(-10.0..10.0)).collect();
+        let huge: Vec<f64> = (0..50_000).map(|_| rng.random_range(-1e15..1e15)).collect();
+        let integers = (-1000..1000).map(f64::from);
+        let edges = [0.0, -0.0, 4.5e15, -4.5e15, 1e300, f64::INFINITY];
+        for x in small.into_iter().chain(huge).chain(integers).chain(edges) {
             assert_eq!(fraction(x).to_bits(), (x - x.floor()).to_bits(), "x = {x}");
         }
         assert!(fraction(f64::NAN).is_nan());
