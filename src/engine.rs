@@ -834,6 +834,7 @@ impl Simulation {
         g.version = g.version.wrapping_add(1);
     }
 
+    #[inline]
     fn record(
         &self,
         i: usize,
@@ -996,6 +997,7 @@ impl Simulation {
     /// Tangential velocity after a plate rebound at speed `rebound`: the
     /// incoming one times the tangential restitution `e_t`, plus the
     /// roughness kick.
+    #[inline]
     fn rebound_tangential(&mut self, vx: f64, vy: f64, rebound: f64) -> (f64, f64) {
         let et = self.params.plate_tangential_restitution;
         let (vx, vy) = if et == 1.0 {
@@ -1061,6 +1063,7 @@ impl Simulation {
     /// Position (at height `level`) and velocity of flier `i` at its plate
     /// hit now. The vertical velocity is the plate search's, when the
     /// search was for this flight and this instant.
+    #[inline]
     fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>) {
         let g = &self.grains[i];
         let hit = &self.plate_cache[i];
