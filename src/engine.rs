@@ -78,6 +78,8 @@ struct PlateCache {
     t0: f64,
     status: PlateStatus,
     time: f64,
+    /// Vertical velocity at the hit (the search's last sample).
+    velocity: f64,
     horizon: f64,
 }
 
@@ -87,6 +89,7 @@ impl PlateCache {
         t0: f64::NAN,
         status: PlateStatus::Neither,
         time: f64::INFINITY,
+        velocity: 0.0,
         horizon: f64::NEG_INFINITY,
     };
 }
@@ -791,6 +794,7 @@ impl Simulation {
         g.version = g.version.wrapping_add(1);
     }
 
+    #[inline]
     fn record(
         &self,
         i: usize,
@@ -953,6 +957,7 @@ impl Simulation {
     /// Tangential velocity after a plate rebound at speed `rebound`: the
     /// incoming one times the tangential restitution `e_t`, plus the
     /// roughness kick.
+    #[inline]
     fn rebound_tangential(&mut self, vx: f64, vy: f64, rebound: f64) -> (f64, f64) {
         let et = self.params.plate_tangential_restitution;
         let (vx, vy) = if et == 1.0 {
@@ -1015,11 +1020,32 @@ impl Simulation {
         (rebound > 0.0 && rebound >= least).then_some(rebound)
     }
 
+    /// Position (at height `level`) and velocity of flier `i` at its plate
+    /// hit now. The vertical velocity is the plate search's, when the
+    /// search was for this flight and this instant.
+    #[inline]
+    fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let g = &self.grains[i];
+        let hit = &self.plate_cache[i];
+        let (mut r, v) =
+            if hit.version == g.version && hit.t0 == g.flight.t0 && hit.time == self.now {
+                let f = &g.flight;
+                let dt = self.now - f.t0;
+                (
+                    Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
+                    Vector3::new(f.v0.x, f.v0.y, hit.velocity),
+                )
+            } else {
+                self.raw_state(i, self.now)
+            };
+        r.z = level;
+        (r, v)
+    }
+
     fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
-        let (mut r, mut v) = self.raw_state(i, t);
         let g = self.grains[i];
-        r.z = g.radius;
+        let (r, mut v) = self.plate_hit_state(i, g.radius);
         let vn = v.z.abs();
         let chi = self.screening_factor(i);
         let phase = self.params.field.sin_cos_at(t);
@@ -1061,9 +1087,8 @@ impl Simulation {
 
     fn top_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
-        let (mut r, mut v) = self.raw_state(i, t);
         let g = self.grains[i];
-        r.z = self.params.gap - g.radius;
+        let (r, mut v) = self.plate_hit_state(i, self.params.gap - g.radius);
         let vn = v.z.abs();
         let phase = self.params.field.sin_cos_at(t);
         let e = self.params.field.value_at_phase(phase.0);
@@ -1307,6 +1332,7 @@ impl Simulation {
             t0: g.flight.t0,
             status: hit.status,
             time,
+            velocity: hit.velocity,
             horizon,
         };
         (hit.status != PlateStatus::Neither).then_some((time, hit.status))
