@@ -15,10 +15,12 @@ use crate::charge::{Screening, ScreeningKernel};
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
+use crate::neighbor_list::{NeighborLists, IMAGES};
 use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{
-    time_of_exit_grain_cell, time_of_impact_grain_grain, time_of_impact_grain_grain_linear,
+    time_of_exit_grain_cell, time_of_exit_grain_sphere, time_of_impact_grain_grain,
+    time_of_impact_grain_grain_linear,
     time_of_impact_grain_plates, PairStatus, PlateStatus, RelativeMotion,
 };
 use crate::scene::{ChargeExchange, GrainInit, Scene};
@@ -46,6 +48,9 @@ enum Pending {
     },
     /// Leaving its cell through a face (bookkeeping).
     CellExit { axis: u8, step: i8 },
+    /// Perhaps leaving its skin sphere: rebuild its neighbour list
+    /// (bookkeeping).
+    SkinExit,
     /// The search horizon: predict again (bookkeeping).
     Recheck,
 }
@@ -175,108 +180,139 @@ impl PairScan {
         }
         let shift = sim.image_shift(nc.image);
         cells.for_each_in_cell(nc.cell, |k| {
-            if k == self.i {
-                return;
-            }
-            self.tests += 1;
-            let gk = &sim.grains[k];
-            let (ek, gravity_k) = sim.vertical_terms(k);
-            let sigma = self.radius + gk.radius;
-            if ek == self.electric && gravity_k == self.gravity {
-                // A straight line relative to i: the closed form costs less
-                // than any prefilter, and most pairs fail its first test.
-                // It costs the same whatever its horizon, so it looks to the
-                // global horizon and the result stays useful after cell
-                // exits.
-                let (rk, vk) = if !gk.is_flying() {
-                    (gk.flight.r0, Vector3::zeros())
-                } else if self.force_free {
-                    // Both force-free: the vertical terms of `state_at`
-                    // vanish, and skipping them gives the same numbers.
-                    force_free_state(&gk.flight, self.now)
-                } else {
-                    gk.flight.state_at(&sim.drive, self.now)
-                };
-                let hit = time_of_impact_grain_grain_linear(
-                    rk + shift - self.r,
-                    vk - self.v,
-                    sigma,
-                    self.horizon - self.now,
-                );
-                let t = self.now + hit.time;
-                if hit.status == PairStatus::Impact && t < pair.time {
-                    *best_time = best_time.min(t);
-                    *pair = PairCandidate {
-                        time: t,
-                        partner: k as u32,
-                        version: gk.version,
-                        image: nc.image,
-                        scanned_until: pair.scanned_until,
-                    };
-                }
-                return;
-            }
-            // A curved search stops at the current best.
-            self.scanned_until = self.scanned_until.min(*best_time);
-            let limit = *best_time;
-            // In the plane both move in straight lines: a planar closest
-            // approach beyond sigma rules the pair out before its height
-            // (the costly part) is evaluated.
-            let dt_k = self.now - gk.flight.t0;
-            let (vkx, vky) = if gk.is_flying() {
-                (gk.flight.v0.x, gk.flight.v0.y)
-            } else {
-                (0.0, 0.0)
-            };
-            let dx = gk.flight.r0.x + vkx * dt_k + shift.x - self.r.x;
-            let dy = gk.flight.r0.y + vky * dt_k + shift.y - self.r.y;
-            let (dvx, dvy) = (vkx - self.v.x, vky - self.v.y);
-            let span = limit - self.now;
-            let vv = dvx * dvx + dvy * dvy;
-            let s_min = if vv > 0.0 {
-                (-(dx * dvx + dy * dvy) / vv).clamp(0.0, span.max(0.0))
-            } else {
-                0.0
-            };
-            let (px, py) = (dx + dvx * s_min, dy + dvy * s_min);
-            if px * px + py * py > sigma * sigma * (1.0 + 1e-12) {
-                return;
-            }
-            let (rk, vk) = if gk.is_flying() {
-                gk.flight.state_at(&sim.drive, self.now)
-            } else {
-                (gk.flight.r0, Vector3::zeros())
-            };
-            let dr = rk + shift - self.r;
-            let dv = vk - self.v;
-            let rel = RelativeMotion::new(
-                dr,
-                dv,
-                ek - self.electric,
-                gravity_k - self.gravity,
-                sim.drive.omega,
-                self.phase,
-            );
-            let hit = time_of_impact_grain_grain(&rel, sigma, limit - self.now);
-            let t = self.now + hit.time;
-            match hit.status {
-                PairStatus::Impact if t < pair.time => {
-                    *best_time = best_time.min(t);
-                    *pair = PairCandidate {
-                        time: t,
-                        partner: k as u32,
-                        version: gk.version,
-                        image: nc.image,
-                        scanned_until: pair.scanned_until,
-                    };
-                }
-                PairStatus::Undecided if t < *best_time => {
-                    *best_time = t;
-                    self.undecided = Some(t);
-                }
-                _ => {}
+            if k != self.i {
+                self.test(sim, k, nc.image, shift, best_time, pair);
             }
         });
+    }
+
+    /// Tests every grain of grain `i`'s neighbour list. One call per
+    /// prediction; never inlined, so that profiles show the pair tests as
+    /// one stage.
+    #[inline(never)]
+    fn listed(
+        &mut self,
+        sim: &Simulation,
+        lists: &NeighborLists,
+        best_time: &mut f64,
+        pair: &mut PairCandidate,
+    ) {
+        for nb in lists.of(self.i) {
+            let shift = lists.shift(nb.image_code);
+            self.test(sim, nb.grain, IMAGES[nb.image_code], shift, best_time, pair);
+        }
+    }
+
+    /// Tests grain `k`, in the periodic image `image` (displaced by
+    /// `shift`), against the best found so far.
+    #[inline(always)]
+    fn test(
+        &mut self,
+        sim: &Simulation,
+        k: usize,
+        image: [i8; 3],
+        shift: Vector3<f64>,
+        best_time: &mut f64,
+        pair: &mut PairCandidate,
+    ) {
+        self.tests += 1;
+        let gk = &sim.grains[k];
+        let (ek, gravity_k) = sim.vertical_terms(k);
+        let sigma = self.radius + gk.radius;
+        if ek == self.electric && gravity_k == self.gravity {
+            // A straight line relative to i: the closed form costs less
+            // than any prefilter, and most pairs fail its first test.
+            // It costs the same whatever its horizon, so it looks to the
+            // global horizon and the result stays useful after cell
+            // exits.
+            let (rk, vk) = if !gk.is_flying() {
+                (gk.flight.r0, Vector3::zeros())
+            } else if self.force_free {
+                // Both force-free: the vertical terms of `state_at`
+                // vanish, and skipping them gives the same numbers.
+                force_free_state(&gk.flight, self.now)
+            } else {
+                gk.flight.state_at(&sim.drive, self.now)
+            };
+            let hit = time_of_impact_grain_grain_linear(
+                rk + shift - self.r,
+                vk - self.v,
+                sigma,
+                self.horizon - self.now,
+            );
+            let t = self.now + hit.time;
+            if hit.status == PairStatus::Impact && t < pair.time {
+                *best_time = best_time.min(t);
+                *pair = PairCandidate {
+                    time: t,
+                    partner: k as u32,
+                    version: gk.version,
+                    image,
+                    scanned_until: pair.scanned_until,
+                };
+            }
+            return;
+        }
+        // A curved search stops at the current best.
+        self.scanned_until = self.scanned_until.min(*best_time);
+        let limit = *best_time;
+        // In the plane both move in straight lines: a planar closest
+        // approach beyond sigma rules the pair out before its height
+        // (the costly part) is evaluated.
+        let dt_k = self.now - gk.flight.t0;
+        let (vkx, vky) = if gk.is_flying() {
+            (gk.flight.v0.x, gk.flight.v0.y)
+        } else {
+            (0.0, 0.0)
+        };
+        let dx = gk.flight.r0.x + vkx * dt_k + shift.x - self.r.x;
+        let dy = gk.flight.r0.y + vky * dt_k + shift.y - self.r.y;
+        let (dvx, dvy) = (vkx - self.v.x, vky - self.v.y);
+        let span = limit - self.now;
+        let vv = dvx * dvx + dvy * dvy;
+        let s_min = if vv > 0.0 {
+            (-(dx * dvx + dy * dvy) / vv).clamp(0.0, span.max(0.0))
+        } else {
+            0.0
+        };
+        let (px, py) = (dx + dvx * s_min, dy + dvy * s_min);
+        if px * px + py * py > sigma * sigma * (1.0 + 1e-12) {
+            return;
+        }
+        let (rk, vk) = if gk.is_flying() {
+            gk.flight.state_at(&sim.drive, self.now)
+        } else {
+            (gk.flight.r0, Vector3::zeros())
+        };
+        let dr = rk + shift - self.r;
+        let dv = vk - self.v;
+        let rel = RelativeMotion::new(
+            dr,
+            dv,
+            ek - self.electric,
+            gravity_k - self.gravity,
+            sim.drive.omega,
+            self.phase,
+        );
+        let hit = time_of_impact_grain_grain(&rel, sigma, limit - self.now);
+        let t = self.now + hit.time;
+        match hit.status {
+            PairStatus::Impact if t < pair.time => {
+                *best_time = best_time.min(t);
+                *pair = PairCandidate {
+                    time: t,
+                    partner: k as u32,
+                    version: gk.version,
+                    image,
+                    scanned_until: pair.scanned_until,
+                };
+            }
+            PairStatus::Undecided if t < *best_time => {
+                *best_time = t;
+                self.undecided = Some(t);
+            }
+            _ => {}
+        }
     }
 }
 
@@ -326,6 +362,8 @@ pub struct Counters {
     pub calendar_updates: u64,
     /// Calendar entries processed by the event loop.
     pub calendar_pops: u64,
+    /// Neighbour lists rebuilt (skin-sphere exits).
+    pub list_rebuilds: u64,
     /// Resting grains dislodged by impacts (`contact.dislodge`).
     pub dislodged: u64,
 }
@@ -415,6 +453,26 @@ fn lookahead(field: &crate::field::Field) -> f64 {
     }
 }
 
+/// The skin of the neighbour lists, in units of the largest contact
+/// distance.
+const SKIN: f64 = 0.5;
+/// The largest radius ratio for which neighbour lists are used: a small
+/// grain among large ones would list too many.
+const LISTED_RADIUS_RATIO: f64 = 1.25;
+
+/// Whether pairs are found by neighbour lists rather than by cells: in a
+/// box periodic on all sides (between plates grains rest and gather on
+/// the bottom plate; there the cells are kept) of grains of nearly one
+/// size.
+fn use_neighbor_lists(params: &Parameters, grains: &[Grain]) -> bool {
+    let (small, large) = grains
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(s, l), g| {
+            (s.min(g.radius), l.max(g.radius))
+        });
+    grains.len() > 1 && !params.has_plates() && large <= LISTED_RADIUS_RATIO * small
+}
+
 /// The dynamics' random stream: the seed's generator jumped 2^128 steps
 /// ahead, so it never overlaps the placement stream of the same seed.
 fn dynamics_rng(seed: u64) -> Xoshiro256PlusPlus {
@@ -444,7 +502,11 @@ pub struct Simulation {
     pair_best: Vec<PairCandidate>,
     plate_cache: Vec<PlateCache>,
     calendar: Calendar,
+    /// The cell grid of the grains' positions, when the pairs are found by
+    /// cells (`None` with neighbour lists).
     cells: Option<CellGrid>,
+    /// The neighbour lists, where they pay (see [`use_neighbor_lists`]).
+    lists: Option<NeighborLists>,
     /// Resting grains by planar cell, when screening is on.
     resting: Option<RestingGrid>,
     rng: Xoshiro256PlusPlus,
@@ -508,7 +570,14 @@ impl Simulation {
             });
         }
         let box_length = Vector3::new(params.size[0], params.size[1], params.gap);
-        let cells = (n > 1).then(|| {
+        let lists = use_neighbor_lists(&params, &grains).then(|| {
+            let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
+            let centres: Vec<_> = grains.iter().map(|g| g.flight.r0).collect();
+            let radii: Vec<_> = grains.iter().map(|g| g.radius).collect();
+            let skin = std::env::var("EDGRAN_SKIN").ok().and_then(|s| s.parse().ok()).unwrap_or(SKIN) * 2.0 * max_radius;
+            NeighborLists::new(box_length, !params.has_plates(), skin, &centres, &radii)
+        });
+        let cells = (n > 1 && lists.is_none()).then(|| {
             let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
             let volume = box_length.x * box_length.y * box_length.z;
             // About one grain per cell. Between plates grains gather on the
@@ -549,6 +618,7 @@ impl Simulation {
             }
             _ => None,
         };
+        let plates = params.has_plates();
         let mut sim = Simulation {
             resting,
             rng: dynamics_rng(params.seed),
@@ -558,10 +628,13 @@ impl Simulation {
             drive,
             pending: vec![Pending::Idle; n],
             pending_time: vec![f64::INFINITY; n],
-            pair_best: vec![PairCandidate::NONE; n],
-            plate_cache: vec![PlateCache::NONE; n],
+            // Only partial cell scans read the best pair of a grain's last
+            // scan, and only plate searches their cache.
+            pair_best: vec![PairCandidate::NONE; if lists.is_none() { n } else { 0 }],
+            plate_cache: vec![PlateCache::NONE; if plates { n } else { 0 }],
             grains,
             cells,
+            lists,
             now: 0.0,
             lookahead,
             counters: Counters::default(),
@@ -622,19 +695,20 @@ impl Simulation {
         let per_grain = size_of::<Grain>()
             + size_of::<Pending>()
             + size_of::<f64>()
-            + size_of::<PairCandidate>()
-            + size_of::<PlateCache>()
             // indexed heap: slot, time and heap entry
             + size_of::<u32>() * 2
             + size_of::<f64>()
             // cell lists: next, prev, cell_of
             + if self.cells.is_some() { 3 * size_of::<u32>() } else { 0 }
             + if self.resting.is_some() { 3 * size_of::<u32>() } else { 0 };
-        let shared = self
-            .cells
-            .as_ref()
-            .map_or(0, |c| c.len() * size_of::<u32>());
-        per_grain as f64 + shared as f64 / n
+        let tables = self.pair_best.len() * size_of::<PairCandidate>()
+            + self.plate_cache.len() * size_of::<PlateCache>()
+            + self
+                .cells
+                .as_ref()
+                .map_or(0, |c| c.len() * size_of::<u32>());
+        let lists = self.lists.as_ref().map_or(0.0, |l| l.bytes_per_grain());
+        per_grain as f64 + tables as f64 / n + lists
     }
 
     /// Position (wrapped into the box) and velocity of grain `i` at `t`.
@@ -735,6 +809,7 @@ impl Simulation {
                 }
             }
             Pending::CellExit { axis, step } => self.cross_cell(i, axis as usize, step as i32)?,
+            Pending::SkinExit => self.leave_skin(i)?,
         }
         Ok(true)
     }
@@ -781,7 +856,7 @@ impl Simulation {
         }
         let t = self.now;
         let (mut r, v) = self.raw_state(i, t);
-        if self.cells.is_none() {
+        if self.cells.is_none() && self.lists.is_none() {
             r.x = r.x.rem_euclid(self.box_length.x);
             r.y = r.y.rem_euclid(self.box_length.y);
             if !self.params.has_plates() {
@@ -1120,6 +1195,14 @@ impl Simulation {
         self.after_event(&[i])
     }
 
+    /// The cell grid whose 27 cells around a grain's cell hold every grain
+    /// it can touch now: of the positions, or of the skin spheres' centres.
+    fn grid(&self) -> Option<&CellGrid> {
+        self.cells
+            .as_ref()
+            .or(self.lists.as_ref().map(NeighborLists::grid))
+    }
+
     fn image_shift(&self, image: [i8; 3]) -> Vector3<f64> {
         Vector3::new(
             image[0] as f64 * self.box_length.x,
@@ -1262,6 +1345,42 @@ impl Simulation {
         }
     }
 
+    /// Grain `i` may leave its skin sphere: the sphere moves to where it
+    /// is, wrapped into the box (which moves its anchor by a box length,
+    /// making predictions against it stale), and its list is rebuilt. Its
+    /// new neighbours are tested in its new prediction, which tells the
+    /// partner it finds.
+    fn leave_skin(&mut self, i: usize) -> Result<()> {
+        self.counters.list_rebuilds += 1;
+        let (mut r, _) = self.raw_state(i, self.now);
+        let periodic_z = !self.params.has_plates();
+        let mut wrapped = false;
+        for axis in 0..3 {
+            if axis == 2 && !periodic_z {
+                continue;
+            }
+            let length = self.box_length[axis];
+            let shift = if r[axis] < 0.0 {
+                length
+            } else if r[axis] >= length {
+                -length
+            } else {
+                continue;
+            };
+            self.grains[i].flight.r0[axis] += shift;
+            wrapped = true;
+        }
+        if wrapped {
+            let g = &mut self.grains[i];
+            g.version = g.version.wrapping_add(1);
+            r = self.raw_state(i, self.now).0;
+        }
+        let grains = &self.grains;
+        let lists = self.lists.as_mut().expect("skin exits come with lists");
+        lists.rebuild(i, r, |k| grains[k].radius);
+        self.predict(i)
+    }
+
     /// The latest time a search looks to from now. It does not depend on
     /// the end of the run, so that a shorter run is an exact prefix of a
     /// longer one (the polished roots do not depend on the run length).
@@ -1382,6 +1501,26 @@ impl Simulation {
                 best = Pending::Plate(status);
             }
         }
+        if let Some(lists) = &self.lists {
+            let exit = time_of_exit_grain_sphere(
+                &g.flight,
+                &self.drive,
+                now,
+                lists.centre(i),
+                lists.reach(),
+                best_time,
+            );
+            if exit < best_time {
+                best_time = exit;
+                best = Pending::SkinExit;
+            }
+            let mut pair = PairCandidate::NONE;
+            self.counters.full_scans += 1;
+            let mut scan = PairScan::new(self, i);
+            scan.listed(self, lists, &mut best_time, &mut pair);
+            self.counters.pair_tests += scan.tests;
+            return self.schedule_best(i, best, best_time, &pair, scan.undecided);
+        }
         let Some(cells) = &self.cells else {
             return self.set_pending(i, best, best_time);
         };
@@ -1444,7 +1583,21 @@ impl Simulation {
             scan.scanned_until
         };
         self.pair_best[i] = pair;
-        if let Some(t) = scan.undecided.filter(|&t| t <= best_time) {
+        self.schedule_best(i, best, best_time, &pair, scan.undecided)
+    }
+
+    /// Schedules grain `i`'s next event: the best single-grain event
+    /// `best` at `best_time`, unless its scan gave up undecided earlier or
+    /// found the collision `pair` first, which its partner is told of.
+    fn schedule_best(
+        &mut self,
+        i: usize,
+        mut best: Pending,
+        mut best_time: f64,
+        pair: &PairCandidate,
+        undecided: Option<f64>,
+    ) -> Result<()> {
+        if let Some(t) = undecided.filter(|&t| t <= best_time) {
             return self.set_pending(i, Pending::Recheck, t);
         }
         if pair.time <= best_time && pair.time < f64::INFINITY {
@@ -1457,7 +1610,7 @@ impl Simulation {
             if self.grains[k].is_flying() && pair.time < self.pending_time[k] {
                 let back = Pending::Collision {
                     partner: i as u32,
-                    version: g.version,
+                    version: self.grains[i].version,
                     image: pair.image.map(|c| -c),
                 };
                 self.set_pending(k, back, pair.time)?;
@@ -1470,7 +1623,7 @@ impl Simulation {
     /// After grain `i` came to rest: fliers that will now hit it sooner
     /// than their pending event are told.
     fn notify_fliers(&mut self, i: usize) -> Result<()> {
-        let Some(cells) = &self.cells else {
+        let Some(cells) = self.grid() else {
             return Ok(());
         };
         let now = self.now;
@@ -1511,7 +1664,9 @@ impl Simulation {
         // What these fliers knew of i's pairs was about its flight: their
         // next cell exit must scan everything again.
         for k in nearby {
-            self.pair_best[k].scanned_until = f64::NEG_INFINITY;
+            if let Some(prior) = self.pair_best.get_mut(k) {
+                prior.scanned_until = f64::NEG_INFINITY;
+            }
         }
         for (k, what, t) in updates {
             self.set_pending(k, what, t)?;
@@ -1555,6 +1710,15 @@ impl Simulation {
                 )));
             }
         }
+        if let Some(lists) = &self.lists {
+            let off = (ri - lists.centre(i)).norm();
+            if off > lists.reach() + 1e-9 * g.radius {
+                return Err(fail(format!(
+                    "audit: grain {i} left its skin sphere ({off:?} m from its centre, reach {:?} m)",
+                    lists.reach()
+                )));
+            }
+        }
         if let Some(cells) = &self.cells {
             let (lo, hi) = cells.bounds(cells.cell_of(i));
             let slack = 1e-9 * g.radius;
@@ -1566,6 +1730,8 @@ impl Simulation {
                     )));
                 }
             }
+        }
+        if let Some(cells) = self.grid() {
             let mut bad = None;
             cells.for_each_neighbor_cell(cells.cell_of(i), |nc| {
                 cells.for_each_in_cell(nc.cell, |k| {

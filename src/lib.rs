@@ -12,7 +12,7 @@
 //!
 //! - physics: [`constants`], [`field`], [`schedule`], [`charge`], [`trajectory`],
 //!   [`fastmath`];
-//! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbors`];
+//! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbor_list`], [`neighbors`];
 //! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
 //!   its benchmark systems and cost report: [`perf`];
 //! - input and output: [`scene`], [`events`], [`output`], [`analysis`],
@@ -47,6 +47,7 @@ pub mod fastmath;
 pub mod field;
 pub mod grain;
 pub mod hysteresis;
+pub mod neighbor_list;
 pub mod neighbors;
 pub mod output;
 pub mod params;

@@ -74,6 +74,8 @@ pub struct CostPerEvent {
     pub calendar_updates: f64,
     /// Calendar pops (entries processed by the event loop).
     pub calendar_pops: f64,
+    /// Neighbour lists rebuilt.
+    pub list_rebuilds: f64,
 }
 
 impl CostPerEvent {
@@ -92,6 +94,7 @@ impl CostPerEvent {
             plate_searches: per(after.plate_searches, before.plate_searches),
             calendar_updates: per(after.calendar_updates, before.calendar_updates),
             calendar_pops: per(after.calendar_pops, before.calendar_pops),
+            list_rebuilds: per(after.list_rebuilds, before.list_rebuilds),
         }
     }
 }

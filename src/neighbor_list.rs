@@ -1,0 +1,276 @@
+//! Neighbour lists with a skin (Donev, Torquato and Stillinger, J. Comput.
+//! Phys. 202, 737, 2005): which grains a grain can touch before it has
+//! moved by half the skin.
+//!
+//! Owns, per grain, the centre `R_i` of its skin sphere (radius half the
+//! skin `s`) and the list of the grains whose spheres overlap its own,
+//! `|R_i - R_j| < a_i + a_j + s` in some periodic image, kept symmetric,
+//! with that image. Two grains inside their spheres and not listed are
+//! farther apart than `|R_i - R_j| - s >= a_i + a_j`: they cannot touch.
+//! The centres are kept in a cell grid (side at least the largest
+//! `a_i + a_j + s`) that finds the new neighbours when a sphere moves.
+//!
+//! It stores no trajectories and schedules nothing: the engine moves a
+//! grain's sphere to where the grain is (`rebuild`) before the grain can
+//! leave it, and tests pairs only within the lists.
+
+use crate::cells::{CellGrid, NeighborCell};
+use nalgebra::Vector3;
+
+/// Bits of a list entry that hold the grain index; the rest hold the image.
+const INDEX_BITS: u32 = 27;
+const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
+/// Spare list slots added per grain when a list overflows.
+const GROWTH: usize = 4;
+
+/// One neighbour: its index and the periodic image that brings it next to
+/// the list's owner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Neighbor {
+    /// Grain index.
+    pub grain: usize,
+    /// Image code `(ix + 1) + 3 (iy + 1) + 9 (iz + 1)`, see [`IMAGES`].
+    pub image_code: usize,
+}
+
+/// The image (box lengths per axis, -1, 0 or +1) of each image code.
+pub const IMAGES: [[i8; 3]; 27] = images();
+
+const fn images() -> [[i8; 3]; 27] {
+    let mut table = [[0i8; 3]; 27];
+    let mut code = 0;
+    while code < 27 {
+        table[code] = [
+            (code % 3) as i8 - 1,
+            ((code / 3) % 3) as i8 - 1,
+            (code / 9) as i8 - 1,
+        ];
+        code += 1;
+    }
+    table
+}
+
+#[inline]
+fn code_of_image(image: [i8; 3]) -> u32 {
+    ((image[0] + 1) + 3 * (image[1] + 1) + 9 * (image[2] + 1)) as u32
+}
+
+/// The skin spheres and neighbour lists of all grains.
+#[derive(Debug, Clone)]
+pub struct NeighborLists {
+    /// The skin `s`: spheres overlap within `a_i + a_j + s`, m.
+    skin: f64,
+    centres: Vec<Vector3<f64>>,
+    counts: Vec<u32>,
+    /// Slots per grain in `entries`.
+    stride: usize,
+    entries: Vec<u32>,
+    /// The cell grid of the centres.
+    grid: CellGrid,
+    /// The displacement of each image code, m.
+    shifts: [Vector3<f64>; 27],
+    /// Scratch space of `rebuild`.
+    found: Vec<u32>,
+}
+
+impl NeighborLists {
+    /// Lists for grains with `radii` whose spheres sit at `centres` (inside
+    /// the box), with skin `skin`, in a box of `length` periodic in `x, y`
+    /// and, when asked, in `z`.
+    pub fn new(
+        length: Vector3<f64>,
+        periodic_z: bool,
+        skin: f64,
+        centres: &[Vector3<f64>],
+        radii: &[f64],
+    ) -> Self {
+        let n = centres.len();
+        let max_radius = radii.iter().copied().fold(0.0, f64::max);
+        let reach = 2.0 * max_radius + skin;
+        let mut grid = CellGrid::new(length, periodic_z, reach, reach, n);
+        for (i, r) in centres.iter().enumerate() {
+            let cell = grid.cell_at(r);
+            grid.insert(i, cell);
+        }
+        let mut shifts = [Vector3::zeros(); 27];
+        for (code, s) in shifts.iter_mut().enumerate() {
+            let image = IMAGES[code];
+            *s = Vector3::new(
+                image[0] as f64 * length.x,
+                image[1] as f64 * length.y,
+                image[2] as f64 * length.z,
+            );
+        }
+        let mut lists = NeighborLists {
+            skin,
+            centres: centres.to_vec(),
+            counts: vec![0; n],
+            stride: 0,
+            entries: Vec::new(),
+            grid,
+            shifts,
+            found: Vec::new(),
+        };
+        // The criterion is symmetric and so is the cell walk: listing only
+        // each grain's own neighbours gives symmetric lists. A first pass
+        // sizes them.
+        let mut found = Vec::new();
+        let mut most = 0;
+        for i in 0..n {
+            found.clear();
+            lists.find(i, radii[i], |k| radii[k], &mut found);
+            most = most.max(found.len());
+        }
+        lists.widen(most + GROWTH);
+        for i in 0..n {
+            found.clear();
+            lists.find(i, radii[i], |k| radii[k], &mut found);
+            for &e in &found {
+                lists.push(i, e);
+            }
+        }
+        lists
+    }
+
+    /// The skin, m.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// How far a grain may move from its sphere's centre before its list
+    /// must be rebuilt, m: half the skin, less a margin for round-off.
+    pub fn reach(&self) -> f64 {
+        0.5 * self.skin * (1.0 - 1e-9)
+    }
+
+    /// The centre of grain `i`'s sphere.
+    #[inline]
+    pub fn centre(&self, i: usize) -> Vector3<f64> {
+        self.centres[i]
+    }
+
+    /// The grid of the centres: its 27 cells around a grain's centre hold
+    /// every grain it could touch before either leaves its sphere.
+    pub fn grid(&self) -> &CellGrid {
+        &self.grid
+    }
+
+    /// Displacement of an image code, m.
+    #[inline]
+    pub fn shift(&self, code: usize) -> Vector3<f64> {
+        self.shifts[code]
+    }
+
+    /// List slots per grain.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// The neighbours of grain `i`.
+    #[inline]
+    pub fn of(&self, i: usize) -> impl Iterator<Item = Neighbor> + '_ {
+        let start = i * self.stride;
+        self.entries[start..start + self.counts[i] as usize]
+            .iter()
+            .map(|&e| Neighbor {
+                grain: (e & INDEX_MASK) as usize,
+                image_code: (e >> INDEX_BITS) as usize,
+            })
+    }
+
+    /// Moves grain `i`'s sphere to `centre` (inside the box) and lists its
+    /// neighbours anew, in their lists too. `radius(k)` is the radius of
+    /// grain `k`.
+    pub fn rebuild(&mut self, i: usize, centre: Vector3<f64>, radius: impl Fn(usize) -> f64) {
+        let start = i * self.stride;
+        for slot in start..start + self.counts[i] as usize {
+            let k = (self.entries[slot] & INDEX_MASK) as usize;
+            self.remove_from(k, i);
+        }
+        self.counts[i] = 0;
+        self.centres[i] = centre;
+        self.grid.remove(i);
+        let cell = self.grid.cell_at(&centre);
+        self.grid.insert(i, cell);
+        let mut found = std::mem::take(&mut self.found);
+        found.clear();
+        self.find(i, radius(i), &radius, &mut found);
+        for &e in &found {
+            self.push(i, e);
+            let k = (e & INDEX_MASK) as usize;
+            let back = (26 - (e >> INDEX_BITS)) << INDEX_BITS;
+            self.push(k, i as u32 | back);
+        }
+        self.found = found;
+    }
+
+    /// Entries for every grain whose sphere overlaps grain `i`'s.
+    fn find(&self, i: usize, ai: f64, radius: impl Fn(usize) -> f64, found: &mut Vec<u32>) {
+        let centre = self.centres[i];
+        self.grid
+            .for_each_neighbor_cell(self.grid.cell_of(i), |nc: NeighborCell| {
+                let code = code_of_image(nc.image);
+                let shift = self.shifts[code as usize];
+                self.grid.for_each_in_cell(nc.cell, |k| {
+                    if k == i {
+                        return;
+                    }
+                    let d = self.centres[k] + shift - centre;
+                    let reach = ai + radius(k) + self.skin;
+                    if d.norm_squared() < reach * reach {
+                        found.push(k as u32 | code << INDEX_BITS);
+                    }
+                });
+            });
+    }
+
+    /// Appends an entry to grain `i`'s list, widening every list when it
+    /// is full.
+    fn push(&mut self, i: usize, entry: u32) {
+        if self.counts[i] as usize == self.stride {
+            self.widen(self.stride + GROWTH);
+        }
+        self.entries[i * self.stride + self.counts[i] as usize] = entry;
+        self.counts[i] += 1;
+    }
+
+    /// Takes every entry of grain `j` out of grain `k`'s list.
+    fn remove_from(&mut self, k: usize, j: usize) {
+        let start = k * self.stride;
+        let mut count = self.counts[k] as usize;
+        let mut slot = 0;
+        while slot < count {
+            if (self.entries[start + slot] & INDEX_MASK) as usize == j {
+                count -= 1;
+                self.entries[start + slot] = self.entries[start + count];
+            } else {
+                slot += 1;
+            }
+        }
+        self.counts[k] = count as u32;
+    }
+
+    /// Gives every list `stride` slots.
+    fn widen(&mut self, stride: usize) {
+        let n = self.counts.len();
+        let mut entries = vec![0; n * stride];
+        for i in 0..n {
+            let count = self.counts[i] as usize;
+            let old = i * self.stride;
+            entries[i * stride..i * stride + count]
+                .copy_from_slice(&self.entries[old..old + count]);
+        }
+        self.entries = entries;
+        self.stride = stride;
+    }
+
+    /// Bytes held per grain: centre, count, list slots and the grid's
+    /// lists (its cell heads shared out over the grains).
+    pub fn bytes_per_grain(&self) -> f64 {
+        use std::mem::size_of;
+        let n = self.counts.len().max(1) as f64;
+        let per_grain =
+            size_of::<Vector3<f64>>() + size_of::<u32>() * (1 + self.stride) + 3 * size_of::<u32>();
+        per_grain as f64 + (self.grid.len() * size_of::<u32>()) as f64 / n
+    }
+}
