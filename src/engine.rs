@@ -20,8 +20,8 @@ use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{
     time_of_exit_grain_cell, time_of_exit_grain_sphere, time_of_impact_grain_grain,
-    time_of_impact_grain_grain_linear,
-    time_of_impact_grain_plates, PairStatus, PlateStatus, RelativeMotion,
+    time_of_impact_grain_grain_linear, time_of_impact_grain_plates, PairStatus, PlateStatus,
+    RelativeMotion,
 };
 use crate::scene::{ChargeExchange, GrainInit, Scene};
 use crate::trajectory::{Drive, Flight};
@@ -197,9 +197,45 @@ impl PairScan {
         best_time: &mut f64,
         pair: &mut PairCandidate,
     ) {
+        if !self.force_free {
+            for nb in lists.of(self.i) {
+                let shift = lists.shift(nb.image_code);
+                self.test(sim, nb.grain, IMAGES[nb.image_code], shift, best_time, pair);
+            }
+            return;
+        }
+        // Grain i flies free of any force, and so do most of its
+        // neighbours (all of them in a hard-sphere gas): the pair moves on
+        // a straight line, and this loop is `test` for that case alone,
+        // with the same numbers.
+        let span = self.horizon - self.now;
         for nb in lists.of(self.i) {
+            let k = nb.grain;
+            let gk = &sim.grains[k];
             let shift = lists.shift(nb.image_code);
-            self.test(sim, nb.grain, IMAGES[nb.image_code], shift, best_time, pair);
+            if !gk.is_flying() || gk.flight.electric != 0.0 {
+                self.test(sim, k, IMAGES[nb.image_code], shift, best_time, pair);
+                continue;
+            }
+            self.tests += 1;
+            let (rk, vk) = force_free_state(&gk.flight, self.now);
+            let hit = time_of_impact_grain_grain_linear(
+                rk + shift - self.r,
+                vk - self.v,
+                self.radius + gk.radius,
+                span,
+            );
+            let t = self.now + hit.time;
+            if hit.status == PairStatus::Impact && t < pair.time {
+                *best_time = best_time.min(t);
+                *pair = PairCandidate {
+                    time: t,
+                    partner: k as u32,
+                    version: gk.version,
+                    image: IMAGES[nb.image_code],
+                    scanned_until: pair.scanned_until,
+                };
+            }
         }
     }
 
@@ -465,11 +501,9 @@ const LISTED_RADIUS_RATIO: f64 = 1.25;
 /// the bottom plate; there the cells are kept) of grains of nearly one
 /// size.
 fn use_neighbor_lists(params: &Parameters, grains: &[Grain]) -> bool {
-    let (small, large) = grains
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(s, l), g| {
-            (s.min(g.radius), l.max(g.radius))
-        });
+    let (small, large) = grains.iter().fold((f64::INFINITY, 0.0f64), |(s, l), g| {
+        (s.min(g.radius), l.max(g.radius))
+    });
     grains.len() > 1 && !params.has_plates() && large <= LISTED_RADIUS_RATIO * small
 }
 
@@ -573,9 +607,19 @@ impl Simulation {
         let lists = use_neighbor_lists(&params, &grains).then(|| {
             let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
             let centres: Vec<_> = grains.iter().map(|g| g.flight.r0).collect();
-            let radii: Vec<_> = grains.iter().map(|g| g.radius).collect();
-            let skin = std::env::var("EDGRAN_SKIN").ok().and_then(|s| s.parse().ok()).unwrap_or(SKIN) * 2.0 * max_radius;
-            NeighborLists::new(box_length, !params.has_plates(), skin, &centres, &radii)
+            let skin = std::env::var("EDGRAN_SKIN")
+                .ok()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(SKIN)
+                * 2.0
+                * max_radius;
+            NeighborLists::new(
+                box_length,
+                !params.has_plates(),
+                skin,
+                2.0 * max_radius,
+                &centres,
+            )
         });
         let cells = (n > 1 && lists.is_none()).then(|| {
             let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
@@ -1375,9 +1419,8 @@ impl Simulation {
             g.version = g.version.wrapping_add(1);
             r = self.raw_state(i, self.now).0;
         }
-        let grains = &self.grains;
         let lists = self.lists.as_mut().expect("skin exits come with lists");
-        lists.rebuild(i, r, |k| grains[k].radius);
+        lists.rebuild(i, r, wrapped);
         self.predict(i)
     }
 
@@ -1717,6 +1760,9 @@ impl Simulation {
                     "audit: grain {i} left its skin sphere ({off:?} m from its centre, reach {:?} m)",
                     lists.reach()
                 )));
+            }
+            if let Some(wrong) = lists.check(i) {
+                return Err(fail(format!("audit: neighbour lists: {wrong}")));
             }
         }
         if let Some(cells) = &self.cells {

@@ -3,12 +3,13 @@
 //! moved by half the skin.
 //!
 //! Owns, per grain, the centre `R_i` of its skin sphere (radius half the
-//! skin `s`) and the list of the grains whose spheres overlap its own,
-//! `|R_i - R_j| < a_i + a_j + s` in some periodic image, kept symmetric,
-//! with that image. Two grains inside their spheres and not listed are
-//! farther apart than `|R_i - R_j| - s >= a_i + a_j`: they cannot touch.
-//! The centres are kept in a cell grid (side at least the largest
-//! `a_i + a_j + s`) that finds the new neighbours when a sphere moves.
+//! skin `s`) and the list of the grains whose centres are within
+//! `sigma_max + s` in some periodic image (`sigma_max` the largest contact
+//! distance), kept symmetric, with that image. Two grains inside their
+//! spheres and not listed are farther apart than
+//! `|R_i - R_j| - s >= sigma_max`: they cannot touch. The centres are kept
+//! in a cell grid (side at least `sigma_max + s`) that finds the new
+//! neighbours when a sphere moves.
 //!
 //! It stores no trajectories and schedules nothing: the engine moves a
 //! grain's sphere to where the grain is (`rebuild`) before the grain can
@@ -58,8 +59,10 @@ fn code_of_image(image: [i8; 3]) -> u32 {
 /// The skin spheres and neighbour lists of all grains.
 #[derive(Debug, Clone)]
 pub struct NeighborLists {
-    /// The skin `s`: spheres overlap within `a_i + a_j + s`, m.
+    /// The skin `s`, m.
     skin: f64,
+    /// Centres closer than this are neighbours: `sigma_max + s`, m.
+    range: f64,
     centres: Vec<Vector3<f64>>,
     counts: Vec<u32>,
     /// Slots per grain in `entries`.
@@ -71,23 +74,26 @@ pub struct NeighborLists {
     shifts: [Vector3<f64>; 27],
     /// Scratch space of `rebuild`.
     found: Vec<u32>,
+    /// Per grain, the last rebuild (`epoch`) that found it in the old list
+    /// (`epoch`) or in both lists (`epoch + 1`).
+    mark: Vec<u32>,
+    epoch: u32,
 }
 
 impl NeighborLists {
-    /// Lists for grains with `radii` whose spheres sit at `centres` (inside
-    /// the box), with skin `skin`, in a box of `length` periodic in `x, y`
-    /// and, when asked, in `z`.
+    /// Lists for grains of largest contact distance `sigma_max` whose
+    /// spheres sit at `centres` (inside the box), with skin `skin`, in a
+    /// box of `length` periodic in `x, y` and, when asked, in `z`.
     pub fn new(
         length: Vector3<f64>,
         periodic_z: bool,
         skin: f64,
+        sigma_max: f64,
         centres: &[Vector3<f64>],
-        radii: &[f64],
     ) -> Self {
         let n = centres.len();
-        let max_radius = radii.iter().copied().fold(0.0, f64::max);
-        let reach = 2.0 * max_radius + skin;
-        let mut grid = CellGrid::new(length, periodic_z, reach, reach, n);
+        let range = sigma_max + skin;
+        let mut grid = CellGrid::new(length, periodic_z, range, range, n);
         for (i, r) in centres.iter().enumerate() {
             let cell = grid.cell_at(r);
             grid.insert(i, cell);
@@ -103,6 +109,7 @@ impl NeighborLists {
         }
         let mut lists = NeighborLists {
             skin,
+            range,
             centres: centres.to_vec(),
             counts: vec![0; n],
             stride: 0,
@@ -110,6 +117,8 @@ impl NeighborLists {
             grid,
             shifts,
             found: Vec::new(),
+            mark: vec![0; n],
+            epoch: 1,
         };
         // The criterion is symmetric and so is the cell walk: listing only
         // each grain's own neighbours gives symmetric lists. A first pass
@@ -118,13 +127,13 @@ impl NeighborLists {
         let mut most = 0;
         for i in 0..n {
             found.clear();
-            lists.find(i, radii[i], |k| radii[k], &mut found);
+            lists.find(i, &mut found);
             most = most.max(found.len());
         }
         lists.widen(most + GROWTH);
         for i in 0..n {
             found.clear();
-            lists.find(i, radii[i], |k| radii[k], &mut found);
+            lists.find(i, &mut found);
             for &e in &found {
                 lists.push(i, e);
             }
@@ -179,22 +188,87 @@ impl NeighborLists {
     }
 
     /// Moves grain `i`'s sphere to `centre` (inside the box) and lists its
-    /// neighbours anew, in their lists too. `radius(k)` is the radius of
-    /// grain `k`.
-    pub fn rebuild(&mut self, i: usize, centre: Vector3<f64>, radius: impl Fn(usize) -> f64) {
+    /// neighbours anew, in their lists too. `wrapped` says that the sphere moved by a box length
+    /// (the images of all its pairs change).
+    ///
+    /// Only the neighbours gained or lost have their own lists changed:
+    /// with at least three cells per axis a grain is listed once, and
+    /// without a wrap a pair kept keeps its image.
+    pub fn rebuild(&mut self, i: usize, centre: Vector3<f64>, wrapped: bool) {
+        if wrapped || self.grid.dims.iter().any(|&d| d < 3) {
+            return self.rebuild_all(i, centre);
+        }
+        // Mark the old neighbours.
+        if self.epoch >= u32::MAX - 2 {
+            self.mark.fill(0);
+            self.epoch = 1;
+        }
+        let old = self.epoch;
+        let kept = old + 1;
+        self.epoch += 2;
+        let start = i * self.stride;
+        for slot in start..start + self.counts[i] as usize {
+            self.mark[(self.entries[slot] & INDEX_MASK) as usize] = old;
+        }
+        self.move_centre(i, centre);
+        let mut found = std::mem::take(&mut self.found);
+        found.clear();
+        self.find(i, &mut found);
+        // The new neighbours not listed before gain grain i...
+        for &e in &found {
+            let k = (e & INDEX_MASK) as usize;
+            if self.mark[k] == old {
+                self.mark[k] = kept;
+            } else {
+                let back = (26 - (e >> INDEX_BITS)) << INDEX_BITS;
+                self.push(k, i as u32 | back);
+            }
+        }
+        // ...and the old ones no longer found lose it.
+        let start = i * self.stride;
+        for slot in start..start + self.counts[i] as usize {
+            let k = (self.entries[slot] & INDEX_MASK) as usize;
+            if self.mark[k] == old {
+                self.remove_from(k, i);
+            }
+        }
+        self.set_list(i, &found);
+        self.found = found;
+    }
+
+    /// Makes `entries` grain `i`'s list.
+    fn set_list(&mut self, i: usize, entries: &[u32]) {
+        if entries.len() > self.stride {
+            self.widen(entries.len() + GROWTH);
+        }
+        let start = i * self.stride;
+        self.entries[start..start + entries.len()].copy_from_slice(entries);
+        self.counts[i] = entries.len() as u32;
+    }
+
+    /// Moves grain `i`'s sphere's centre, and its cell.
+    fn move_centre(&mut self, i: usize, centre: Vector3<f64>) {
+        self.centres[i] = centre;
+        let cell = self.grid.cell_at(&centre);
+        if cell != self.grid.cell_of(i) {
+            self.grid.remove(i);
+            self.grid.insert(i, cell);
+        }
+    }
+
+    /// [`NeighborLists::rebuild`] taking grain `i` out of all its old
+    /// neighbours' lists and putting it into all its new ones.
+    fn rebuild_all(&mut self, i: usize, centre: Vector3<f64>) {
         let start = i * self.stride;
         for slot in start..start + self.counts[i] as usize {
             let k = (self.entries[slot] & INDEX_MASK) as usize;
             self.remove_from(k, i);
         }
         self.counts[i] = 0;
-        self.centres[i] = centre;
-        self.grid.remove(i);
-        let cell = self.grid.cell_at(&centre);
-        self.grid.insert(i, cell);
+        self.move_centre(i, centre);
         let mut found = std::mem::take(&mut self.found);
         found.clear();
-        self.find(i, radius(i), &radius, &mut found);
+        self.find(i, &mut found);
         for &e in &found {
             self.push(i, e);
             let k = (e & INDEX_MASK) as usize;
@@ -204,24 +278,55 @@ impl NeighborLists {
         self.found = found;
     }
 
-    /// Entries for every grain whose sphere overlaps grain `i`'s.
-    fn find(&self, i: usize, ai: f64, radius: impl Fn(usize) -> f64, found: &mut Vec<u32>) {
+    /// Entries for every grain whose centre is within range of grain `i`'s.
+    fn find(&self, i: usize, found: &mut Vec<u32>) {
         let centre = self.centres[i];
+        let range2 = self.range * self.range;
+        let centres = &self.centres[..];
         self.grid
             .for_each_neighbor_cell(self.grid.cell_of(i), |nc: NeighborCell| {
+                if self.grid.is_empty_cell(nc.cell) {
+                    return;
+                }
                 let code = code_of_image(nc.image);
-                let shift = self.shifts[code as usize];
+                // Grain k in this cell, seen from i, sits at
+                // R_k + shift - R_i = R_k - origin.
+                let origin = centre - self.shifts[code as usize];
                 self.grid.for_each_in_cell(nc.cell, |k| {
-                    if k == i {
-                        return;
-                    }
-                    let d = self.centres[k] + shift - centre;
-                    let reach = ai + radius(k) + self.skin;
-                    if d.norm_squared() < reach * reach {
+                    let d = centres[k] - origin;
+                    if d.norm_squared() < range2 && k != i {
                         found.push(k as u32 | code << INDEX_BITS);
                     }
                 });
             });
+    }
+
+    /// Checks grain `i`'s list against a fresh search (for the audit):
+    /// exactly the grains found, each once with its image, each listing
+    /// `i` back. Returns what is wrong.
+    pub fn check(&self, i: usize) -> Option<String> {
+        let mut found = Vec::new();
+        self.find(i, &mut found);
+        let start = i * self.stride;
+        let mut listed = self.entries[start..start + self.counts[i] as usize].to_vec();
+        found.sort_unstable();
+        listed.sort_unstable();
+        if found != listed {
+            return Some(format!(
+                "grain {i} lists {} neighbours, a fresh search finds {}",
+                listed.len(),
+                found.len()
+            ));
+        }
+        for nb in self.of(i) {
+            let back = i as u32 | ((26 - nb.image_code) as u32) << INDEX_BITS;
+            let k = nb.grain;
+            let theirs = &self.entries[k * self.stride..k * self.stride + self.counts[k] as usize];
+            if !theirs.contains(&back) {
+                return Some(format!("grain {i} lists {k}, which does not list it back"));
+            }
+        }
+        None
     }
 
     /// Appends an entry to grain `i`'s list, widening every list when it
@@ -264,13 +369,13 @@ impl NeighborLists {
         self.stride = stride;
     }
 
-    /// Bytes held per grain: centre, count, list slots and the grid's
-    /// lists (its cell heads shared out over the grains).
+    /// Bytes held per grain: centre, count, mark, list slots and the
+    /// grid's lists (its cell heads shared out over the grains).
     pub fn bytes_per_grain(&self) -> f64 {
         use std::mem::size_of;
         let n = self.counts.len().max(1) as f64;
         let per_grain =
-            size_of::<Vector3<f64>>() + size_of::<u32>() * (1 + self.stride) + 3 * size_of::<u32>();
+            size_of::<Vector3<f64>>() + size_of::<u32>() * (2 + self.stride) + 3 * size_of::<u32>();
         per_grain as f64 + (self.grid.len() * size_of::<u32>()) as f64 / n
     }
 }
