@@ -1,18 +1,18 @@
-//! Operations and wall time per event for elastic hard spheres in a
+//! Operations, wall and CPU time per event for elastic hard spheres in a
 //! periodic box: the data behind the choice of the next speed-up.
 //!
 //! `cargo run --release --example cost_per_event -- N ETA [EVENTS] [--csv]`
 //! builds `N` spheres at packing fraction `ETA`, melts the lattice
 //! ([`edgran::perf::melting_events`]), then runs `EVENTS` (default 200 000)
-//! events and prints the engine's counters per event, the wall time per
-//! event and the memory per grain. With `--csv` the events are written as
+//! events and prints the engine's counters per event, the wall and thread
+//! CPU time per event and the memory per grain. With `--csv` the events are written as
 //! the event CSV to a sink (the cost of output). Under
 //! `valgrind --tool=callgrind --toggle-collect='*measured_run*'` it gives
 //! instruction counts per stage of the measured events alone.
 
 use edgran::events::{EventHandler, NoOutput};
 use edgran::output::EventCsvWriter;
-use edgran::perf::{advance, hard_sphere_box, melting_events, CostPerEvent};
+use edgran::perf::{advance, hard_sphere_box, melting_events, thread_cpu_time, CostPerEvent};
 use std::time::Instant;
 
 /// The measured events, in a function of their own so that
@@ -44,7 +44,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let before = *sim.counters();
     let start = Instant::now();
+    let cpu_start = thread_cpu_time();
     measured_run(&mut sim, events, &mut *output)?;
+    let cpu = (thread_cpu_time() - cpu_start).as_secs_f64();
     let wall = start.elapsed().as_secs_f64();
     let cost = CostPerEvent::between(&before, sim.counters());
     println!(
@@ -56,6 +58,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "wall: {:.1} ns/event ({:.0} events/s)",
         wall / cost.events as f64 * 1e9,
         cost.events as f64 / wall
+    );
+    println!(
+        "cpu: {:.1} ns/event ({:.0} events/s)",
+        cpu / cost.events as f64 * 1e9,
+        cost.events as f64 / cpu
     );
     println!("memory: {:.1} bytes/grain", sim.bytes_per_grain());
     Ok(())

@@ -607,12 +607,7 @@ impl Simulation {
         let lists = use_neighbor_lists(&params, &grains).then(|| {
             let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
             let centres: Vec<_> = grains.iter().map(|g| g.flight.r0).collect();
-            let skin = std::env::var("EDGRAN_SKIN")
-                .ok()
-                .and_then(|s| s.parse().ok())
-                .unwrap_or(SKIN)
-                * 2.0
-                * max_radius;
+            let skin = SKIN * 2.0 * max_radius;
             NeighborLists::new(
                 box_length,
                 !params.has_plates(),

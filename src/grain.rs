@@ -15,7 +15,12 @@ pub enum Phase {
 }
 
 /// One conducting sphere.
+///
+/// Aligned to 128 bytes, its size: each record fills one aligned pair of
+/// cache lines (which the hardware fetches together) instead of straddling
+/// three lines, so a pair test costs one memory access at large `N`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(align(128))]
 pub struct Grain {
     /// Radius `a`, m.
     pub radius: f64,
@@ -41,5 +46,17 @@ impl Grain {
     #[inline]
     pub fn is_flying(&self) -> bool {
         self.phase == Phase::Flying
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn alignment_costs_no_memory() {
+        // The alignment only pays, and costs nothing, while the record
+        // is exactly one aligned pair of cache lines.
+        assert_eq!(std::mem::size_of::<Grain>(), 128);
     }
 }
