@@ -22,7 +22,7 @@ use nalgebra::Vector3;
 const INDEX_BITS: u32 = 27;
 const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
 /// Spare list slots added per grain when a list overflows.
-const GROWTH: usize = 4;
+const GROWTH: usize = 2;
 
 /// One neighbour: its index and the periodic image that brings it next to
 /// the list's owner.

@@ -20,3 +20,14 @@ fn engine_tables_take_under_300_bytes_per_grain() {
         assert!(bytes < 300.0, "{walls}: {bytes} bytes per grain");
     }
 }
+
+#[test]
+fn neighbour_lists_of_a_dense_gas_take_under_300_bytes_per_grain() {
+    // Elastic hard spheres at packing fraction 0.45 in a periodic box: the
+    // engine finds pairs by neighbour lists, the longest of which sets the
+    // slots every grain holds.
+    let sim = edgran::perf::hard_sphere_box(20000, 0.45).unwrap();
+    let bytes = sim.bytes_per_grain();
+    eprintln!("dense periodic: {bytes:.1} bytes per grain");
+    assert!(bytes < 300.0, "dense periodic: {bytes} bytes per grain");
+}
