@@ -1,7 +1,9 @@
 //! The event loop (DynamO's scheduler): pops the earliest pending event,
 //! checks it is still valid, applies the physics, re-predicts.
 //!
-//! Owns the grains, their pending events, the calendar and the cell grid.
+//! Owns the grains, their pending events, the calendar and the cell grid
+//! or the neighbour lists (in a box periodic on all sides, of near-equal
+//! grains).
 //! What an event does to a grain is the physics of MODEL.md, applied here;
 //! when events happen is asked of `predict`; output goes to an
 //! [`EventHandler`]. Each grain has one pending event; a collision pending

@@ -170,6 +170,13 @@ impl NeighborLists {
         self.shifts[code]
     }
 
+    /// Grain `i`'s list entries, copied (for tests).
+    #[cfg(test)]
+    fn entries_of_for_test(&self, i: usize) -> Vec<u32> {
+        let start = i * self.stride;
+        self.entries[start..start + self.counts[i] as usize].to_vec()
+    }
+
     /// List slots per grain.
     pub fn stride(&self) -> usize {
         self.stride
@@ -377,5 +384,97 @@ impl NeighborLists {
         let per_grain =
             size_of::<Vector3<f64>>() + size_of::<u32>() * (2 + self.stride) + 3 * size_of::<u32>();
         per_grain as f64 + (self.grid.len() * size_of::<u32>()) as f64 / n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// Every pair of centres within `range` in the nearest image, found
+    /// by brute force, as (grain, image code) per grain.
+    fn brute_force(centres: &[Vector3<f64>], length: Vector3<f64>, range: f64) -> Vec<Vec<u32>> {
+        let n = centres.len();
+        let mut lists = vec![Vec::new(); n];
+        for i in 0..n {
+            for k in 0..n {
+                if k == i {
+                    continue;
+                }
+                for (code, image) in IMAGES.iter().enumerate() {
+                    let shift = Vector3::new(
+                        image[0] as f64 * length.x,
+                        image[1] as f64 * length.y,
+                        image[2] as f64 * length.z,
+                    );
+                    if (centres[k] + shift - centres[i]).norm() < range {
+                        lists[i].push(k as u32 | (code as u32) << INDEX_BITS);
+                    }
+                }
+            }
+            lists[i].sort_unstable();
+        }
+        lists
+    }
+
+    fn sorted(lists: &NeighborLists, i: usize) -> Vec<u32> {
+        let mut v = lists.entries_of_for_test(i);
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn rebuilt_lists_are_the_brute_force_neighbours() {
+        // A box of 6-8 cells per axis (the rebuild that touches only the
+        // neighbours gained or lost), and one too small for three cells
+        // along x and z, where a grain is listed once per image in reach.
+        check_lists(Vector3::new(1.0, 1.2, 0.9), 300);
+        check_lists(Vector3::new(0.25, 0.5, 0.29), 40);
+    }
+
+    fn check_lists(length: Vector3<f64>, n: usize) {
+        let (sigma, skin) = (0.1, 0.05);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut centres: Vec<Vector3<f64>> = (0..n)
+            .map(|_| {
+                Vector3::new(
+                    rng.random::<f64>() * length.x,
+                    rng.random::<f64>() * length.y,
+                    rng.random::<f64>() * length.z,
+                )
+            })
+            .collect();
+        let mut lists = NeighborLists::new(length, true, skin, sigma, &centres);
+        let want = brute_force(&centres, length, sigma + skin);
+        for (i, w) in want.iter().enumerate() {
+            assert_eq!(&sorted(&lists, i), w, "grain {i} at build");
+        }
+        // Move spheres by up to a skin, some across the box faces, and
+        // rebuild them one at a time: every list stays exact.
+        for step in 0..600 {
+            let i = rng.random_range(0..centres.len());
+            let mut r = centres[i];
+            for axis in 0..3 {
+                r[axis] += (rng.random::<f64>() - 0.5) * skin;
+            }
+            let mut wrapped = false;
+            for axis in 0..3 {
+                if r[axis] < 0.0 || r[axis] >= length[axis] {
+                    r[axis] = r[axis].rem_euclid(length[axis]);
+                    wrapped = true;
+                }
+            }
+            centres[i] = r;
+            lists.rebuild(i, r, wrapped);
+            if step % 100 == 99 {
+                let want = brute_force(&centres, length, sigma + skin);
+                for (k, w) in want.iter().enumerate() {
+                    assert_eq!(&sorted(&lists, k), w, "grain {k} after {step} moves");
+                    assert_eq!(lists.check(k), None);
+                }
+            }
+        }
     }
 }
