@@ -1,11 +1,11 @@
-//! Operations and wall time per event for elastic hard spheres in a
+//! Operations, wall and CPU time per event for elastic hard spheres in a
 //! periodic box: the data behind the choice of the next speed-up.
 //!
 //! `cargo run --release --example cost_per_event -- N ETA [EVENTS] [--csv]`
 //! builds `N` spheres at packing fraction `ETA`, melts the lattice
 //! ([`edgran::perf::melting_events`]), then runs `EVENTS` (default 200 000)
-//! events and prints the engine's counters per event, the wall and CPU
-//! time per event and the memory per grain. With `--csv` the events are written as
+//! events and prints the engine's counters per event, the wall and thread
+//! CPU time per event and the memory per grain. With `--csv` the events are written as
 //! the event CSV to a sink (the cost of output); `--calendar KIND` picks
 //! the event calendar (`numerics.calendar`: `heap`, `reference`,
 //! `calendar-queue`). Under
@@ -76,8 +76,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cost.events as f64 / wall
     );
     println!(
-        "cpu: {:.1} ns/event (thread CPU time)",
-        cpu / cost.events as f64 * 1e9
+        "cpu: {:.1} ns/event ({:.0} events/s)",
+        cpu / cost.events as f64 * 1e9,
+        cost.events as f64 / cpu
     );
     println!("memory: {:.1} bytes/grain", sim.bytes_per_grain());
     Ok(())

@@ -1,0 +1,480 @@
+//! Neighbour lists with a skin (Donev, Torquato and Stillinger, J. Comput.
+//! Phys. 202, 737, 2005): which grains a grain can touch before it has
+//! moved by half the skin.
+//!
+//! Owns, per grain, the centre `R_i` of its skin sphere (radius half the
+//! skin `s`) and the list of the grains whose centres are within
+//! `sigma_max + s` in some periodic image (`sigma_max` the largest contact
+//! distance), kept symmetric, with that image. Two grains inside their
+//! spheres and not listed are farther apart than
+//! `|R_i - R_j| - s >= sigma_max`: they cannot touch. The centres are kept
+//! in a cell grid (side at least `sigma_max + s`) that finds the new
+//! neighbours when a sphere moves.
+//!
+//! It stores no trajectories and schedules nothing: the engine moves a
+//! grain's sphere to where the grain is (`rebuild`) before the grain can
+//! leave it, and tests pairs only within the lists.
+
+use crate::cells::{CellGrid, NeighborCell};
+use nalgebra::Vector3;
+
+/// Bits of a list entry that hold the grain index; the rest hold the image.
+const INDEX_BITS: u32 = 27;
+const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
+/// Spare list slots added per grain when a list overflows.
+const GROWTH: usize = 2;
+
+/// One neighbour: its index and the periodic image that brings it next to
+/// the list's owner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Neighbor {
+    /// Grain index.
+    pub grain: usize,
+    /// Image code `(ix + 1) + 3 (iy + 1) + 9 (iz + 1)`, see [`IMAGES`].
+    pub image_code: usize,
+}
+
+/// The image (box lengths per axis, -1, 0 or +1) of each image code.
+pub const IMAGES: [[i8; 3]; 27] = images();
+
+const fn images() -> [[i8; 3]; 27] {
+    let mut table = [[0i8; 3]; 27];
+    let mut code = 0;
+    while code < 27 {
+        table[code] = [
+            (code % 3) as i8 - 1,
+            ((code / 3) % 3) as i8 - 1,
+            (code / 9) as i8 - 1,
+        ];
+        code += 1;
+    }
+    table
+}
+
+#[inline]
+fn code_of_image(image: [i8; 3]) -> u32 {
+    ((image[0] + 1) + 3 * (image[1] + 1) + 9 * (image[2] + 1)) as u32
+}
+
+/// The skin spheres and neighbour lists of all grains.
+#[derive(Debug, Clone)]
+pub struct NeighborLists {
+    /// The skin `s`, m.
+    skin: f64,
+    /// Centres closer than this are neighbours: `sigma_max + s`, m.
+    range: f64,
+    centres: Vec<Vector3<f64>>,
+    counts: Vec<u32>,
+    /// Slots per grain in `entries`.
+    stride: usize,
+    entries: Vec<u32>,
+    /// The cell grid of the centres.
+    grid: CellGrid,
+    /// The displacement of each image code, m.
+    shifts: [Vector3<f64>; 27],
+    /// Scratch space of `rebuild`.
+    found: Vec<u32>,
+    /// Per grain, the last rebuild (`epoch`) that found it in the old list
+    /// (`epoch`) or in both lists (`epoch + 1`).
+    mark: Vec<u32>,
+    epoch: u32,
+}
+
+impl NeighborLists {
+    /// Lists for grains of largest contact distance `sigma_max` whose
+    /// spheres sit at `centres` (inside the box), with skin `skin`, in a
+    /// box of `length` periodic in `x, y` and, when asked, in `z`.
+    pub fn new(
+        length: Vector3<f64>,
+        periodic_z: bool,
+        skin: f64,
+        sigma_max: f64,
+        centres: &[Vector3<f64>],
+    ) -> Self {
+        let n = centres.len();
+        let range = sigma_max + skin;
+        let mut grid = CellGrid::new(length, periodic_z, range, range, n);
+        for (i, r) in centres.iter().enumerate() {
+            let cell = grid.cell_at(r);
+            grid.insert(i, cell);
+        }
+        let mut shifts = [Vector3::zeros(); 27];
+        for (code, s) in shifts.iter_mut().enumerate() {
+            let image = IMAGES[code];
+            *s = Vector3::new(
+                image[0] as f64 * length.x,
+                image[1] as f64 * length.y,
+                image[2] as f64 * length.z,
+            );
+        }
+        let mut lists = NeighborLists {
+            skin,
+            range,
+            centres: centres.to_vec(),
+            counts: vec![0; n],
+            stride: 0,
+            entries: Vec::new(),
+            grid,
+            shifts,
+            found: Vec::new(),
+            mark: vec![0; n],
+            epoch: 1,
+        };
+        // The criterion is symmetric and so is the cell walk: listing only
+        // each grain's own neighbours gives symmetric lists. A first pass
+        // sizes them.
+        let mut found = Vec::new();
+        let mut most = 0;
+        for i in 0..n {
+            found.clear();
+            lists.find(i, &mut found);
+            most = most.max(found.len());
+        }
+        lists.widen(most + GROWTH);
+        for i in 0..n {
+            found.clear();
+            lists.find(i, &mut found);
+            for &e in &found {
+                lists.push(i, e);
+            }
+        }
+        lists
+    }
+
+    /// The skin, m.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// How far a grain may move from its sphere's centre before its list
+    /// must be rebuilt, m: half the skin, less a margin for round-off.
+    pub fn reach(&self) -> f64 {
+        0.5 * self.skin * (1.0 - 1e-9)
+    }
+
+    /// The centre of grain `i`'s sphere.
+    #[inline]
+    pub fn centre(&self, i: usize) -> Vector3<f64> {
+        self.centres[i]
+    }
+
+    /// The grid of the centres: its 27 cells around a grain's centre hold
+    /// every grain it could touch before either leaves its sphere.
+    pub fn grid(&self) -> &CellGrid {
+        &self.grid
+    }
+
+    /// Displacement of an image code, m.
+    #[inline]
+    pub fn shift(&self, code: usize) -> Vector3<f64> {
+        self.shifts[code]
+    }
+
+    /// Grain `i`'s list entries, copied (for tests).
+    #[cfg(test)]
+    fn entries_of_for_test(&self, i: usize) -> Vec<u32> {
+        let start = i * self.stride;
+        self.entries[start..start + self.counts[i] as usize].to_vec()
+    }
+
+    /// List slots per grain.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// The neighbours of grain `i`.
+    #[inline]
+    pub fn of(&self, i: usize) -> impl Iterator<Item = Neighbor> + '_ {
+        let start = i * self.stride;
+        self.entries[start..start + self.counts[i] as usize]
+            .iter()
+            .map(|&e| Neighbor {
+                grain: (e & INDEX_MASK) as usize,
+                image_code: (e >> INDEX_BITS) as usize,
+            })
+    }
+
+    /// Moves grain `i`'s sphere to `centre` (inside the box) and lists its
+    /// neighbours anew, in their lists too. `wrapped` says that the sphere moved by a box length
+    /// (the images of all its pairs change).
+    ///
+    /// Only the neighbours gained or lost have their own lists changed:
+    /// with at least three cells per axis a grain is listed once, and
+    /// without a wrap a pair kept keeps its image.
+    pub fn rebuild(&mut self, i: usize, centre: Vector3<f64>, wrapped: bool) {
+        if wrapped || self.grid.dims.iter().any(|&d| d < 3) {
+            return self.rebuild_all(i, centre);
+        }
+        // Mark the old neighbours.
+        if self.epoch >= u32::MAX - 2 {
+            self.mark.fill(0);
+            self.epoch = 1;
+        }
+        let old = self.epoch;
+        let kept = old + 1;
+        self.epoch += 2;
+        let start = i * self.stride;
+        for slot in start..start + self.counts[i] as usize {
+            self.mark[(self.entries[slot] & INDEX_MASK) as usize] = old;
+        }
+        self.move_centre(i, centre);
+        let mut found = std::mem::take(&mut self.found);
+        found.clear();
+        self.find(i, &mut found);
+        // The new neighbours not listed before gain grain i...
+        for &e in &found {
+            let k = (e & INDEX_MASK) as usize;
+            if self.mark[k] == old {
+                self.mark[k] = kept;
+            } else {
+                let back = (26 - (e >> INDEX_BITS)) << INDEX_BITS;
+                self.push(k, i as u32 | back);
+            }
+        }
+        // ...and the old ones no longer found lose it.
+        let start = i * self.stride;
+        for slot in start..start + self.counts[i] as usize {
+            let k = (self.entries[slot] & INDEX_MASK) as usize;
+            if self.mark[k] == old {
+                self.remove_from(k, i);
+            }
+        }
+        self.set_list(i, &found);
+        self.found = found;
+    }
+
+    /// Makes `entries` grain `i`'s list.
+    fn set_list(&mut self, i: usize, entries: &[u32]) {
+        if entries.len() > self.stride {
+            self.widen(entries.len() + GROWTH);
+        }
+        let start = i * self.stride;
+        self.entries[start..start + entries.len()].copy_from_slice(entries);
+        self.counts[i] = entries.len() as u32;
+    }
+
+    /// Moves grain `i`'s sphere's centre, and its cell.
+    fn move_centre(&mut self, i: usize, centre: Vector3<f64>) {
+        self.centres[i] = centre;
+        let cell = self.grid.cell_at(&centre);
+        if cell != self.grid.cell_of(i) {
+            self.grid.remove(i);
+            self.grid.insert(i, cell);
+        }
+    }
+
+    /// [`NeighborLists::rebuild`] taking grain `i` out of all its old
+    /// neighbours' lists and putting it into all its new ones.
+    fn rebuild_all(&mut self, i: usize, centre: Vector3<f64>) {
+        let start = i * self.stride;
+        for slot in start..start + self.counts[i] as usize {
+            let k = (self.entries[slot] & INDEX_MASK) as usize;
+            self.remove_from(k, i);
+        }
+        self.counts[i] = 0;
+        self.move_centre(i, centre);
+        let mut found = std::mem::take(&mut self.found);
+        found.clear();
+        self.find(i, &mut found);
+        for &e in &found {
+            self.push(i, e);
+            let k = (e & INDEX_MASK) as usize;
+            let back = (26 - (e >> INDEX_BITS)) << INDEX_BITS;
+            self.push(k, i as u32 | back);
+        }
+        self.found = found;
+    }
+
+    /// Entries for every grain whose centre is within range of grain `i`'s.
+    fn find(&self, i: usize, found: &mut Vec<u32>) {
+        let centre = self.centres[i];
+        let range2 = self.range * self.range;
+        let centres = &self.centres[..];
+        self.grid
+            .for_each_neighbor_cell(self.grid.cell_of(i), |nc: NeighborCell| {
+                if self.grid.is_empty_cell(nc.cell) {
+                    return;
+                }
+                let code = code_of_image(nc.image);
+                // Grain k in this cell, seen from i, sits at
+                // R_k + shift - R_i = R_k - origin.
+                let origin = centre - self.shifts[code as usize];
+                self.grid.for_each_in_cell(nc.cell, |k| {
+                    let d = centres[k] - origin;
+                    if d.norm_squared() < range2 && k != i {
+                        found.push(k as u32 | code << INDEX_BITS);
+                    }
+                });
+            });
+    }
+
+    /// Checks grain `i`'s list against a fresh search (for the audit):
+    /// exactly the grains found, each once with its image, each listing
+    /// `i` back. Returns what is wrong.
+    pub fn check(&self, i: usize) -> Option<String> {
+        let mut found = Vec::new();
+        self.find(i, &mut found);
+        let start = i * self.stride;
+        let mut listed = self.entries[start..start + self.counts[i] as usize].to_vec();
+        found.sort_unstable();
+        listed.sort_unstable();
+        if found != listed {
+            return Some(format!(
+                "grain {i} lists {} neighbours, a fresh search finds {}",
+                listed.len(),
+                found.len()
+            ));
+        }
+        for nb in self.of(i) {
+            let back = i as u32 | ((26 - nb.image_code) as u32) << INDEX_BITS;
+            let k = nb.grain;
+            let theirs = &self.entries[k * self.stride..k * self.stride + self.counts[k] as usize];
+            if !theirs.contains(&back) {
+                return Some(format!("grain {i} lists {k}, which does not list it back"));
+            }
+        }
+        None
+    }
+
+    /// Appends an entry to grain `i`'s list, widening every list when it
+    /// is full.
+    fn push(&mut self, i: usize, entry: u32) {
+        if self.counts[i] as usize == self.stride {
+            self.widen(self.stride + GROWTH);
+        }
+        self.entries[i * self.stride + self.counts[i] as usize] = entry;
+        self.counts[i] += 1;
+    }
+
+    /// Takes every entry of grain `j` out of grain `k`'s list.
+    fn remove_from(&mut self, k: usize, j: usize) {
+        let start = k * self.stride;
+        let mut count = self.counts[k] as usize;
+        let mut slot = 0;
+        while slot < count {
+            if (self.entries[start + slot] & INDEX_MASK) as usize == j {
+                count -= 1;
+                self.entries[start + slot] = self.entries[start + count];
+            } else {
+                slot += 1;
+            }
+        }
+        self.counts[k] = count as u32;
+    }
+
+    /// Gives every list `stride` slots.
+    fn widen(&mut self, stride: usize) {
+        let n = self.counts.len();
+        let mut entries = vec![0; n * stride];
+        for i in 0..n {
+            let count = self.counts[i] as usize;
+            let old = i * self.stride;
+            entries[i * stride..i * stride + count]
+                .copy_from_slice(&self.entries[old..old + count]);
+        }
+        self.entries = entries;
+        self.stride = stride;
+    }
+
+    /// Bytes held per grain: centre, count, mark, list slots and the
+    /// grid's lists (its cell heads shared out over the grains).
+    pub fn bytes_per_grain(&self) -> f64 {
+        use std::mem::size_of;
+        let n = self.counts.len().max(1) as f64;
+        let per_grain =
+            size_of::<Vector3<f64>>() + size_of::<u32>() * (2 + self.stride) + 3 * size_of::<u32>();
+        per_grain as f64 + (self.grid.len() * size_of::<u32>()) as f64 / n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// Every pair of centres within `range` in the nearest image, found
+    /// by brute force, as (grain, image code) per grain.
+    fn brute_force(centres: &[Vector3<f64>], length: Vector3<f64>, range: f64) -> Vec<Vec<u32>> {
+        let n = centres.len();
+        let mut lists = vec![Vec::new(); n];
+        for i in 0..n {
+            for k in 0..n {
+                if k == i {
+                    continue;
+                }
+                for (code, image) in IMAGES.iter().enumerate() {
+                    let shift = Vector3::new(
+                        image[0] as f64 * length.x,
+                        image[1] as f64 * length.y,
+                        image[2] as f64 * length.z,
+                    );
+                    if (centres[k] + shift - centres[i]).norm() < range {
+                        lists[i].push(k as u32 | (code as u32) << INDEX_BITS);
+                    }
+                }
+            }
+            lists[i].sort_unstable();
+        }
+        lists
+    }
+
+    fn sorted(lists: &NeighborLists, i: usize) -> Vec<u32> {
+        let mut v = lists.entries_of_for_test(i);
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn rebuilt_lists_are_the_brute_force_neighbours() {
+        // A box of 6-8 cells per axis (the rebuild that touches only the
+        // neighbours gained or lost), and one too small for three cells
+        // along x and z, where a grain is listed once per image in reach.
+        check_lists(Vector3::new(1.0, 1.2, 0.9), 300);
+        check_lists(Vector3::new(0.25, 0.5, 0.29), 40);
+    }
+
+    fn check_lists(length: Vector3<f64>, n: usize) {
+        let (sigma, skin) = (0.1, 0.05);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut centres: Vec<Vector3<f64>> = (0..n)
+            .map(|_| {
+                Vector3::new(
+                    rng.random::<f64>() * length.x,
+                    rng.random::<f64>() * length.y,
+                    rng.random::<f64>() * length.z,
+                )
+            })
+            .collect();
+        let mut lists = NeighborLists::new(length, true, skin, sigma, &centres);
+        let want = brute_force(&centres, length, sigma + skin);
+        for (i, w) in want.iter().enumerate() {
+            assert_eq!(&sorted(&lists, i), w, "grain {i} at build");
+        }
+        // Move spheres by up to a skin, some across the box faces, and
+        // rebuild them one at a time: every list stays exact.
+        for step in 0..600 {
+            let i = rng.random_range(0..centres.len());
+            let mut r = centres[i];
+            for axis in 0..3 {
+                r[axis] += (rng.random::<f64>() - 0.5) * skin;
+            }
+            let mut wrapped = false;
+            for axis in 0..3 {
+                if r[axis] < 0.0 || r[axis] >= length[axis] {
+                    r[axis] = r[axis].rem_euclid(length[axis]);
+                    wrapped = true;
+                }
+            }
+            centres[i] = r;
+            lists.rebuild(i, r, wrapped);
+            if step % 100 == 99 {
+                let want = brute_force(&centres, length, sigma + skin);
+                for (k, w) in want.iter().enumerate() {
+                    assert_eq!(&sorted(&lists, k), w, "grain {k} after {step} moves");
+                    assert_eq!(lists.check(k), None);
+                }
+            }
+        }
+    }
+}
