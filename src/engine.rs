@@ -15,6 +15,7 @@ use crate::charge::{Screening, ScreeningKernel};
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
+use crate::image_zones::{ImageZones, ZoneExitStatus};
 use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{
@@ -48,6 +49,8 @@ enum Pending {
     CellExit { axis: u8, step: i8 },
     /// The search horizon: predict again (bookkeeping).
     Recheck,
+    /// Crossing into the image-force zone above or below (bookkeeping).
+    ZoneCrossing { up: bool },
 }
 
 /// The best collision found for a grain in its last scan.
@@ -79,6 +82,8 @@ struct PlateCache {
     status: PlateStatus,
     time: f64,
     horizon: f64,
+    /// With image-force zones: the exit is a zone crossing, up or down.
+    crossing: Option<bool>,
 }
 
 impl PlateCache {
@@ -88,6 +93,7 @@ impl PlateCache {
         status: PlateStatus::Neither,
         time: f64::INFINITY,
         horizon: f64::NEG_INFINITY,
+        crossing: None,
     };
 }
 
@@ -328,6 +334,8 @@ pub struct Counters {
     pub calendar_pops: u64,
     /// Resting grains dislodged by impacts (`contact.dislodge`).
     pub dislodged: u64,
+    /// Image-force zone crossings (`image_force`; bookkeeping).
+    pub zone_crossings: u64,
 }
 
 impl Counters {
@@ -447,6 +455,8 @@ pub struct Simulation {
     cells: Option<CellGrid>,
     /// Resting grains by planar cell, when screening is on.
     resting: Option<RestingGrid>,
+    /// Each grain's image-force zone, when `image_force` is on.
+    image_zones: Option<ImageZones>,
     rng: Xoshiro256PlusPlus,
     now: f64,
     end: f64,
@@ -549,8 +559,18 @@ impl Simulation {
             }
             _ => None,
         };
+        let image_zones = params.image_force.clone().map(|law| {
+            let at = grains.iter().map(|g| (g.radius, g.flight.r0.z));
+            ImageZones::new(law, at, params.gap)
+        });
+        if let Some(zones) = &image_zones {
+            for (i, g) in grains.iter_mut().enumerate() {
+                g.flight.electric *= zones.factor(i);
+            }
+        }
         let mut sim = Simulation {
             resting,
+            image_zones,
             rng: dynamics_rng(params.seed),
             calendar: Calendar::new(params.calendar, n),
             end: params.duration,
@@ -735,6 +755,7 @@ impl Simulation {
                 }
             }
             Pending::CellExit { axis, step } => self.cross_cell(i, axis as usize, step as i32)?,
+            Pending::ZoneCrossing { up } => self.cross_zone(i, up)?,
         }
         Ok(true)
     }
@@ -762,8 +783,11 @@ impl Simulation {
         self.params.field = change.field;
         self.drive = self.params.drive();
         let (sin0, cos0) = change.field.sin_cos_at(self.now);
-        for g in self.grains.iter_mut().filter(|g| g.is_flying()) {
+        for (i, g) in self.grains.iter_mut().enumerate().filter(|(_, g)| g.is_flying()) {
             g.flight.electric = g.charge * change.field.amplitude / g.mass;
+            if let Some(zones) = &self.image_zones {
+                g.flight.electric *= zones.factor(i);
+            }
             g.flight.sin0 = sin0;
             g.flight.cos0 = cos0;
             g.version = g.version.wrapping_add(1);
@@ -828,6 +852,9 @@ impl Simulation {
             sin0,
             cos0,
         };
+        if let Some(zones) = &self.image_zones {
+            g.flight.electric *= zones.factor(i);
+        }
         g.version = g.version.wrapping_add(1);
     }
 
@@ -1319,7 +1346,7 @@ impl Simulation {
 
     /// The next plate hit of flier `i` (absolute time), cached per
     /// trajectory version: cell exits and rechecks do not repeat the search.
-    fn plate_event(&mut self, i: usize, horizon: f64) -> Option<(f64, PlateStatus)> {
+    fn plate_event(&mut self, i: usize, horizon: f64) -> Option<(f64, Pending)> {
         if !self.params.has_plates() {
             return None;
         }
@@ -1329,10 +1356,16 @@ impl Simulation {
             && cached.t0 == g.flight.t0
             && (cached.status != PlateStatus::Neither || cached.horizon >= horizon)
         {
-            return (cached.status != PlateStatus::Neither).then_some((cached.time, cached.status));
+            return (cached.status != PlateStatus::Neither).then_some(match cached.crossing {
+                Some(up) => (cached.time, Pending::ZoneCrossing { up }),
+                None => (cached.time, Pending::Plate(cached.status)),
+            });
         }
         self.counters.plate_searches += 1;
         let motion = g.flight.vertical(&self.drive);
+        if self.image_zones.is_some() {
+            return self.zone_event(i, &motion, horizon);
+        }
         let hit = time_of_impact_grain_plates(
             &motion,
             g.radius,
@@ -1348,8 +1381,70 @@ impl Simulation {
             status: hit.status,
             time,
             horizon,
+            crossing: None,
         };
-        (hit.status != PlateStatus::Neither).then_some((time, hit.status))
+        (hit.status != PlateStatus::Neither).then_some((time, Pending::Plate(hit.status)))
+    }
+
+    /// [`Simulation::plate_event`] with image-force zones: the first exit
+    /// of flier `i` from its zone, a plate hit or a zone crossing, cached
+    /// the same way.
+    fn zone_event(
+        &mut self,
+        i: usize,
+        motion: &crate::trajectory::VerticalMotion,
+        horizon: f64,
+    ) -> Option<(f64, Pending)> {
+        let g = &self.grains[i];
+        let zones = self.image_zones.as_ref()?;
+        let exit = zones.time_of_exit_grain_zone(
+            i,
+            motion,
+            g.radius,
+            self.params.gap,
+            horizon - g.flight.t0,
+            g.flight.t0,
+            self.params.tolerance,
+        );
+        let time = (g.flight.t0 + exit.time).max(self.now);
+        let (status, crossing) = match exit.status {
+            ZoneExitStatus::Plate(status) => (status, None),
+            // A crossing is cached as a found exit (status not `Neither`).
+            ZoneExitStatus::Up => (PlateStatus::Top, Some(true)),
+            ZoneExitStatus::Down => (PlateStatus::Bottom, Some(false)),
+            ZoneExitStatus::Neither => (PlateStatus::Neither, None),
+        };
+        self.plate_cache[i] = PlateCache {
+            version: g.version,
+            t0: g.flight.t0,
+            status,
+            time,
+            horizon,
+            crossing,
+        };
+        (status != PlateStatus::Neither).then_some(match crossing {
+            Some(up) => (time, Pending::ZoneCrossing { up }),
+            None => (time, Pending::Plate(status)),
+        })
+    }
+
+    /// Flier `i` crosses a face between image-force zones (bookkeeping,
+    /// not an event of the stream): re-anchored on the face with its
+    /// velocity from the old closed form, it flies on with the new zone's
+    /// force factor, and its next event is predicted anew.
+    fn cross_zone(&mut self, i: usize, up: bool) -> Result<()> {
+        self.counters.zone_crossings += 1;
+        self.reanchor(i);
+        let (radius, gap) = (self.grains[i].radius, self.params.gap);
+        let zones = self.image_zones.as_mut().expect("zone crossing without zones");
+        let face = zones.cross(i, up, radius, gap);
+        let factor = zones.factor(i);
+        let amplitude = self.params.field.amplitude;
+        let g = &mut self.grains[i];
+        g.flight.r0.z = face;
+        g.flight.electric = g.charge * amplitude / g.mass * factor;
+        g.version = g.version.wrapping_add(1);
+        self.predict(i)
     }
 
     /// Predicts the next event of grain `i`. After a cell exit
@@ -1376,10 +1471,10 @@ impl Simulation {
         let horizon = self.horizon();
         let mut best_time = horizon;
         let mut best = Pending::Recheck;
-        if let Some((t, status)) = self.plate_event(i, horizon) {
+        if let Some((t, what)) = self.plate_event(i, horizon) {
             if t <= best_time {
                 best_time = t;
-                best = Pending::Plate(status);
+                best = what;
             }
         }
         let Some(cells) = &self.cells else {
@@ -1551,6 +1646,16 @@ impl Simulation {
             if ri.z < g.radius - slack || ri.z > self.params.gap - g.radius + slack {
                 return Err(fail(format!(
                     "audit: grain {i} outside the gap at z = {:?} m",
+                    ri.z
+                )));
+            }
+        }
+        if let (Some(zones), true) = (&self.image_zones, g.is_flying()) {
+            let (lo, hi) = zones.faces(i, g.radius, self.params.gap);
+            let slack = 1e-9 * g.radius;
+            if ri.z < lo - slack || ri.z > hi + slack {
+                return Err(fail(format!(
+                    "audit: grain {i} outside its image-force zone at z = {:?} m ({lo:?} to {hi:?})",
                     ri.z
                 )));
             }

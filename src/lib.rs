@@ -11,7 +11,7 @@
 //! The crate is split by stage:
 //!
 //! - physics: [`constants`], [`field`], [`schedule`], [`charge`], [`trajectory`],
-//!   [`fastmath`];
+//!   [`fastmath`], [`image_zones`];
 //! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbors`];
 //! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
 //!   its benchmark systems and cost report: [`perf`];
@@ -47,6 +47,7 @@ pub mod fastmath;
 pub mod field;
 pub mod grain;
 pub mod hysteresis;
+pub mod image_zones;
 pub mod neighbors;
 pub mod output;
 pub mod params;

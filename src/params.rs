@@ -59,6 +59,8 @@ pub struct Parameters {
     pub tolerance: RootTolerance,
     /// Which event calendar.
     pub calendar: CalendarKind,
+    /// Image-force zones near the plates (`None`: off).
+    pub image_force: Option<crate::image_zones::ImageForceLaw>,
 }
 
 impl Parameters {
@@ -89,6 +91,7 @@ impl Parameters {
                 relative: scene.numerics.root_tolerance,
             },
             calendar: scene.numerics.calendar,
+            image_force: scene.image_force.law(),
         }
     }
 

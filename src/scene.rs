@@ -48,6 +48,9 @@ pub struct Scene {
     /// Cluster analysis of the time series.
     #[serde(default)]
     pub analysis: AnalysisConfig,
+    /// Image-force zones near the plates (docs/model-extensions.md).
+    #[serde(default)]
+    pub image_force: crate::image_zones::ImageForceConfig,
     /// Folder of the scene file: relative paths resolve against it.
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -395,7 +398,7 @@ pub struct NumericsConfig {
 
 /// The sections of a scene file, in file order (the top-level keys of
 /// [`Scene`]).
-pub const SECTIONS: [&str; 9] = [
+pub const SECTIONS: [&str; 10] = [
     "cell",
     "field",
     "physics",
@@ -405,6 +408,7 @@ pub const SECTIONS: [&str; 9] = [
     "run",
     "numerics",
     "analysis",
+    "image_force",
 ];
 
 /// Reads, overrides, checks and returns the scene in the file `path`.
@@ -1043,6 +1047,21 @@ impl Scene {
                 ),
             ));
         }
+
+        // [image_force]
+        if self.image_force.enabled && self.cell.walls == Walls::Periodic {
+            return Err(Error::scene(
+                "image_force.enabled",
+                "needs plates, but cell.walls = \"periodic\" has none",
+            ));
+        }
+        let largest = self
+            .grains
+            .species
+            .iter()
+            .map(|sp| sp.radius)
+            .fold(self.grains.radius, f64::max);
+        self.image_force.validate(largest, self.cell.gap)?;
 
         // [run], [numerics]
         non_negative("run.duration", self.run.duration)?;

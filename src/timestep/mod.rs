@@ -255,6 +255,7 @@ pub fn build_integrator(
                     "screening.kernel",
                     scene.screening.kernel != crate::scene::ScreeningKernelKind::Step,
                 ),
+                ("image_force.enabled", scene.image_force.enabled),
             ]
             .into_iter()
             .find(|&(_, on)| on);
