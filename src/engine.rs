@@ -783,7 +783,12 @@ impl Simulation {
         self.params.field = change.field;
         self.drive = self.params.drive();
         let (sin0, cos0) = change.field.sin_cos_at(self.now);
-        for (i, g) in self.grains.iter_mut().enumerate().filter(|(_, g)| g.is_flying()) {
+        for (i, g) in self
+            .grains
+            .iter_mut()
+            .enumerate()
+            .filter(|(_, g)| g.is_flying())
+        {
             g.flight.electric = g.charge * change.field.amplitude / g.mass;
             if let Some(zones) = &self.image_zones {
                 g.flight.electric *= zones.factor(i);
@@ -1436,7 +1441,10 @@ impl Simulation {
         self.counters.zone_crossings += 1;
         self.reanchor(i);
         let (radius, gap) = (self.grains[i].radius, self.params.gap);
-        let zones = self.image_zones.as_mut().expect("zone crossing without zones");
+        let zones = self
+            .image_zones
+            .as_mut()
+            .expect("zone crossing without zones");
         let face = zones.cross(i, up, radius, gap);
         let factor = zones.factor(i);
         let amplitude = self.params.field.amplitude;

@@ -108,7 +108,9 @@ impl ImageForceConfig {
             if !s.is_finite() || s <= below {
                 return Err(Error::scene(
                     &format!("image_force.edges[{k}]"),
-                    format!("must be finite and larger than the slab top below it ({below}), got {s}"),
+                    format!(
+                        "must be finite and larger than the slab top below it ({below}), got {s}"
+                    ),
                 ));
             }
             below = s;
@@ -264,7 +266,11 @@ impl ImageZones {
     /// the face it crossed.
     pub fn cross(&mut self, i: usize, up: bool, radius: f64, gap: f64) -> f64 {
         let from = self.zone(i);
-        let (face, to) = if up { (from + 1, from + 1) } else { (from, from - 1) };
+        let (face, to) = if up {
+            (from + 1, from + 1)
+        } else {
+            (from, from - 1)
+        };
         self.zone[i] = to as u8;
         self.law.face(face, radius, gap)
     }
@@ -342,7 +348,9 @@ mod tests {
         .law()
         .unwrap();
         let (a, h) = (17.5e-6, 1.5e-3);
-        let faces: Vec<f64> = (0..=law.top_zone() + 1).map(|f| law.face(f, a, h)).collect();
+        let faces: Vec<f64> = (0..=law.top_zone() + 1)
+            .map(|f| law.face(f, a, h))
+            .collect();
         assert_eq!(faces[0], a);
         assert_eq!(*faces.last().unwrap(), h - a);
         assert!(faces.windows(2).all(|w| w[0] < w[1]));

@@ -39,7 +39,11 @@ fn one_grain(name: &str, row: &str, field: &str, extra: &str) -> (String, PathBu
 
 /// Runs a scene step by step; returns its events and the instants of its
 /// zone crossings (bookkeeping, not in the stream).
-fn run_with_crossings(text: &str, name: &str, dir: &std::path::Path) -> (Vec<EventRecord>, Vec<f64>) {
+fn run_with_crossings(
+    text: &str,
+    name: &str,
+    dir: &std::path::Path,
+) -> (Vec<EventRecord>, Vec<f64>) {
     let scene = edgran::scene::from_toml_str(text, name, dir, &[]).unwrap();
     let mut sim = Simulation::new(&scene).unwrap();
     sim.set_audit(true);
@@ -153,7 +157,11 @@ fn an_ac_liftoff_leaves_the_contact_slab_at_the_root_of_the_closed_form() {
             hi = mid;
         }
     }
-    assert!((crossings[0] - hi).abs() <= 1e-12 * hi, "{} vs {hi}", crossings[0]);
+    assert!(
+        (crossings[0] - hi).abs() <= 1e-12 * hi,
+        "{} vs {hi}",
+        crossings[0]
+    );
 }
 
 /// DC field `E0 = 0.95 E1`, between `sqrt(kF / kq) E1 = 0.912 E1` and
