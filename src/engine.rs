@@ -95,6 +95,14 @@ impl PlateCache {
         horizon: f64::NEG_INFINITY,
         crossing: None,
     };
+
+    /// The event found, if any: a plate hit or a zone crossing.
+    fn pending(&self) -> Option<(f64, Pending)> {
+        (self.status != PlateStatus::Neither).then_some(match self.crossing {
+            Some(up) => (self.time, Pending::ZoneCrossing { up }),
+            None => (self.time, Pending::Plate(self.status)),
+        })
+    }
 }
 
 /// The pair tests of one prediction of grain `i`: its state is evaluated
@@ -1349,8 +1357,9 @@ impl Simulation {
         self.predict_scanning(i, None)
     }
 
-    /// The next plate hit of flier `i` (absolute time), cached per
-    /// trajectory version: cell exits and rechecks do not repeat the search.
+    /// The next plate hit of flier `i` (absolute time), or with image-force
+    /// zones its next zone exit, cached per trajectory version: cell exits
+    /// and rechecks do not repeat the search.
     fn plate_event(&mut self, i: usize, horizon: f64) -> Option<(f64, Pending)> {
         if !self.params.has_plates() {
             return None;
@@ -1361,76 +1370,48 @@ impl Simulation {
             && cached.t0 == g.flight.t0
             && (cached.status != PlateStatus::Neither || cached.horizon >= horizon)
         {
-            return (cached.status != PlateStatus::Neither).then_some(match cached.crossing {
-                Some(up) => (cached.time, Pending::ZoneCrossing { up }),
-                None => (cached.time, Pending::Plate(cached.status)),
-            });
+            return cached.pending();
         }
         self.counters.plate_searches += 1;
         let motion = g.flight.vertical(&self.drive);
-        if self.image_zones.is_some() {
-            return self.zone_event(i, &motion, horizon);
-        }
-        let hit = time_of_impact_grain_plates(
-            &motion,
-            g.radius,
-            self.params.gap,
-            horizon - g.flight.t0,
-            g.flight.t0,
-            self.params.tolerance,
-        );
-        let time = (g.flight.t0 + hit.time).max(self.now);
+        let (span, t0, tol) = (horizon - g.flight.t0, g.flight.t0, self.params.tolerance);
+        // With image-force zones the search is for the first exit from the
+        // grain's zone: a plate hit or a crossing (up or down).
+        let (dt, status, crossing) = match &self.image_zones {
+            None => {
+                let hit =
+                    time_of_impact_grain_plates(&motion, g.radius, self.params.gap, span, t0, tol);
+                (hit.time, hit.status, None)
+            }
+            Some(zones) => {
+                let exit = zones.time_of_exit_grain_zone(
+                    i,
+                    &motion,
+                    g.radius,
+                    self.params.gap,
+                    span,
+                    t0,
+                    tol,
+                );
+                // A crossing is cached as a found exit (status not `Neither`).
+                match exit.status {
+                    ZoneExitStatus::Plate(status) => (exit.time, status, None),
+                    ZoneExitStatus::Up => (exit.time, PlateStatus::Top, Some(true)),
+                    ZoneExitStatus::Down => (exit.time, PlateStatus::Bottom, Some(false)),
+                    ZoneExitStatus::Neither => (exit.time, PlateStatus::Neither, None),
+                }
+            }
+        };
+        let time = (t0 + dt).max(self.now);
         self.plate_cache[i] = PlateCache {
             version: g.version,
-            t0: g.flight.t0,
-            status: hit.status,
-            time,
-            horizon,
-            crossing: None,
-        };
-        (hit.status != PlateStatus::Neither).then_some((time, Pending::Plate(hit.status)))
-    }
-
-    /// [`Simulation::plate_event`] with image-force zones: the first exit
-    /// of flier `i` from its zone, a plate hit or a zone crossing, cached
-    /// the same way.
-    fn zone_event(
-        &mut self,
-        i: usize,
-        motion: &crate::trajectory::VerticalMotion,
-        horizon: f64,
-    ) -> Option<(f64, Pending)> {
-        let g = &self.grains[i];
-        let zones = self.image_zones.as_ref()?;
-        let exit = zones.time_of_exit_grain_zone(
-            i,
-            motion,
-            g.radius,
-            self.params.gap,
-            horizon - g.flight.t0,
-            g.flight.t0,
-            self.params.tolerance,
-        );
-        let time = (g.flight.t0 + exit.time).max(self.now);
-        let (status, crossing) = match exit.status {
-            ZoneExitStatus::Plate(status) => (status, None),
-            // A crossing is cached as a found exit (status not `Neither`).
-            ZoneExitStatus::Up => (PlateStatus::Top, Some(true)),
-            ZoneExitStatus::Down => (PlateStatus::Bottom, Some(false)),
-            ZoneExitStatus::Neither => (PlateStatus::Neither, None),
-        };
-        self.plate_cache[i] = PlateCache {
-            version: g.version,
-            t0: g.flight.t0,
+            t0,
             status,
             time,
             horizon,
             crossing,
         };
-        (status != PlateStatus::Neither).then_some(match crossing {
-            Some(up) => (time, Pending::ZoneCrossing { up }),
-            None => (time, Pending::Plate(status)),
-        })
+        self.plate_cache[i].pending()
     }
 
     /// Flier `i` crosses a face between image-force zones (bookkeeping,
