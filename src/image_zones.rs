@@ -303,6 +303,48 @@ impl ImageZones {
     ) -> ZoneExit {
         let zone = self.zone(i);
         let (lo, hi) = self.faces(i, radius, gap);
+        // A grain lifting off from rest in the contact slab starts with
+        // zero net force (the factor kF / kq makes the force continuous):
+        // `z - a` grows as `jerk T^3 / 6`, and round-off in the zero
+        // acceleration could report a return to the plate at `T = 0`, a
+        // lift-off / settle loop that never advances. While the jerk is
+        // positive the grain rises, so the search starts a little later,
+        // where it is clearly above the plate (1e-9 radii up).
+        let start = if zone == 0 {
+            lifting_start(motion, lo, radius)
+        } else {
+            0.0
+        };
+        if start > 0.0 {
+            if start >= horizon {
+                return ZoneExit {
+                    status: ZoneExitStatus::Neither,
+                    time: horizon,
+                };
+            }
+            let later = motion.advanced(start);
+            let exit =
+                self.exit_through_faces(zone, &later, lo, hi, horizon - start, t0 + start, tol);
+            return ZoneExit {
+                time: exit.time + start,
+                ..exit
+            };
+        }
+        self.exit_through_faces(zone, motion, lo, hi, horizon, t0, tol)
+    }
+
+    /// The first exit of a motion from zone `zone` with faces `lo < hi`.
+    #[allow(clippy::too_many_arguments)]
+    fn exit_through_faces(
+        &self,
+        zone: usize,
+        motion: &VerticalMotion,
+        lo: f64,
+        hi: f64,
+        horizon: f64,
+        t0: f64,
+        tol: RootTolerance,
+    ) -> ZoneExit {
         let hit = time_of_impact_grain_plates(motion, lo, lo + hi, horizon, t0, tol);
         let status = match hit.status {
             PlateStatus::Bottom if zone == 0 => ZoneExitStatus::Plate(PlateStatus::Bottom),
@@ -317,6 +359,31 @@ impl ImageZones {
             status,
             time: hit.time,
         }
+    }
+}
+
+/// For a grain at rest on the bottom contact `contact` whose net
+/// acceleration is zero to round-off and whose jerk is positive (a lift-off
+/// with a continuous force): the time after which its height is at least
+/// `1e-9` radii above the contact and it is rising; 0 otherwise. Before it
+/// the acceleration `jerk T` (plus terms of order `w^2 T^2`, negligible at
+/// `w T < 1e-2`) is positive, so it cannot return to the plate.
+fn lifting_start(motion: &VerticalMotion, contact: f64, radius: f64) -> f64 {
+    if motion.z0 != contact || motion.vz0 != 0.0 {
+        return 0.0;
+    }
+    let k = motion.kinematics(0.0);
+    let scale = motion.max_acceleration();
+    if !(k.jerk > 0.0 && k.acceleration.abs() <= 1e-9 * scale) {
+        return 0.0;
+    }
+    let start = (6e-9 * radius / k.jerk).cbrt();
+    let (z, v) = motion.height_velocity(start);
+    let small = motion.omega * start < 1e-2;
+    if small && z > contact && v > 0.0 {
+        start
+    } else {
+        0.0
     }
 }
 
