@@ -404,6 +404,43 @@ mod tests {
         assert!(f.windows(2).all(|w| w[0] < w[1]) && f[5] < 1.0);
     }
 
+    /// A lift-off with zero net force (to round-off, here slightly
+    /// negative) and a rising field leaves the contact slab upwards, at a
+    /// positive time, instead of "landing" at T = 0.
+    #[test]
+    fn a_liftoff_with_zero_net_force_rises() {
+        let law = ImageForceConfig {
+            enabled: true,
+            ..Default::default()
+        }
+        .law()
+        .unwrap();
+        let (a, h, g, w) = (17.5e-6, 1.5e-3, 9.81, 2.0 * PI * 40.0);
+        let zones = ImageZones::new(law, [(a, a)].into_iter(), h);
+        let theta: f64 = (1.0f64 / 1.1).asin();
+        let motion = VerticalMotion {
+            z0: a,
+            vz0: 0.0,
+            gravity: g,
+            electric: g / theta.sin() * (1.0 - 1e-15),
+            omega: w,
+            sin0: theta.sin(),
+            cos0: theta.cos(),
+        };
+        assert!(motion.kinematics(0.0).acceleration < 0.0);
+        assert!(lifting_start(&motion, a, a) > 0.0);
+        let exit =
+            zones.time_of_exit_grain_zone(0, &motion, a, h, 0.05, 0.0, RootTolerance::default());
+        assert_eq!(exit.status, ZoneExitStatus::Up);
+        assert!((motion.height(exit.time) - 1.1 * a).abs() < 1e-12 * a);
+        // A clear upward acceleration needs no guard.
+        let pushed = VerticalMotion {
+            electric: 1.2 * motion.electric,
+            ..motion
+        };
+        assert_eq!(lifting_start(&pushed, a, a), 0.0);
+    }
+
     /// Faces climb from the bottom contact to the top contact, and every
     /// height lies in the zone between the faces around it.
     #[test]
