@@ -62,7 +62,9 @@ impl Default for ImageForceConfig {
 /// `kq a^2 E` and the induced dipole `4 pi eps0 a^3 E` of the field pushing
 /// it away from the plate (docs/model-extensions.md):
 ///
-///     f = 1 - (pi^2 / 6) u^2 + 4 u^3 - (36 / pi^2) u^4,   u = a / d = 1 / (2 (1 + s))
+/// ```text
+/// f = 1 - (pi^2 / 6) u^2 + 4 u^3 - (36 / pi^2) u^4,   u = a / d = 1 / (2 (1 + s))
+/// ```
 ///
 /// (charge-image attraction, the two charge-dipole cross terms, the
 /// dipole-image attraction; `d` is the distance to the image centre).
