@@ -406,17 +406,21 @@ mod tests {
         assert!(f.windows(2).all(|w| w[0] < w[1]) && f[5] < 1.0);
     }
 
+    fn default_law() -> ImageForceLaw {
+        ImageForceConfig {
+            enabled: true,
+            ..Default::default()
+        }
+        .law()
+        .unwrap()
+    }
+
     /// A lift-off with zero net force (to round-off, here slightly
     /// negative) and a rising field leaves the contact slab upwards, at a
     /// positive time, instead of "landing" at T = 0.
     #[test]
     fn a_liftoff_with_zero_net_force_rises() {
-        let law = ImageForceConfig {
-            enabled: true,
-            ..Default::default()
-        }
-        .law()
-        .unwrap();
+        let law = default_law();
         let (a, h, g, w) = (17.5e-6, 1.5e-3, 9.81, 2.0 * PI * 40.0);
         let zones = ImageZones::new(law, [(a, a)].into_iter(), h);
         let theta: f64 = (1.0f64 / 1.1).asin();
@@ -447,12 +451,7 @@ mod tests {
     /// height lies in the zone between the faces around it.
     #[test]
     fn zones_tile_the_gap() {
-        let law = ImageForceConfig {
-            enabled: true,
-            ..Default::default()
-        }
-        .law()
-        .unwrap();
+        let law = default_law();
         let (a, h) = (17.5e-6, 1.5e-3);
         let faces: Vec<f64> = (0..=law.top_zone() + 1)
             .map(|f| law.face(f, a, h))
