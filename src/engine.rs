@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
 use crate::neighbor_list::{NeighborLists, IMAGES};
+use crate::image_zones::{ImageZones, ZoneExitStatus};
 use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{
@@ -55,6 +56,8 @@ enum Pending {
     SkinExit,
     /// The search horizon: predict again (bookkeeping).
     Recheck,
+    /// Crossing into the image-force zone above or below (bookkeeping).
+    ZoneCrossing { up: bool },
 }
 
 /// The best collision found for a grain in its last scan.
@@ -88,6 +91,8 @@ struct PlateCache {
     /// Vertical velocity at the hit (the search's last sample).
     velocity: f64,
     horizon: f64,
+    /// With image-force zones: the exit is a zone crossing, up or down.
+    crossing: Option<bool>,
 }
 
 impl PlateCache {
@@ -98,7 +103,16 @@ impl PlateCache {
         time: f64::INFINITY,
         velocity: 0.0,
         horizon: f64::NEG_INFINITY,
+        crossing: None,
     };
+
+    /// The event found, if any: a plate hit or a zone crossing.
+    fn pending(&self) -> Option<(f64, Pending)> {
+        (self.status != PlateStatus::Neither).then_some(match self.crossing {
+            Some(up) => (self.time, Pending::ZoneCrossing { up }),
+            None => (self.time, Pending::Plate(self.status)),
+        })
+    }
 }
 
 /// The pair tests of one prediction of grain `i`: its state is evaluated
@@ -407,6 +421,8 @@ pub struct Counters {
     pub list_rebuilds: u64,
     /// Resting grains dislodged by impacts (`contact.dislodge`).
     pub dislodged: u64,
+    /// Image-force zone crossings (`image_force`; bookkeeping).
+    pub zone_crossings: u64,
 }
 
 impl Counters {
@@ -511,6 +527,8 @@ pub struct Simulation {
     lists: Option<NeighborLists>,
     /// Resting grains by planar cell, when screening is on.
     resting: Option<RestingGrid>,
+    /// Each grain's image-force zone, when `image_force` is on.
+    image_zones: Option<ImageZones>,
     rng: Xoshiro256PlusPlus,
     now: f64,
     end: f64,
@@ -626,8 +644,18 @@ impl Simulation {
             _ => None,
         };
         let plates = params.has_plates();
+        let image_zones = params.image_force.clone().map(|law| {
+            let at = grains.iter().map(|g| (g.radius, g.flight.r0.z));
+            ImageZones::new(law, at, params.gap)
+        });
+        if let Some(zones) = &image_zones {
+            for (i, g) in grains.iter_mut().enumerate() {
+                g.flight.electric *= zones.factor(i);
+            }
+        }
         let mut sim = Simulation {
             resting,
+            image_zones,
             rng: dynamics_rng(params.seed),
             calendar: Calendar::new(params.calendar, n),
             end: params.duration,
@@ -814,6 +842,7 @@ impl Simulation {
             }
             Pending::CellExit { axis, step } => self.cross_cell(i, axis as usize, step as i32)?,
             Pending::SkinExit => self.leave_skin(i)?,
+            Pending::ZoneCrossing { up } => self.cross_zone(i, up)?,
         }
         Ok(true)
     }
@@ -841,8 +870,16 @@ impl Simulation {
         self.params.field = change.field;
         self.drive = self.params.drive();
         let (sin0, cos0) = change.field.sin_cos_at(self.now);
-        for g in self.grains.iter_mut().filter(|g| g.is_flying()) {
+        for (i, g) in self
+            .grains
+            .iter_mut()
+            .enumerate()
+            .filter(|(_, g)| g.is_flying())
+        {
             g.flight.electric = g.charge * change.field.amplitude / g.mass;
+            if let Some(zones) = &self.image_zones {
+                g.flight.electric *= zones.factor(i);
+            }
             g.flight.sin0 = sin0;
             g.flight.cos0 = cos0;
             g.version = g.version.wrapping_add(1);
@@ -907,6 +944,9 @@ impl Simulation {
             sin0,
             cos0,
         };
+        if let Some(zones) = &self.image_zones {
+            g.flight.electric *= zones.factor(i);
+        }
         g.version = g.version.wrapping_add(1);
     }
 
@@ -1461,9 +1501,10 @@ impl Simulation {
         self.predict_scanning(i, None)
     }
 
-    /// The next plate hit of flier `i` (absolute time), cached per
-    /// trajectory version: cell exits and rechecks do not repeat the search.
-    fn plate_event(&mut self, i: usize, horizon: f64) -> Option<(f64, PlateStatus)> {
+    /// The next plate hit of flier `i` (absolute time), or with image-force
+    /// zones its next zone exit, cached per trajectory version: cell exits
+    /// and rechecks do not repeat the search.
+    fn plate_event(&mut self, i: usize, horizon: f64) -> Option<(f64, Pending)> {
         if !self.params.has_plates() {
             return None;
         }
@@ -1473,28 +1514,72 @@ impl Simulation {
             && cached.t0 == g.flight.t0
             && (cached.status != PlateStatus::Neither || cached.horizon >= horizon)
         {
-            return (cached.status != PlateStatus::Neither).then_some((cached.time, cached.status));
+            return cached.pending();
         }
         self.counters.plate_searches += 1;
         let motion = g.flight.vertical(&self.drive);
-        let hit = time_of_impact_grain_plates(
-            &motion,
-            g.radius,
-            self.params.gap,
-            horizon - g.flight.t0,
-            g.flight.t0,
-            self.params.tolerance,
-        );
-        let time = (g.flight.t0 + hit.time).max(self.now);
+        let (span, t0, tol) = (horizon - g.flight.t0, g.flight.t0, self.params.tolerance);
+        // With image-force zones the search is for the first exit from the
+        // grain's zone: a plate hit or a crossing (up or down).
+        let (dt, status, velocity, crossing) = match &self.image_zones {
+            None => {
+                let hit =
+                    time_of_impact_grain_plates(&motion, g.radius, self.params.gap, span, t0, tol);
+                (hit.time, hit.status, hit.velocity, None)
+            }
+            Some(zones) => {
+                let exit = zones.time_of_exit_grain_zone(
+                    i,
+                    &motion,
+                    g.radius,
+                    self.params.gap,
+                    span,
+                    t0,
+                    tol,
+                );
+                // A crossing is cached as a found exit (status not `Neither`).
+                let (time, velocity) = (exit.time, exit.velocity);
+                match exit.status {
+                    ZoneExitStatus::Plate(status) => (time, status, velocity, None),
+                    ZoneExitStatus::Up => (time, PlateStatus::Top, velocity, Some(true)),
+                    ZoneExitStatus::Down => (time, PlateStatus::Bottom, velocity, Some(false)),
+                    ZoneExitStatus::Neither => (time, PlateStatus::Neither, velocity, None),
+                }
+            }
+        };
+        let time = (t0 + dt).max(self.now);
         self.plate_cache[i] = PlateCache {
             version: g.version,
-            t0: g.flight.t0,
-            status: hit.status,
+            t0,
+            status,
             time,
-            velocity: hit.velocity,
+            velocity,
             horizon,
+            crossing,
         };
-        (hit.status != PlateStatus::Neither).then_some((time, hit.status))
+        self.plate_cache[i].pending()
+    }
+
+    /// Flier `i` crosses a face between image-force zones (bookkeeping,
+    /// not an event of the stream): re-anchored on the face with its
+    /// velocity from the old closed form, it flies on with the new zone's
+    /// force factor, and its next event is predicted anew.
+    fn cross_zone(&mut self, i: usize, up: bool) -> Result<()> {
+        self.counters.zone_crossings += 1;
+        self.reanchor(i);
+        let (radius, gap) = (self.grains[i].radius, self.params.gap);
+        let zones = self
+            .image_zones
+            .as_mut()
+            .expect("zone crossing without zones");
+        let face = zones.cross(i, up, radius, gap);
+        let factor = zones.factor(i);
+        let amplitude = self.params.field.amplitude;
+        let g = &mut self.grains[i];
+        g.flight.r0.z = face;
+        g.flight.electric = g.charge * amplitude / g.mass * factor;
+        g.version = g.version.wrapping_add(1);
+        self.predict(i)
     }
 
     /// Predicts the next event of grain `i`. After a cell exit
@@ -1521,10 +1606,10 @@ impl Simulation {
         let horizon = self.horizon();
         let mut best_time = horizon;
         let mut best = Pending::Recheck;
-        if let Some((t, status)) = self.plate_event(i, horizon) {
+        if let Some((t, what)) = self.plate_event(i, horizon) {
             if t <= best_time {
                 best_time = t;
-                best = Pending::Plate(status);
+                best = what;
             }
         }
         if let Some(lists) = &self.lists {
@@ -1746,6 +1831,16 @@ impl Simulation {
             }
             if let Some(wrong) = lists.check(i) {
                 return Err(fail(format!("audit: neighbour lists: {wrong}")));
+            }
+        }
+        if let (Some(zones), true) = (&self.image_zones, g.is_flying()) {
+            let (lo, hi) = zones.faces(i, g.radius, self.params.gap);
+            let slack = 1e-9 * g.radius;
+            if ri.z < lo - slack || ri.z > hi + slack {
+                return Err(fail(format!(
+                    "audit: grain {i} outside its image-force zone at z = {:?} m ({lo:?} to {hi:?})",
+                    ri.z
+                )));
             }
         }
         if let Some(cells) = &self.cells {

@@ -11,7 +11,7 @@
 //! The crate is split by stage:
 //!
 //! - physics: [`constants`], [`field`], [`schedule`], [`charge`], [`trajectory`],
-//!   [`fastmath`];
+//!   [`fastmath`], [`image_zones`];
 //! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbor_list`], [`neighbors`];
 //! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
 //!   its benchmark systems and cost report: [`perf`];
@@ -48,6 +48,7 @@ pub mod field;
 pub mod grain;
 pub mod hysteresis;
 pub mod neighbor_list;
+pub mod image_zones;
 pub mod neighbors;
 pub mod output;
 pub mod params;
