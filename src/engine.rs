@@ -17,8 +17,8 @@ use crate::charge::{Screening, ScreeningKernel};
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
-use crate::neighbor_list::{NeighborLists, IMAGES};
 use crate::image_zones::{ImageZones, ZoneExitStatus};
+use crate::neighbor_list::{NeighborLists, IMAGES};
 use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{

@@ -3,8 +3,9 @@
 //! plots and the `clusters` / `coarsening` commands.
 
 use edgran::analysis::{
-    cluster_radius, find_clusters, fit_coarsening, fit_power_law, parse_series_csv,
-    resting_neighbor_counts, state_clusters, summarize, PlaneDisk, HEXAGONAL_FRACTION,
+    cluster_radius, cluster_turnover, find_clusters, fit_coarsening, fit_power_law,
+    parse_series_csv, resting_neighbor_counts, state_clusters, summarize, PlaneDisk,
+    HEXAGONAL_FRACTION,
 };
 use edgran::engine::Simulation;
 use edgran::output::picture::PictureOptions;
@@ -566,4 +567,83 @@ fn the_commands_print_tables_and_fits() {
     assert!(text.contains("<R>(t) ~ t^(0.5000 +- 0.0000)"), "{text}");
     assert!(text.contains("(14 points, t in [2.0, 15.0] s)"), "{text}");
     assert!(is_svg(&plot));
+}
+
+/// Two states of six grains: a pair cluster loses a grain to the gas (its
+/// partner stays, now alone), a flier lands on the edge of another pair.
+fn turnover_states() -> (State, State) {
+    let d = 2.0 * A;
+    let state = |grains: Vec<GrainState>, time: f64| State {
+        time,
+        field: 0.0,
+        cell: [BOX[0], BOX[1], 1.5e-3],
+        grains,
+    };
+    let early = vec![
+        resting(1e-3, 1e-3, A),
+        resting(1e-3 + d, 1e-3, A),
+        flier(2e-3, 2e-3, 0.5e-3),
+        resting(5e-3, 5e-3, A),
+        resting(3e-3, 3e-3, A),
+        resting(3e-3 + d, 3e-3, A),
+    ];
+    let mut late = early.clone();
+    late[0] = flier(1e-3, 1e-3, 0.2e-3);
+    late[2] = resting(3e-3 + 2.0 * d, 3e-3, A);
+    (state(early, 1.0), state(late, 10.0))
+}
+
+#[test]
+fn cluster_turnover_counts_grains_between_clusters_and_gas() {
+    let (early, late) = turnover_states();
+    let t = cluster_turnover(&early, &late, REACH, 2);
+    // Clusters {0, 1}, {4, 5} early; {2, 4, 5} late; 1 and 3 rest alone late.
+    assert_eq!(t.early_in_clusters, 4);
+    assert_eq!((t.stayed, t.resting_alone, t.left), (2, 1, 1));
+    assert_eq!((t.late_in_clusters, t.arrived_from_gas), (3, 1));
+    // With min_cluster 3 only the late triple counts.
+    let t = cluster_turnover(&early, &late, REACH, 3);
+    assert_eq!(
+        (t.early_in_clusters, t.late_in_clusters, t.arrived_from_gas),
+        (0, 3, 1)
+    );
+
+    let dir = Scratch::new("turnover");
+    let (a, b) = (dir.path("early.csv"), dir.path("late.csv"));
+    early.write_csv_file(&a).unwrap();
+    late.write_csv_file(&b).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
+        .args([
+            "clusters",
+            b.to_str().unwrap(),
+            "--since",
+            a.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("of 4 grains in clusters then, 2 are in clusters, 1 rest alone, 1 fly; of 3 grains in clusters now, 1 were flying then"),
+        "{text}"
+    );
+    // States of different runs are refused, naming the option.
+    let mut other = early.clone();
+    other.grains.pop();
+    let c = dir.path("other.csv");
+    other.write_csv_file(&c).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
+        .args([
+            "clusters",
+            b.to_str().unwrap(),
+            "--since",
+            c.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--since") && err.contains("not states of the same run"),
+        "{err}"
+    );
 }

@@ -291,3 +291,54 @@ pub fn summarize(clusters: &[Cluster], min_cluster: usize) -> ClusterSummary {
         in_clusters: big().map(Cluster::size).sum(),
     }
 }
+
+/// Grains exchanged between clusters and gas from one state of a run to a
+/// later one (the letter's coarsening moves grains from cluster to cluster
+/// through the gas); counts over clusters of at least `min_cluster` grains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ClusterTurnover {
+    /// Grains in clusters in the early state.
+    pub early_in_clusters: usize,
+    /// Of those, in clusters in the late state.
+    pub stayed: usize,
+    /// Of those, resting outside clusters in the late state.
+    pub resting_alone: usize,
+    /// Of those, flying in the late state.
+    pub left: usize,
+    /// Grains in clusters in the late state.
+    pub late_in_clusters: usize,
+    /// Of those, flying in the early state.
+    pub arrived_from_gas: usize,
+}
+
+/// The [`ClusterTurnover`] from `early` to `late`, two states of the same
+/// grains (grain `k` of one is grain `k` of the other).
+pub fn cluster_turnover(
+    early: &State,
+    late: &State,
+    reach: f64,
+    min_cluster: usize,
+) -> ClusterTurnover {
+    let in_clusters = |state: &State| {
+        let mut member = vec![false; state.grains.len()];
+        for c in state_clusters(state, reach) {
+            if c.size() >= min_cluster {
+                for &m in &c.members {
+                    member[m] = true;
+                }
+            }
+        }
+        member
+    };
+    let (was, is) = (in_clusters(early), in_clusters(late));
+    let count = |f: &dyn Fn(usize) -> bool| (0..was.len().min(is.len())).filter(|&k| f(k)).count();
+    let rests = |state: &State, k: usize| state.grains[k].resting;
+    ClusterTurnover {
+        early_in_clusters: count(&|k| was[k]),
+        stayed: count(&|k| was[k] && is[k]),
+        resting_alone: count(&|k| was[k] && !is[k] && rests(late, k)),
+        left: count(&|k| was[k] && !rests(late, k)),
+        late_in_clusters: count(&|k| is[k]),
+        arrived_from_gas: count(&|k| is[k] && !rests(early, k)),
+    }
+}

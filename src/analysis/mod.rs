@@ -11,8 +11,8 @@ pub mod clusters;
 pub mod coarsening;
 
 pub use clusters::{
-    cluster_radius, find_clusters, resting_neighbor_counts, state_clusters, summarize, Cluster,
-    ClusterSummary, PlaneDisk, HEXAGONAL_FRACTION,
+    cluster_radius, cluster_turnover, find_clusters, resting_neighbor_counts, state_clusters,
+    summarize, Cluster, ClusterSummary, ClusterTurnover, PlaneDisk, HEXAGONAL_FRACTION,
 };
 pub use coarsening::{
     fit_coarsening, fit_power_law, parse_series_csv, read_series_csv, CoarseningFit,

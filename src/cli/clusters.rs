@@ -1,6 +1,8 @@
-//! `edgran clusters STATE.csv`: the cluster table of a state file.
+//! `edgran clusters STATE.csv [--since EARLY.csv]`: the cluster table of a
+//! state file, and the grains exchanged between clusters and gas since an
+//! earlier state of the same run.
 
-use crate::analysis::{state_clusters, summarize};
+use crate::analysis::{cluster_turnover, state_clusters, summarize};
 use crate::error::{Error, Result};
 use crate::output::{read_state_csv, GrainState, State};
 use std::fmt::Write as _;
@@ -23,6 +25,10 @@ pub struct ClustersArgs {
     /// needed when the file has none).
     #[arg(long = "box", value_name = "LX,LY", value_parser = parse_box)]
     pub cell: Option<[f64; 2]>,
+    /// An earlier state of the same run (same grains, same order): also
+    /// print how many grains moved between clusters and gas since then.
+    #[arg(long, value_name = "EARLY.csv")]
+    pub since: Option<PathBuf>,
 }
 
 /// `LX,LY`: two positive finite numbers.
@@ -87,14 +93,57 @@ pub fn run(args: ClustersArgs) -> Result<()> {
             args.reach
         )));
     }
-    let file = read_state_csv(&args.state)?;
-    let cell = match (&args.cell, file.cell) {
-        (Some([lx, ly]), file_cell) => [*lx, *ly, file_cell.map_or(f64::NAN, |c| c[2])],
+    let state = load_state(&args.state, args.cell)?;
+    let text = clusters_report(
+        &state,
+        &args.state.display().to_string(),
+        args.reach,
+        args.min_cluster,
+    );
+    let text = match &args.since {
+        None => text,
+        Some(path) => {
+            let early = load_state(path, args.cell)?;
+            if early.grains.len() != state.grains.len() {
+                return Err(Error::Output(format!(
+                    "--since {}: {} grains, but {} has {}: not states of the same run",
+                    path.display(),
+                    early.grains.len(),
+                    args.state.display(),
+                    state.grains.len()
+                )));
+            }
+            let t = cluster_turnover(&early, &state, args.reach, args.min_cluster);
+            format!(
+                "{text}# since {} (t = {:?} s): of {} grains in clusters then, {} are in clusters, {} rest alone, {} fly; of {} grains in clusters now, {} were flying then\n",
+                path.display(),
+                early.time,
+                t.early_in_clusters,
+                t.stayed,
+                t.resting_alone,
+                t.left,
+                t.late_in_clusters,
+                t.arrived_from_gas
+            )
+        }
+    };
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+        .map_err(|e| Error::Output(format!("standard output: {e}")))
+}
+
+/// Reads a state CSV with its box: `--box` or the file's `# box` line.
+fn load_state(path: &std::path::Path, cell: Option<[f64; 2]>) -> Result<State> {
+    let file = read_state_csv(path)?;
+    let cell = match (cell, file.cell) {
+        (Some([lx, ly]), file_cell) => [lx, ly, file_cell.map_or(f64::NAN, |c| c[2])],
         (None, Some(c)) => c,
         (None, None) => {
             return Err(Error::Output(format!(
                 "{}: no `# box = Lx Ly H` line: give the box with --box LX,LY",
-                args.state.display()
+                path.display()
             )))
         }
     };
@@ -103,27 +152,17 @@ pub fn run(args: ClustersArgs) -> Result<()> {
     };
     if let Some(k) = file.grains.iter().position(outside) {
         eprintln!(
-            "warning: grain {} lies outside the box [0, {:?}) x [0, {:?}); wrapping it",
+            "warning: {}: grain {} lies outside the box [0, {:?}) x [0, {:?}); wrapping it",
+            path.display(),
             k + 1,
             cell[0],
             cell[1]
         );
     }
-    let state = State {
+    Ok(State {
         time: file.time.unwrap_or(f64::NAN),
         field: file.field.unwrap_or(f64::NAN),
         cell,
         grains: file.grains,
-    };
-    let text = clusters_report(
-        &state,
-        &args.state.display().to_string(),
-        args.reach,
-        args.min_cluster,
-    );
-    let mut stdout = std::io::stdout().lock();
-    stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-        .map_err(|e| Error::Output(format!("standard output: {e}")))
+    })
 }
