@@ -516,7 +516,6 @@ pub struct Simulation {
     drive: Drive,
     grains: Vec<Grain>,
     pending: Vec<Pending>,
-    pending_time: Vec<f64>,
     pair_best: Vec<PairCandidate>,
     plate_cache: Vec<PlateCache>,
     calendar: Calendar,
@@ -662,7 +661,6 @@ impl Simulation {
             params,
             drive,
             pending: vec![Pending::Idle; n],
-            pending_time: vec![f64::INFINITY; n],
             // Only partial cell scans read the best pair of a grain's last
             // scan, and only plate searches their cache.
             pair_best: vec![PairCandidate::NONE; if lists.is_none() { n } else { 0 }],
@@ -729,7 +727,6 @@ impl Simulation {
         let n = self.grains.len().max(1) as f64;
         let per_grain = size_of::<Grain>()
             + size_of::<Pending>()
-            + size_of::<f64>()
             // cell lists: next, prev, cell_of
             + if self.cells.is_some() { 3 * size_of::<u32>() } else { 0 }
             + if self.resting.is_some() { 3 * size_of::<u32>() } else { 0 };
@@ -817,7 +814,6 @@ impl Simulation {
         match self.pending[i] {
             Pending::Idle => {
                 self.calendar.cancel(i);
-                self.pending_time[i] = f64::INFINITY;
             }
             Pending::Liftoff => self.liftoff(i, handler)?,
             Pending::Plate(PlateStatus::Bottom) => self.bottom_hit(i, handler)?,
@@ -1483,9 +1479,17 @@ impl Simulation {
         RelativeMotion::new(dr, dv, ek - ei, gk - gi, self.drive.omega, phase)
     }
 
+    /// Time of grain `k`'s pending event (infinite when idle): the
+    /// calendar's entry, the one copy of it.
+    #[inline]
+    fn pending_time(&self, k: usize) -> f64 {
+        self.calendar
+            .time_of(k)
+            .map_or(f64::INFINITY, |t| t.into_inner())
+    }
+
     fn set_pending(&mut self, i: usize, what: Pending, time: f64) -> Result<()> {
         self.pending[i] = what;
-        self.pending_time[i] = time;
         if what == Pending::Idle {
             self.calendar.cancel(i);
         } else {
@@ -1718,7 +1722,7 @@ impl Simulation {
                 version: pair.version,
                 image: pair.image,
             };
-            if self.grains[k].is_flying() && pair.time < self.pending_time[k] {
+            if self.grains[k].is_flying() && pair.time < self.pending_time(k) {
                 let back = Pending::Collision {
                     partner: i as u32,
                     version: self.grains[i].version,
@@ -1752,9 +1756,9 @@ impl Simulation {
                 // Seen from k, i sits at -shift.
                 let rel = self.relative_motion(k, i, -shift, phase);
                 let sigma = self.grains[i].radius + self.grains[k].radius;
-                let hit = time_of_impact_grain_grain(&rel, sigma, self.pending_time[k] - now);
+                let hit = time_of_impact_grain_grain(&rel, sigma, self.pending_time(k) - now);
                 let t = now + hit.time;
-                if t < self.pending_time[k] {
+                if t < self.pending_time(k) {
                     match hit.status {
                         PairStatus::Impact => updates.push((
                             k,

@@ -143,6 +143,8 @@ impl CalendarQueue {
         while let Some((g, _)) = self.heap.peek() {
             self.heap.cancel(g);
         }
+        // The plain-heap start held every grain: give that room back.
+        self.heap.release_spare();
         self.heads.fill(NIL);
         let earliest = self
             .nodes

@@ -4,14 +4,28 @@ use super::{EventCalendar, EventTime};
 
 const ABSENT: u32 = u32::MAX;
 
+/// One heap entry; the time is kept inline so that sifting reads one array
+/// and the heap takes no per-grain time table when it holds few grains.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    time: f64,
+    grain: u32,
+}
+
+impl Entry {
+    /// Earlier time first, ties by grain index (the `EventTime` order).
+    #[inline]
+    fn before(&self, other: &Entry) -> bool {
+        self.time < other.time || (self.time == other.time && self.grain < other.grain)
+    }
+}
+
 /// A binary min-heap of `(time, grain)` with a position index per grain, so
 /// that rescheduling a grain is `O(log n)` without searching.
 #[derive(Debug, Clone)]
 pub struct IndexedHeap {
-    /// Heap of grain indices.
-    heap: Vec<u32>,
-    /// Time of each grain's entry (valid while it is in the heap).
-    times: Vec<f64>,
+    /// The heap of entries.
+    heap: Vec<Entry>,
     /// Position of each grain in `heap`, or `ABSENT`.
     slot: Vec<u32>,
 }
@@ -23,68 +37,66 @@ impl IndexedHeap {
     pub fn for_few_of(n: usize) -> Self {
         IndexedHeap {
             heap: Vec::new(),
-            times: vec![f64::INFINITY; n],
             slot: vec![ABSENT; n],
         }
     }
 
-    /// Memory per grain, bytes: time, position and heap slot.
+    /// Frees the heap's unused capacity (after it held many more entries
+    /// than it will again).
+    pub fn release_spare(&mut self) {
+        self.heap.shrink_to_fit();
+    }
+
+    /// Memory per grain, bytes: position index and heap entries.
     pub fn bytes_per_grain(&self) -> f64 {
         let n = self.slot.len().max(1) as f64;
-        let bytes = self.times.len() * std::mem::size_of::<f64>()
-            + self.slot.len() * std::mem::size_of::<u32>()
-            + self.heap.capacity() * std::mem::size_of::<u32>();
+        let bytes = self.slot.len() * std::mem::size_of::<u32>()
+            + self.heap.capacity() * std::mem::size_of::<Entry>();
         bytes as f64 / n
     }
 
     #[inline]
-    fn less(&self, a: u32, b: u32) -> bool {
-        let (ta, tb) = (self.times[a as usize], self.times[b as usize]);
-        ta < tb || (ta == tb && a < b)
-    }
-
-    #[inline]
     fn sift_up(&mut self, mut pos: usize) {
-        let g = self.heap[pos];
+        let e = self.heap[pos];
         while pos > 0 {
             let parent = (pos - 1) / 2;
             let p = self.heap[parent];
-            if !self.less(g, p) {
+            if !e.before(&p) {
                 break;
             }
             self.heap[pos] = p;
-            self.slot[p as usize] = pos as u32;
+            self.slot[p.grain as usize] = pos as u32;
             pos = parent;
         }
-        self.heap[pos] = g;
-        self.slot[g as usize] = pos as u32;
+        self.heap[pos] = e;
+        self.slot[e.grain as usize] = pos as u32;
     }
 
     #[inline]
     fn sift_down(&mut self, mut pos: usize) {
         let n = self.heap.len();
-        let g = self.heap[pos];
+        let e = self.heap[pos];
         loop {
             let left = 2 * pos + 1;
             if left >= n {
                 break;
             }
             let right = left + 1;
-            let child = if right < n && self.less(self.heap[right], self.heap[left]) {
+            let child = if right < n && self.heap[right].before(&self.heap[left]) {
                 right
             } else {
                 left
             };
             let c = self.heap[child];
-            if !self.less(c, g) {
+            if !c.before(&e) {
                 break;
             }
             self.heap[pos] = c;
-            self.slot[c as usize] = pos as u32;
+            self.slot[c.grain as usize] = pos as u32;
             pos = child;
         }
-        self.heap[pos] = g;
-        self.slot[g as usize] = pos as u32;
+        self.heap[pos] = e;
+        self.slot[e.grain as usize] = pos as u32;
     }
 }
 
@@ -99,12 +111,14 @@ impl EventCalendar for IndexedHeap {
         let t = time.into_inner();
         let pos = self.slot[grain];
         if pos == ABSENT {
-            self.times[grain] = t;
-            self.heap.push(grain as u32);
+            self.heap.push(Entry {
+                time: t,
+                grain: grain as u32,
+            });
             self.sift_up(self.heap.len() - 1);
         } else {
-            let old = self.times[grain];
-            self.times[grain] = t;
+            let old = self.heap[pos as usize].time;
+            self.heap[pos as usize].time = t;
             if t <= old {
                 self.sift_up(pos as usize);
             } else {
@@ -123,24 +137,25 @@ impl EventCalendar for IndexedHeap {
         let last = self.heap.pop().expect("heap holds the grain");
         if pos < self.heap.len() {
             self.heap[pos] = last;
-            self.slot[last as usize] = pos as u32;
+            self.slot[last.grain as usize] = pos as u32;
             self.sift_up(pos);
-            let p = self.slot[last as usize] as usize;
+            let p = self.slot[last.grain as usize] as usize;
             self.sift_down(p);
         }
     }
 
     fn peek(&self) -> Option<(usize, EventTime)> {
-        self.heap.first().map(|&g| {
+        self.heap.first().map(|e| {
             (
-                g as usize,
-                EventTime::new(self.times[g as usize]).expect("times are never NaN"),
+                e.grain as usize,
+                EventTime::new(e.time).expect("times are never NaN"),
             )
         })
     }
 
     fn time_of(&self, grain: usize) -> Option<EventTime> {
-        (self.slot[grain] != ABSENT)
-            .then(|| EventTime::new(self.times[grain]).expect("times are never NaN"))
+        let pos = self.slot[grain];
+        (pos != ABSENT)
+            .then(|| EventTime::new(self.heap[pos as usize].time).expect("times are never NaN"))
     }
 }

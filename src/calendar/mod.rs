@@ -111,6 +111,16 @@ impl Calendar {
         }
     }
 
+    /// The time of `grain`'s entry, if it has one.
+    #[inline]
+    pub fn time_of(&self, grain: usize) -> Option<EventTime> {
+        match self {
+            Calendar::Heap(c) => c.time_of(grain),
+            Calendar::Reference(c) => c.time_of(grain),
+            Calendar::CalendarQueue(c) => c.time_of(grain),
+        }
+    }
+
     /// Memory per grain, bytes (the reference's is an estimate: the
     /// crate's index map and heap, one entry each).
     pub fn bytes_per_grain(&self) -> f64 {
