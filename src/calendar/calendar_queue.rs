@@ -361,7 +361,10 @@ impl EventCalendar for CalendarQueue {
                 n
             ],
             heads: vec![NIL; ring + 1],
-            heap: IndexedHeap::for_few_of(n),
+            // It starts as a plain heap of every grain (room for all of them
+            // reserved at once, not doubled into), given back at the first
+            // rebuild into buckets.
+            heap: IndexedHeap::with_grains(n),
             len: 0,
             ring,
             heap_only: true,

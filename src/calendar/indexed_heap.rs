@@ -31,16 +31,6 @@ pub struct IndexedHeap {
 }
 
 impl IndexedHeap {
-    /// A heap for grains `0..n` that will hold only a few of them at a
-    /// time (the current bucket of a calendar queue): the heap itself
-    /// grows as needed instead of reserving a slot per grain.
-    pub fn for_few_of(n: usize) -> Self {
-        IndexedHeap {
-            heap: Vec::new(),
-            slot: vec![ABSENT; n],
-        }
-    }
-
     /// Frees the heap's unused capacity (after it held many more entries
     /// than it will again).
     pub fn release_spare(&mut self) {
@@ -102,9 +92,10 @@ impl IndexedHeap {
 
 impl EventCalendar for IndexedHeap {
     fn with_grains(n: usize) -> Self {
-        let mut heap = Self::for_few_of(n);
-        heap.heap.reserve_exact(n);
-        heap
+        IndexedHeap {
+            heap: Vec::with_capacity(n),
+            slot: vec![ABSENT; n],
+        }
     }
 
     fn schedule(&mut self, grain: usize, time: EventTime) {
