@@ -612,15 +612,14 @@ fn cluster_turnover_counts_grains_between_clusters_and_gas() {
     let (a, b) = (dir.path("early.csv"), dir.path("late.csv"));
     early.write_csv_file(&a).unwrap();
     late.write_csv_file(&b).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
-        .args([
-            "clusters",
-            b.to_str().unwrap(),
-            "--since",
-            a.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let clusters_since = |early: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_edgran"))
+            .args(["clusters", b.to_str().unwrap(), "--since"])
+            .arg(early)
+            .output()
+            .unwrap()
+    };
+    let out = clusters_since(&a);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
         text.contains("of 4 grains in clusters then, 2 are in clusters, 1 rest alone, 1 fly; of 3 grains in clusters now, 1 were flying then"),
@@ -631,15 +630,7 @@ fn cluster_turnover_counts_grains_between_clusters_and_gas() {
     other.grains.pop();
     let c = dir.path("other.csv");
     other.write_csv_file(&c).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
-        .args([
-            "clusters",
-            b.to_str().unwrap(),
-            "--since",
-            c.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let out = clusters_since(&c);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
