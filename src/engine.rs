@@ -79,6 +79,23 @@ impl PairCandidate {
         image: [0; 3],
         scanned_until: f64::NEG_INFINITY,
     };
+
+    /// Takes the impact with `partner` (its version, in the periodic
+    /// `image`) at `t` if it comes before the best so far, and lowers the
+    /// scan's limit `best_time` to it.
+    #[inline(always)]
+    fn offer(&mut self, t: f64, partner: usize, version: u32, image: [i8; 3], best_time: &mut f64) {
+        if t < self.time {
+            *best_time = best_time.min(t);
+            *self = PairCandidate {
+                time: t,
+                partner: partner as u32,
+                version,
+                image,
+                scanned_until: self.scanned_until,
+            };
+        }
+    }
 }
 
 /// A flier's last plate-hit search, valid for one trajectory.
@@ -244,16 +261,14 @@ impl PairScan {
                 self.radius + gk.radius,
                 span,
             );
-            let t = self.now + hit.time;
-            if hit.status == PairStatus::Impact && t < pair.time {
-                *best_time = best_time.min(t);
-                *pair = PairCandidate {
-                    time: t,
-                    partner: k as u32,
-                    version: gk.version,
-                    image: IMAGES[nb.image_code],
-                    scanned_until: pair.scanned_until,
-                };
+            if hit.status == PairStatus::Impact {
+                pair.offer(
+                    self.now + hit.time,
+                    k,
+                    gk.version,
+                    IMAGES[nb.image_code],
+                    best_time,
+                );
             }
         }
     }
@@ -295,16 +310,8 @@ impl PairScan {
                 sigma,
                 self.horizon - self.now,
             );
-            let t = self.now + hit.time;
-            if hit.status == PairStatus::Impact && t < pair.time {
-                *best_time = best_time.min(t);
-                *pair = PairCandidate {
-                    time: t,
-                    partner: k as u32,
-                    version: gk.version,
-                    image,
-                    scanned_until: pair.scanned_until,
-                };
+            if hit.status == PairStatus::Impact {
+                pair.offer(self.now + hit.time, k, gk.version, image, best_time);
             }
             return;
         }
@@ -352,16 +359,7 @@ impl PairScan {
         let hit = time_of_impact_grain_grain(&rel, sigma, limit - self.now);
         let t = self.now + hit.time;
         match hit.status {
-            PairStatus::Impact if t < pair.time => {
-                *best_time = best_time.min(t);
-                *pair = PairCandidate {
-                    time: t,
-                    partner: k as u32,
-                    version: gk.version,
-                    image,
-                    scanned_until: pair.scanned_until,
-                };
-            }
+            PairStatus::Impact => pair.offer(t, k, gk.version, image, best_time),
             PairStatus::Undecided if t < *best_time => {
                 *best_time = t;
                 self.undecided = Some(t);
