@@ -864,16 +864,13 @@ impl Simulation {
         self.params.field = change.field;
         self.drive = self.params.drive();
         let (sin0, cos0) = change.field.sin_cos_at(self.now);
-        for (i, g) in self
-            .grains
-            .iter_mut()
-            .enumerate()
-            .filter(|(_, g)| g.is_flying())
-        {
-            g.flight.electric = g.charge * change.field.amplitude / g.mass;
-            if let Some(zones) = &self.image_zones {
-                g.flight.electric *= zones.factor(i);
+        for i in 0..self.grains.len() {
+            if !self.grains[i].is_flying() {
+                continue;
             }
+            let electric = self.electric_term(i, self.grains[i].charge);
+            let g = &mut self.grains[i];
+            g.flight.electric = electric;
             g.flight.sin0 = sin0;
             g.flight.cos0 = cos0;
             g.version = g.version.wrapping_add(1);
@@ -916,6 +913,18 @@ impl Simulation {
         self.relaunch_at_phase(i, r, v, charge, phase);
     }
 
+    /// The electric term `q E0 / m` of grain `i`'s flight with charge
+    /// `charge` in the current field, times its image-force zone's factor
+    /// when zones are on.
+    #[inline]
+    fn electric_term(&self, i: usize, charge: f64) -> f64 {
+        let electric = charge * self.params.field.amplitude / self.grains[i].mass;
+        match &self.image_zones {
+            Some(zones) => electric * zones.factor(i),
+            None => electric,
+        }
+    }
+
     /// [`Simulation::relaunch`] with the field phase of now already known.
     fn relaunch_at_phase(
         &mut self,
@@ -926,7 +935,7 @@ impl Simulation {
         (sin0, cos0): (f64, f64),
     ) {
         let t = self.now;
-        let amplitude = self.params.field.amplitude;
+        let electric = self.electric_term(i, charge);
         let g = &mut self.grains[i];
         g.charge = charge;
         g.phase = Phase::Flying;
@@ -934,13 +943,10 @@ impl Simulation {
             t0: t,
             r0: r,
             v0: v,
-            electric: charge * amplitude / g.mass,
+            electric,
             sin0,
             cos0,
         };
-        if let Some(zones) = &self.image_zones {
-            g.flight.electric *= zones.factor(i);
-        }
         g.version = g.version.wrapping_add(1);
     }
 
@@ -1575,11 +1581,10 @@ impl Simulation {
             .as_mut()
             .expect("zone crossing without zones");
         let face = zones.cross(i, up, radius, gap);
-        let factor = zones.factor(i);
-        let amplitude = self.params.field.amplitude;
+        let electric = self.electric_term(i, self.grains[i].charge);
         let g = &mut self.grains[i];
         g.flight.r0.z = face;
-        g.flight.electric = g.charge * amplitude / g.mass * factor;
+        g.flight.electric = electric;
         g.version = g.version.wrapping_add(1);
         self.predict(i)
     }
