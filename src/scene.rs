@@ -387,7 +387,8 @@ pub struct NumericsConfig {
     /// round-off).
     #[serde(default)]
     pub root_tolerance: f64,
-    /// Event calendar: `"calendar-queue"` (default), `"heap"` or
+    /// Event calendar: `"auto"` (default: the heap below 1000 grains, the
+    /// calendar queue from there on), `"calendar-queue"`, `"heap"` or
     /// `"reference"`.
     #[serde(default)]
     pub calendar: crate::calendar::CalendarKind,

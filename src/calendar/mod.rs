@@ -54,11 +54,20 @@ pub enum CalendarKind {
     Heap,
     /// The `priority-queue` crate, kept as the reference.
     Reference,
-    /// The calendar queue: time buckets, `O(1)` per update (default: the
-    /// fastest from 10^3 to 10^6 grains, README "Performance").
-    #[default]
+    /// The calendar queue: time buckets, `O(1)` per update (the fastest
+    /// from 10^3 to 10^6 grains, README "Performance").
     CalendarQueue,
+    /// The default: the indexed heap for fewer than [`QUEUE_FROM_GRAINS`]
+    /// grains, the calendar queue from there on.
+    #[default]
+    Auto,
 }
+
+/// From this many grains on, [`CalendarKind::Auto`] takes the calendar
+/// queue: below, its buckets cost more than the heap's few levels
+/// (callgrind, hard spheres at packing fraction 0.45: 6% more instructions
+/// per event at 32 grains, 1% at 500, equal at 864; 12% more for one grain).
+pub const QUEUE_FROM_GRAINS: usize = 1000;
 
 /// The calendars behind one type, chosen by a [`CalendarKind`].
 #[derive(Debug, Clone)]
@@ -78,6 +87,8 @@ impl Calendar {
             CalendarKind::Heap => Calendar::Heap(IndexedHeap::with_grains(n)),
             CalendarKind::Reference => Calendar::Reference(ReferenceCalendar::with_grains(n)),
             CalendarKind::CalendarQueue => Calendar::CalendarQueue(CalendarQueue::with_grains(n)),
+            CalendarKind::Auto if n < QUEUE_FROM_GRAINS => Self::new(CalendarKind::Heap, n),
+            CalendarKind::Auto => Self::new(CalendarKind::CalendarQueue, n),
         }
     }
 
@@ -174,5 +185,14 @@ mod tests {
         let reference = drain::<ReferenceCalendar>(&ops, n);
         assert_eq!(drain::<IndexedHeap>(&ops, n), reference);
         assert_eq!(drain::<CalendarQueue>(&ops, n), reference);
+    }
+
+    #[test]
+    fn the_default_takes_the_heap_for_few_grains_and_the_queue_for_many() {
+        assert_eq!(CalendarKind::default(), CalendarKind::Auto);
+        let few = Calendar::new(CalendarKind::Auto, QUEUE_FROM_GRAINS - 1);
+        let many = Calendar::new(CalendarKind::Auto, QUEUE_FROM_GRAINS);
+        assert!(matches!(few, Calendar::Heap(_)));
+        assert!(matches!(many, Calendar::CalendarQueue(_)));
     }
 }
