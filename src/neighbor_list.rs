@@ -9,13 +9,14 @@
 //! spheres and not listed are farther apart than
 //! `|R_i - R_j| - s >= sigma_max`: they cannot touch. The centres are kept
 //! in a cell grid (side at least `sigma_max + s`) that finds the new
-//! neighbours when a sphere moves.
+//! neighbours when a sphere moves, skipping the cells of its 27 that lie
+//! out of range.
 //!
 //! It stores no trajectories and schedules nothing: the engine moves a
 //! grain's sphere to where the grain is (`rebuild`) before the grain can
 //! leave it, and tests pairs only within the lists.
 
-use crate::cells::{CellGrid, NeighborCell};
+use crate::cells::CellGrid;
 use nalgebra::Vector3;
 
 /// Bits of a list entry that hold the grain index; the rest hold the image.
@@ -23,6 +24,24 @@ const INDEX_BITS: u32 = 27;
 const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
 /// Spare list slots added per grain when a list overflows.
 const GROWTH: usize = 2;
+/// Margin, in cell sides, by which the search for neighbours shrinks its
+/// distances to cells: far above the round-off of positions and cell
+/// bounds, far below a cell.
+const ROUND_OFF: f64 = 1e-9;
+
+/// One of the three cells along an axis that the search may visit.
+#[derive(Debug, Clone, Copy, Default)]
+struct Slab {
+    /// The cell coordinate on the axis times the cell stride of the axis.
+    offset: usize,
+    /// The axis' part of the image code of the periodic image that brings
+    /// the cell next to the centre's.
+    code: i32,
+    /// The centre's coordinate less the image's shift, m.
+    origin: f64,
+    /// Squared distance from the centre to the cell's slab, m^2.
+    gap2: f64,
+}
 
 /// One neighbour: its index and the periodic image that brings it next to
 /// the list's owner.
@@ -49,11 +68,6 @@ const fn images() -> [[i8; 3]; 27] {
         code += 1;
     }
     table
-}
-
-#[inline]
-fn code_of_image(image: [i8; 3]) -> u32 {
-    ((image[0] + 1) + 3 * (image[1] + 1) + 9 * (image[2] + 1)) as u32
 }
 
 /// The skin spheres and neighbour lists of all grains.
@@ -286,26 +300,82 @@ impl NeighborLists {
     }
 
     /// Entries for every grain whose centre is within range of grain `i`'s.
+    ///
+    /// Of the 27 cells around grain `i`'s, only those whose nearest point
+    /// is within range of its centre are walked (about 21 of them). Per
+    /// axis, the distance from the centre to the slab of each of the three
+    /// cells is found once, with the cell's coordinate and periodic image;
+    /// a cell is skipped when the sum of its three squares is out of
+    /// range. The distances are shrunk by a round-off margin, so that no
+    /// cell is skipped wrongly; the test of each centre is the exact one.
     fn find(&self, i: usize, found: &mut Vec<u32>) {
         let centre = self.centres[i];
         let range2 = self.range * self.range;
         let centres = &self.centres[..];
-        self.grid
-            .for_each_neighbor_cell(self.grid.cell_of(i), |nc: NeighborCell| {
-                if self.grid.is_empty_cell(nc.cell) {
-                    return;
+        let grid = &self.grid;
+        let c = grid.coords(grid.cell_of(i));
+        let strides = [1, grid.dims[0], grid.dims[0] * grid.dims[1]];
+        // Per axis: the cells below, at and above the centre's.
+        let mut axes = [[Slab::default(); 3]; 3];
+        for (axis, slabs) in axes.iter_mut().enumerate() {
+            let (side, dims, length) = (grid.side[axis], grid.dims[axis], grid.length[axis]);
+            let closed = axis == 2 && !grid.periodic_z;
+            let (x, ca, stride) = (centre[axis], c[axis], strides[axis]);
+            let weight = [1, 3, 9][axis];
+            let slack = ROUND_OFF * side;
+            let u = x - ca as f64 * side;
+            // Distances to the slabs below and above, shrunk.
+            let below = (u - slack).max(0.0);
+            let above = (side - u - slack).max(0.0);
+            // Coordinates below and above with their images. With one or
+            // two cells the three reach a cell twice, through other images.
+            let (down, image_down) = if ca == 0 { (dims - 1, -1) } else { (ca - 1, 0) };
+            let (up, image_up) = if ca + 1 == dims { (0, 1) } else { (ca + 1, 0) };
+            for (slab, (coord, image, gap)) in slabs.iter_mut().zip([
+                (down, image_down, below),
+                (ca, 0, 0.0),
+                (up, image_up, above),
+            ]) {
+                *slab = Slab {
+                    offset: coord * stride,
+                    code: (image + 1) * weight,
+                    origin: x - image as f64 * length,
+                    gap2: if closed && image != 0 {
+                        f64::INFINITY
+                    } else {
+                        gap * gap
+                    },
+                };
+            }
+        }
+        for z in &axes[2] {
+            if z.gap2 >= range2 {
+                continue;
+            }
+            for y in &axes[1] {
+                let yz = z.gap2 + y.gap2;
+                if yz >= range2 {
+                    continue;
                 }
-                let code = code_of_image(nc.image);
-                // Grain k in this cell, seen from i, sits at
-                // R_k + shift - R_i = R_k - origin.
-                let origin = centre - self.shifts[code as usize];
-                self.grid.for_each_in_cell(nc.cell, |k| {
-                    let d = centres[k] - origin;
-                    if d.norm_squared() < range2 && k != i {
-                        found.push(k as u32 | code << INDEX_BITS);
+                let base = z.offset + y.offset;
+                for x in &axes[0] {
+                    let cell = base + x.offset;
+                    if yz + x.gap2 >= range2 || grid.is_empty_cell(cell) {
+                        continue;
                     }
-                });
-            });
+                    // Grain k in this cell, seen from i, sits at
+                    // R_k + shift - R_i = R_k - origin.
+                    let origin = Vector3::new(x.origin, y.origin, z.origin);
+                    let code = ((x.code + y.code + z.code) as u32) << INDEX_BITS;
+                    grid.for_each_in_cell(cell, |k| {
+                        let d = centres[k] - origin;
+                        if d.norm_squared() < range2 && k != i {
+                            found.push(k as u32 | code);
+                        }
+                    });
+                }
+            }
+        }
     }
 
     /// Checks grain `i`'s list against a fresh search (for the audit):
@@ -428,9 +498,11 @@ mod tests {
     #[test]
     fn rebuilt_lists_are_the_brute_force_neighbours() {
         // A box of 6-8 cells per axis (the rebuild that touches only the
-        // neighbours gained or lost), and one too small for three cells
+        // neighbours gained or lost), one of 5-6 cells crowded enough
+        // that most cells are walked, and one too small for three cells
         // along x and z, where a grain is listed once per image in reach.
         check_lists(Vector3::new(1.0, 1.2, 0.9), 300);
+        check_lists(Vector3::new(0.8, 0.9, 0.75), 1500);
         check_lists(Vector3::new(0.25, 0.5, 0.29), 40);
     }
 

@@ -1,4 +1,5 @@
-//! The indexed-heap calendar (`numerics.calendar = "heap"`), the calendar
+//! The indexed-heap calendar (`numerics.calendar = "heap"`), the tournament
+//! tree (`"tournament"`), the calendar
 //! queue (`"calendar-queue"`) and the reference calendar (`"reference"`,
 //! the `priority-queue` crate) order grains alike (ties broken by the
 //! smaller grain index), so a run must give exactly the same event sequence
@@ -246,7 +247,7 @@ proptest! {
             reference.1.events,
             reference.3
         );
-        for calendar in ["heap", "calendar-queue"] {
+        for calendar in ["heap", "calendar-queue", "tournament"] {
             let other = run(&case, calendar);
             let first = other.0.iter().zip(&reference.0).position(|(a, b)| a != b);
             prop_assert!(

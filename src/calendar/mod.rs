@@ -11,10 +11,12 @@
 mod calendar_queue;
 mod indexed_heap;
 mod reference;
+mod tournament;
 
 pub use calendar_queue::CalendarQueue;
 pub use indexed_heap::IndexedHeap;
 pub use reference::ReferenceCalendar;
+pub use tournament::TournamentTree;
 
 use crate::error::{Error, Result};
 use ordered_float::NotNan;
@@ -54,6 +56,9 @@ pub enum CalendarKind {
     Heap,
     /// The `priority-queue` crate, kept as the reference.
     Reference,
+    /// The complete binary tournament tree over grain indices,
+    /// `O(log n)` per update but most updates stop after a few levels.
+    Tournament,
     /// The calendar queue: time buckets, `O(1)` per update (the fastest
     /// from 10^3 to 10^6 grains, README "Performance").
     CalendarQueue,
@@ -78,6 +83,8 @@ pub enum Calendar {
     Reference(ReferenceCalendar),
     /// [`CalendarKind::CalendarQueue`].
     CalendarQueue(CalendarQueue),
+    /// [`CalendarKind::Tournament`].
+    Tournament(TournamentTree),
 }
 
 impl Calendar {
@@ -87,6 +94,7 @@ impl Calendar {
             CalendarKind::Heap => Calendar::Heap(IndexedHeap::with_grains(n)),
             CalendarKind::Reference => Calendar::Reference(ReferenceCalendar::with_grains(n)),
             CalendarKind::CalendarQueue => Calendar::CalendarQueue(CalendarQueue::with_grains(n)),
+            CalendarKind::Tournament => Calendar::Tournament(TournamentTree::with_grains(n)),
             CalendarKind::Auto if n < QUEUE_FROM_GRAINS => Self::new(CalendarKind::Heap, n),
             CalendarKind::Auto => Self::new(CalendarKind::CalendarQueue, n),
         }
@@ -99,6 +107,7 @@ impl Calendar {
             Calendar::Heap(c) => c.schedule(grain, time),
             Calendar::Reference(c) => c.schedule(grain, time),
             Calendar::CalendarQueue(c) => c.schedule(grain, time),
+            Calendar::Tournament(c) => c.schedule(grain, time),
         }
     }
 
@@ -109,6 +118,7 @@ impl Calendar {
             Calendar::Heap(c) => c.cancel(grain),
             Calendar::Reference(c) => c.cancel(grain),
             Calendar::CalendarQueue(c) => c.cancel(grain),
+            Calendar::Tournament(c) => c.cancel(grain),
         }
     }
 
@@ -119,6 +129,7 @@ impl Calendar {
             Calendar::Heap(c) => c.peek(),
             Calendar::Reference(c) => c.peek(),
             Calendar::CalendarQueue(c) => c.peek(),
+            Calendar::Tournament(c) => c.peek(),
         }
     }
 
@@ -129,6 +140,7 @@ impl Calendar {
             Calendar::Heap(c) => c.time_of(grain),
             Calendar::Reference(c) => c.time_of(grain),
             Calendar::CalendarQueue(c) => c.time_of(grain),
+            Calendar::Tournament(c) => c.time_of(grain),
         }
     }
 
@@ -142,6 +154,7 @@ impl Calendar {
                 (8 + std::mem::size_of::<(usize, EventTime, usize)>() + 3 * 8) as f64
             }
             Calendar::CalendarQueue(c) => c.bytes_per_grain(),
+            Calendar::Tournament(c) => c.bytes_per_grain(),
         }
     }
 }
@@ -185,6 +198,7 @@ mod tests {
         let reference = drain::<ReferenceCalendar>(&ops, n);
         assert_eq!(drain::<IndexedHeap>(&ops, n), reference);
         assert_eq!(drain::<CalendarQueue>(&ops, n), reference);
+        assert_eq!(drain::<TournamentTree>(&ops, n), reference);
     }
 
     #[test]
