@@ -471,9 +471,6 @@ fn lookahead(field: &crate::field::Field) -> f64 {
     }
 }
 
-/// The skin of the neighbour lists, in units of the largest contact
-/// distance.
-const SKIN: f64 = 0.5;
 /// The largest radius ratio for which neighbour lists are used: a small
 /// grain among large ones would list too many.
 const LISTED_RADIUS_RATIO: f64 = 1.25;
@@ -590,7 +587,12 @@ impl Simulation {
         let lists = use_neighbor_lists(&params, &grains).then(|| {
             let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
             let centres: Vec<_> = grains.iter().map(|g| g.flight.r0).collect();
-            let skin = SKIN * 2.0 * max_radius;
+            let volume = box_length.x * box_length.y * box_length.z;
+            let filled: f64 = grains
+                .iter()
+                .map(|g| 4.0 / 3.0 * PI * g.radius.powi(3))
+                .sum();
+            let skin = crate::neighbor_list::skin_factor(filled / volume) * 2.0 * max_radius;
             NeighborLists::new(
                 box_length,
                 !params.has_plates(),
