@@ -8,7 +8,7 @@
 //! CPU time per event and the memory per grain. With `--csv` the events are written as
 //! the event CSV to a sink (the cost of output); `--calendar KIND` picks
 //! the event calendar (`numerics.calendar`: `heap`, `reference`,
-//! `calendar-queue`). Under
+//! `calendar-queue`, `tournament`). Under
 //! `valgrind --tool=callgrind --toggle-collect='*measured_run*'` it gives
 //! instruction counts per stage of the measured events alone.
 

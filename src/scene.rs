@@ -388,8 +388,8 @@ pub struct NumericsConfig {
     #[serde(default)]
     pub root_tolerance: f64,
     /// Event calendar: `"auto"` (default: the heap below 1000 grains, the
-    /// calendar queue from there on), `"calendar-queue"`, `"heap"` or
-    /// `"reference"`.
+    /// calendar queue from there on), `"calendar-queue"`, `"heap"`,
+    /// `"tournament"` or `"reference"`.
     #[serde(default)]
     pub calendar: crate::calendar::CalendarKind,
 }

@@ -3,7 +3,7 @@
 //! Owns only the ordering of grains by the time of their next event (the
 //! sorter, in DynamO's terms), and the choice among its implementations
 //! ([`Calendar`], by [`CalendarKind`]): the calendar queue (default), the
-//! indexed heap and the reference. What the events are, and whether they
+//! indexed heap, the tournament tree and the reference. What the events are, and whether they
 //! are still valid, is the engine's business. Each grain has at most one
 //! entry; ties are broken by the smaller grain index, so every
 //! implementation pops the same sequence.
