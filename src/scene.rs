@@ -387,8 +387,8 @@ pub struct NumericsConfig {
     /// round-off).
     #[serde(default)]
     pub root_tolerance: f64,
-    /// Event calendar: `"auto"` (default: the heap below 1000 grains, the
-    /// calendar queue from there on), `"calendar-queue"`, `"heap"`,
+    /// Event calendar: `"auto"` (default: the heap for one grain, the
+    /// tournament tree below 8000 grains, the calendar queue from there on), `"calendar-queue"`, `"heap"`,
     /// `"tournament"` or `"reference"`.
     #[serde(default)]
     pub calendar: crate::calendar::CalendarKind,

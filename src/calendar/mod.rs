@@ -2,8 +2,9 @@
 //!
 //! Owns only the ordering of grains by the time of their next event (the
 //! sorter, in DynamO's terms), and the choice among its implementations
-//! ([`Calendar`], by [`CalendarKind`]): the calendar queue (default), the
-//! indexed heap, the tournament tree and the reference. What the events are, and whether they
+//! ([`Calendar`], by [`CalendarKind`]): the tournament tree (default from
+//! 2 to 7999 grains), the calendar queue (default from there on), the
+//! indexed heap (default for one grain) and the reference. What the events are, and whether they
 //! are still valid, is the engine's business. Each grain has at most one
 //! entry; ties are broken by the smaller grain index, so every
 //! implementation pops the same sequence.
@@ -62,17 +63,22 @@ pub enum CalendarKind {
     /// The calendar queue: time buckets, `O(1)` per update (the fastest
     /// from 10^3 to 10^6 grains, README "Performance").
     CalendarQueue,
-    /// The default: the indexed heap for fewer than [`QUEUE_FROM_GRAINS`]
-    /// grains, the calendar queue from there on.
+    /// The default: the indexed heap for a single grain, the tournament
+    /// tree for fewer than [`QUEUE_FROM_GRAINS`] grains, the calendar
+    /// queue from there on.
     #[default]
     Auto,
 }
 
 /// From this many grains on, [`CalendarKind::Auto`] takes the calendar
-/// queue: below, its buckets cost more than the heap's few levels
-/// (callgrind, hard spheres at packing fraction 0.45: 6% more instructions
-/// per event at 32 grains, 1% at 500, equal at 864; 12% more for one grain).
-pub const QUEUE_FROM_GRAINS: usize = 1000;
+/// queue: below, its buckets cost more than the tournament tree's few
+/// levels. Callgrind, elastic hard spheres at packing fraction 0.45,
+/// instructions per event of the whole event: the tree takes 1% fewer
+/// than the queue at 4000 grains, 0.3% more at 16 000 and 4% more at
+/// 10^5; 3% fewer than the indexed heap at 500 grains. (Before the tree,
+/// the heap was taken below 1000 grains: the queue took 6% more
+/// instructions per event at 32 grains, 1% at 500, equal at 864.)
+pub const QUEUE_FROM_GRAINS: usize = 8000;
 
 /// The calendars behind one type, chosen by a [`CalendarKind`].
 #[derive(Debug, Clone)]
@@ -95,7 +101,11 @@ impl Calendar {
             CalendarKind::Reference => Calendar::Reference(ReferenceCalendar::with_grains(n)),
             CalendarKind::CalendarQueue => Calendar::CalendarQueue(CalendarQueue::with_grains(n)),
             CalendarKind::Tournament => Calendar::Tournament(TournamentTree::with_grains(n)),
-            CalendarKind::Auto if n < QUEUE_FROM_GRAINS => Self::new(CalendarKind::Heap, n),
+            // One grain: the heap's single slot costs 9 instructions per
+            // plate event fewer than the tree's root and two leaves
+            // (callgrind, examples/profile_single_grain.rs).
+            CalendarKind::Auto if n < 2 => Self::new(CalendarKind::Heap, n),
+            CalendarKind::Auto if n < QUEUE_FROM_GRAINS => Self::new(CalendarKind::Tournament, n),
             CalendarKind::Auto => Self::new(CalendarKind::CalendarQueue, n),
         }
     }
@@ -202,11 +212,15 @@ mod tests {
     }
 
     #[test]
-    fn the_default_takes_the_heap_for_few_grains_and_the_queue_for_many() {
+    fn the_default_takes_the_tree_for_few_grains_and_the_queue_for_many() {
         assert_eq!(CalendarKind::default(), CalendarKind::Auto);
         let few = Calendar::new(CalendarKind::Auto, QUEUE_FROM_GRAINS - 1);
         let many = Calendar::new(CalendarKind::Auto, QUEUE_FROM_GRAINS);
-        assert!(matches!(few, Calendar::Heap(_)));
+        assert!(matches!(few, Calendar::Tournament(_)));
+        assert!(matches!(
+            Calendar::new(CalendarKind::Auto, 1),
+            Calendar::Heap(_)
+        ));
         assert!(matches!(many, Calendar::CalendarQueue(_)));
     }
 }
