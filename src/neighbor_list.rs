@@ -25,7 +25,7 @@ use nalgebra::Vector3;
 /// gas, the shorter the flight between collisions, and the smaller the
 /// best skin. Measured (callgrind, elastic hard spheres, N = 4000,
 /// instructions per event): at eta = 0.45 a skin of 0.5 beats 0.4 and 0.6
-/// by 1.4% and 1.1%; at eta = 0.26 a skin of 0.7 beats 0.5 by 5% and 0.8
+/// by 1.4% and 1.1%; at eta = 0.26 a skin of 0.7 beats 0.5 by 5.6% and 0.8
 /// by 0.5%. Between these, linear; outside, the end values.
 pub fn skin_factor(eta: f64) -> f64 {
     (0.5 + (0.45 - eta)).clamp(0.5, 0.7)
