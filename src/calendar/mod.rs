@@ -58,7 +58,7 @@ pub enum CalendarKind {
     /// The `priority-queue` crate, kept as the reference.
     Reference,
     /// The complete binary tournament tree over grain indices,
-    /// `O(log n)` per update but most updates stop after a few levels.
+    /// `O(log n)` per update, one match per level.
     Tournament,
     /// The calendar queue: time buckets, `O(1)` per update (the fastest
     /// from 10^3 to 10^6 grains, README "Performance").

@@ -6,11 +6,16 @@
 //! earliest entry. This layout works for any even `m` (the number of
 //! grains, plus one when odd): every node below `2m` has its parent at
 //! `k / 2`, the internal nodes are exactly those below `m`, and siblings
-//! `k`, `k ^ 1` are both leaves or both internal. Updating grain `g` replays the matches on the path from its
-//! leaf to the root and stops at the first node whose winner does not
-//! change: most updates (an entry that moves later than its sibling's, or
-//! a grain that won nothing) stop within a few levels. Ties are broken by
-//! the smaller grain index, as in every calendar.
+//! `k`, `k ^ 1` are both leaves or both internal. Ties are broken by the
+//! smaller grain index, as in every calendar.
+//!
+//! Updating grain `g` replays the matches on the path from its leaf to the
+//! root and stops at the first node whose winner does not change. That
+//! saves less than one might hope in an event loop: the grains rescheduled
+//! are mostly those at the front, winners all the way up (hard spheres,
+//! N = 4000: three quarters of the updates reach the root, 9.5 levels of
+//! 12 on average). The gain over the heap is that a level is one match
+//! against a sibling read from one slot.
 //!
 //! Owns only the ordering of grains by time; it may not look at what the
 //! events are.
