@@ -150,6 +150,9 @@ struct PairScan {
     /// Grain `i` flies free of any force (no gravity, no charge): a
     /// neighbour in the same case moves on a straight line relative to it.
     force_free: bool,
+    /// Every grain flies free of any force (no gravity, no field, no
+    /// plates: the hard-sphere gas), so no neighbour needs checking.
+    all_force_free: bool,
 }
 
 /// Position and velocity at `t` of a flight with no vertical force: the
@@ -164,7 +167,12 @@ fn force_free_state(flight: &Flight, t: f64) -> (Vector3<f64>, Vector3<f64>) {
 
 impl PairScan {
     fn new(sim: &Simulation, i: usize) -> Self {
-        let (r, v) = sim.raw_state(i, sim.now);
+        let all_force_free = sim.all_force_free();
+        let (r, v) = if all_force_free {
+            force_free_state(&sim.grains[i].flight, sim.now)
+        } else {
+            sim.raw_state(i, sim.now)
+        };
         let (electric, gravity) = sim.vertical_terms(i);
         PairScan {
             i,
@@ -180,6 +188,7 @@ impl PairScan {
             tests: 0,
             undecided: None,
             force_free: sim.grains[i].is_flying() && electric == 0.0 && gravity == 0.0,
+            all_force_free,
         }
     }
 
@@ -245,6 +254,9 @@ impl PairScan {
         // a straight line, and this loop is `test` for that case alone,
         // with the same numbers.
         let span = self.horizon - self.now;
+        if self.all_force_free {
+            return self.listed_straight(sim, lists, span, best_time, pair);
+        }
         for nb in lists.of(self.i) {
             let k = nb.grain;
             let gk = &sim.grains[k];
@@ -271,6 +283,44 @@ impl PairScan {
                 );
             }
         }
+    }
+
+    /// The list loop of a hard-sphere gas: every pair flies on a straight
+    /// line, so nothing of a neighbour but its flight and radius is read
+    /// until it is found to hit first (the numbers of `test`).
+    #[inline(always)]
+    fn listed_straight(
+        &mut self,
+        sim: &Simulation,
+        lists: &NeighborLists,
+        span: f64,
+        best_time: &mut f64,
+        pair: &mut PairCandidate,
+    ) {
+        let (now, r, v, radius) = (self.now, self.r, self.v, self.radius);
+        let grains = &sim.grains[..];
+        let mut tests = 0;
+        for nb in lists.of(self.i) {
+            tests += 1;
+            let gk = &grains[nb.grain];
+            let (rk, vk) = force_free_state(&gk.flight, now);
+            let hit = time_of_impact_grain_grain_linear(
+                rk + lists.shift(nb.image_code) - r,
+                vk - v,
+                radius + gk.radius,
+                span,
+            );
+            if hit.status == PairStatus::Impact {
+                pair.offer(
+                    now + hit.time,
+                    nb.grain,
+                    gk.version,
+                    IMAGES[nb.image_code],
+                    best_time,
+                );
+            }
+        }
+        self.tests += tests;
     }
 
     /// Tests grain `k`, in the periodic image `image` (displaced by
@@ -1454,6 +1504,14 @@ impl Simulation {
         (self.now + self.lookahead).min(self.next_change)
     }
 
+    /// True when every grain flies free of any force, now and until the
+    /// next field change: no gravity, no field, no plates to rest on (the
+    /// hard-sphere gas), so every pair moves on a straight line.
+    #[inline]
+    fn all_force_free(&self) -> bool {
+        self.drive.gravity == 0.0 && self.params.field.is_off() && !self.params.has_plates()
+    }
+
     /// Vertical relative-acceleration terms of a grain: (electric, gravity).
     #[inline]
     fn vertical_terms(&self, i: usize) -> (f64, f64) {
@@ -1725,7 +1783,14 @@ impl Simulation {
                 version: pair.version,
                 image: pair.image,
             };
-            if self.grains[k].is_flying() && pair.time < self.pending_time(k) {
+            // Between plates the partner is told (it pops the pair first
+            // if its index is lower: the order of the event stream). With
+            // the lists it need not be: its own pending event comes later,
+            // and the collision re-predicts it anyway.
+            if self.lists.is_none()
+                && self.grains[k].is_flying()
+                && pair.time < self.pending_time(k)
+            {
                 let back = Pending::Collision {
                     partner: i as u32,
                     version: self.grains[i].version,
