@@ -98,6 +98,61 @@ impl PairCandidate {
     }
 }
 
+/// The second-earliest collision of a grain's last list scan (a
+/// hard-sphere gas): what the grain does next when the earliest one has
+/// gone stale, without a new scan. Every other listed partner unchanged
+/// since the scan meets it no earlier; a partner changed since has tested
+/// it in its own later scan, and one listed since in the scan after its
+/// rebuild, so their pairs are held by those partners' pending events.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RunnerUp {
+    /// Its time; with no partner, the scan's horizon.
+    time: f64,
+    /// The partner's index and, above [`RunnerUp::INDEX_BITS`], its image
+    /// code (as in the lists); or [`RunnerUp::HORIZON`], [`RunnerUp::SPENT`].
+    /// Packed so that the record takes 16 bytes.
+    entry: u32,
+    /// The partner's version at the scan.
+    version: u32,
+}
+
+impl RunnerUp {
+    /// Bits of `entry` that hold the partner's index.
+    const INDEX_BITS: u32 = 27;
+    /// No second collision before `time`, the scan's horizon.
+    const HORIZON: u32 = u32::MAX;
+    /// Already used, or the last scan was not a hard-sphere list scan: a
+    /// stale pop scans again.
+    const SPENT: u32 = u32::MAX - 1;
+    const NONE: RunnerUp = RunnerUp {
+        time: f64::NEG_INFINITY,
+        entry: RunnerUp::SPENT,
+        version: 0,
+    };
+
+    /// The collision with `partner` (in the periodic image of code
+    /// `image_code`, see [`IMAGES`], at its `version`) at `time`.
+    #[inline(always)]
+    fn collision(time: f64, partner: usize, image_code: usize, version: u32) -> Self {
+        RunnerUp {
+            time,
+            entry: partner as u32 | (image_code as u32) << Self::INDEX_BITS,
+            version,
+        }
+    }
+
+    /// The partner and its image, when the runner-up is a collision.
+    fn partner(&self) -> Option<(usize, [i8; 3])> {
+        (self.entry < Self::SPENT).then(|| {
+            let index = self.entry & ((1 << Self::INDEX_BITS) - 1);
+            (
+                index as usize,
+                IMAGES[(self.entry >> Self::INDEX_BITS) as usize],
+            )
+        })
+    }
+}
+
 /// A flier's last plate-hit search, valid for one trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct PlateCache {
@@ -153,6 +208,8 @@ struct PairScan {
     /// Every grain flies free of any force (no gravity, no field, no
     /// plates: the hard-sphere gas), so no neighbour needs checking.
     all_force_free: bool,
+    /// The second-earliest collision found (hard-sphere list scans only).
+    runner_up: RunnerUp,
 }
 
 /// Position and velocity at `t` of a flight with no vertical force: the
@@ -189,6 +246,7 @@ impl PairScan {
             undecided: None,
             force_free: sim.grains[i].is_flying() && electric == 0.0 && gravity == 0.0,
             all_force_free,
+            runner_up: RunnerUp::NONE,
         }
     }
 
@@ -300,6 +358,17 @@ impl PairScan {
         let (now, r, v, radius) = (self.now, self.r, self.v, self.radius);
         let grains = &sim.grains[..];
         let mut tests = 0;
+        let mut second = RunnerUp {
+            time: self.horizon,
+            entry: RunnerUp::HORIZON,
+            version: 0,
+        };
+        // The best pair's index and image code (`pair` holds its image).
+        let image = pair.image.map(|c| (c + 1) as usize);
+        let (mut best_grain, mut best_code) = (
+            pair.partner as usize,
+            image[0] + 3 * image[1] + 9 * image[2],
+        );
         for nb in lists.of(self.i) {
             tests += 1;
             let gk = &grains[nb.grain];
@@ -310,17 +379,23 @@ impl PairScan {
                 radius + gk.radius,
                 span,
             );
-            if hit.status == PairStatus::Impact {
-                pair.offer(
-                    now + hit.time,
-                    nb.grain,
-                    gk.version,
-                    IMAGES[nb.image_code],
-                    best_time,
-                );
+            if hit.status != PairStatus::Impact {
+                continue;
+            }
+            let t = now + hit.time;
+            if t < pair.time {
+                if pair.time < second.time {
+                    second = RunnerUp::collision(pair.time, best_grain, best_code, pair.version);
+                }
+                best_code = nb.image_code;
+                best_grain = nb.grain;
+                pair.offer(t, nb.grain, gk.version, IMAGES[nb.image_code], best_time);
+            } else if t < second.time {
+                second = RunnerUp::collision(t, nb.grain, nb.image_code, gk.version);
             }
         }
         self.tests += tests;
+        self.runner_up = second;
     }
 
     /// Tests grain `k`, in the periodic image `image` (displaced by
@@ -471,6 +546,9 @@ pub struct Counters {
     pub dislodged: u64,
     /// Image-force zone crossings (`image_force`; bookkeeping).
     pub zone_crossings: u64,
+    /// Stale collisions followed by the runner-up of the grain's last
+    /// scan instead of a new scan (hard-sphere gas with lists).
+    pub runner_ups: u64,
 }
 
 impl Counters {
@@ -565,6 +643,8 @@ pub struct Simulation {
     grains: Vec<Grain>,
     pending: Vec<Pending>,
     pair_best: Vec<PairCandidate>,
+    /// Per grain, the runner-up of its last scan (with the lists only).
+    runner_up: Vec<RunnerUp>,
     plate_cache: Vec<PlateCache>,
     calendar: Calendar,
     /// The cell grid of the grains' positions, when the pairs are found by
@@ -712,6 +792,7 @@ impl Simulation {
             // Only partial cell scans read the best pair of a grain's last
             // scan, and only plate searches their cache.
             pair_best: vec![PairCandidate::NONE; if lists.is_none() { n } else { 0 }],
+            runner_up: vec![RunnerUp::NONE; if lists.is_some() { n } else { 0 }],
             plate_cache: vec![PlateCache::NONE; if plates { n } else { 0 }],
             grains,
             cells,
@@ -779,6 +860,7 @@ impl Simulation {
             + if self.cells.is_some() { 3 * size_of::<u32>() } else { 0 }
             + if self.resting.is_some() { 3 * size_of::<u32>() } else { 0 };
         let tables = self.pair_best.len() * size_of::<PairCandidate>()
+            + self.runner_up.len() * size_of::<RunnerUp>()
             + self.plate_cache.len() * size_of::<PlateCache>()
             + self
                 .cells
@@ -879,7 +961,7 @@ impl Simulation {
                 let j = partner as usize;
                 if self.grains[j].version != version {
                     self.counters.stale += 1;
-                    self.predict(i)?;
+                    self.predict_after_stale(i)?;
                 } else {
                     self.collide(i, j, image, handler)?;
                 }
@@ -1561,6 +1643,45 @@ impl Simulation {
         Ok(())
     }
 
+    /// The next event of grain `i` after its pending collision went stale
+    /// (the partner's trajectory changed; its own did not), from the
+    /// runner-up of its last scan: that collision if its partner is
+    /// unchanged, else a recheck at its time; its skin exit if that comes
+    /// first. A new scan when there is no runner-up (already used, or not
+    /// a hard-sphere gas).
+    fn predict_after_stale(&mut self, i: usize) -> Result<()> {
+        let second = self.runner_up.get(i).copied().unwrap_or(RunnerUp::NONE);
+        if second.entry == RunnerUp::SPENT || !self.all_force_free() {
+            return self.predict(i);
+        }
+        self.counters.runner_ups += 1;
+        self.runner_up[i].entry = RunnerUp::SPENT;
+        let lists = self.lists.as_ref().expect("runner-ups come with lists");
+        let exit = time_of_exit_grain_sphere(
+            &self.grains[i].flight,
+            &self.drive,
+            self.now,
+            lists.centre(i),
+            lists.reach(),
+            second.time,
+        );
+        let (what, time) = match second.partner() {
+            _ if exit < second.time => (Pending::SkinExit, exit),
+            Some((k, image)) if self.grains[k].version == second.version => {
+                let what = Pending::Collision {
+                    partner: k as u32,
+                    version: second.version,
+                    image,
+                };
+                (what, second.time)
+            }
+            // No second collision, or its partner changed too: every pair
+            // i holds comes no earlier, so a new scan can wait till then.
+            _ => (Pending::Recheck, second.time),
+        };
+        self.set_pending(i, what, time.max(self.now))
+    }
+
     /// Predicts the next event of grain `i` from now, scanning all its
     /// neighbours, and schedules it.
     fn predict(&mut self, i: usize) -> Result<()> {
@@ -1695,6 +1816,7 @@ impl Simulation {
             let mut scan = PairScan::new(self, i);
             scan.listed(self, lists, &mut best_time, &mut pair);
             self.counters.pair_tests += scan.tests;
+            self.runner_up[i] = scan.runner_up;
             return self.schedule_best(i, best, best_time, &pair, scan.undecided);
         }
         let Some(cells) = &self.cells else {

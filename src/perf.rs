@@ -79,6 +79,9 @@ pub struct CostPerEvent {
     pub stale: f64,
     /// Horizon rechecks.
     pub rechecks: f64,
+    /// Stale collisions answered by the runner-up of the last scan (no
+    /// new scan).
+    pub runner_ups: f64,
     /// Plate-hit searches (root finder) made.
     pub plate_searches: f64,
     /// Calendar entries set or replaced.
@@ -102,6 +105,7 @@ impl CostPerEvent {
             cell_exits: per(after.cell_exits, before.cell_exits),
             stale: per(after.stale, before.stale),
             rechecks: per(after.rechecks, before.rechecks),
+            runner_ups: per(after.runner_ups, before.runner_ups),
             plate_searches: per(after.plate_searches, before.plate_searches),
             calendar_updates: per(after.calendar_updates, before.calendar_updates),
             calendar_pops: per(after.calendar_pops, before.calendar_pops),
