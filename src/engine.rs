@@ -643,7 +643,8 @@ pub struct Simulation {
     grains: Vec<Grain>,
     pending: Vec<Pending>,
     pair_best: Vec<PairCandidate>,
-    /// Per grain, the runner-up of its last scan (with the lists only).
+    /// Per grain, the runner-up of its last scan (with the lists only;
+    /// empty, every stale pop scans again).
     runner_up: Vec<RunnerUp>,
     plate_cache: Vec<PlateCache>,
     calendar: Calendar,
@@ -1816,7 +1817,9 @@ impl Simulation {
             let mut scan = PairScan::new(self, i);
             scan.listed(self, lists, &mut best_time, &mut pair);
             self.counters.pair_tests += scan.tests;
-            self.runner_up[i] = scan.runner_up;
+            if let Some(slot) = self.runner_up.get_mut(i) {
+                *slot = scan.runner_up;
+            }
             return self.schedule_best(i, best, best_time, &pair, scan.undecided);
         }
         let Some(cells) = &self.cells else {

@@ -213,4 +213,13 @@ fn e_dense_elastic_periodic() {
         (ke / ke0 - 1.0).abs() < 1e-10,
         "kinetic energy {ke0:e} -> {ke:e} J"
     );
+    // The audit covered stale collisions answered by the runner-up of the
+    // grain's last scan (no new scan): a good share of the stale pops.
+    let c = sim.counters();
+    assert!(
+        c.runner_ups > c.stale / 2,
+        "runner-ups {} of {} stale collisions",
+        c.runner_ups,
+        c.stale
+    );
 }
