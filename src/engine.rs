@@ -224,12 +224,10 @@ fn force_free_state(flight: &Flight, t: f64) -> (Vector3<f64>, Vector3<f64>) {
 
 impl PairScan {
     fn new(sim: &Simulation, i: usize) -> Self {
-        let all_force_free = sim.all_force_free();
-        let (r, v) = if all_force_free {
-            force_free_state(&sim.grains[i].flight, sim.now)
-        } else {
-            sim.raw_state(i, sim.now)
-        };
+        if sim.all_force_free() {
+            return Self::straight(sim, i);
+        }
+        let (r, v) = sim.raw_state(i, sim.now);
         let (electric, gravity) = sim.vertical_terms(i);
         PairScan {
             i,
@@ -245,7 +243,32 @@ impl PairScan {
             tests: 0,
             undecided: None,
             force_free: sim.grains[i].is_flying() && electric == 0.0 && gravity == 0.0,
-            all_force_free,
+            all_force_free: false,
+            runner_up: RunnerUp::NONE,
+        }
+    }
+
+    /// [`PairScan::new`] in a hard-sphere gas: no force, no field phase.
+    #[inline(always)]
+    fn straight(sim: &Simulation, i: usize) -> Self {
+        let g = &sim.grains[i];
+        let (r, v) = force_free_state(&g.flight, sim.now);
+        let horizon = sim.horizon();
+        PairScan {
+            i,
+            now: sim.now,
+            r,
+            v,
+            electric: 0.0,
+            gravity: 0.0,
+            radius: g.radius,
+            phase: (0.0, 1.0),
+            horizon,
+            scanned_until: horizon,
+            tests: 0,
+            undecided: None,
+            force_free: true,
+            all_force_free: true,
             runner_up: RunnerUp::NONE,
         }
     }
