@@ -98,6 +98,61 @@ impl PairCandidate {
     }
 }
 
+/// The second-earliest collision of a grain's last list scan (a
+/// hard-sphere gas): what the grain does next when the earliest one has
+/// gone stale, without a new scan. Every other listed partner unchanged
+/// since the scan meets it no earlier; a partner changed since has tested
+/// it in its own later scan, and one listed since in the scan after its
+/// rebuild, so their pairs are held by those partners' pending events.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RunnerUp {
+    /// Its time; with no partner, the scan's horizon.
+    time: f64,
+    /// The partner's index and, above [`RunnerUp::INDEX_BITS`], its image
+    /// code (as in the lists); or [`RunnerUp::HORIZON`], [`RunnerUp::SPENT`].
+    /// Packed so that the record takes 16 bytes.
+    entry: u32,
+    /// The partner's version at the scan.
+    version: u32,
+}
+
+impl RunnerUp {
+    /// Bits of `entry` that hold the partner's index.
+    const INDEX_BITS: u32 = 27;
+    /// No second collision before `time`, the scan's horizon.
+    const HORIZON: u32 = u32::MAX;
+    /// Already used, or the last scan was not a hard-sphere list scan: a
+    /// stale pop scans again.
+    const SPENT: u32 = u32::MAX - 1;
+    const NONE: RunnerUp = RunnerUp {
+        time: f64::NEG_INFINITY,
+        entry: RunnerUp::SPENT,
+        version: 0,
+    };
+
+    /// The collision with `partner` (in the periodic image of code
+    /// `image_code`, see [`IMAGES`], at its `version`) at `time`.
+    #[inline(always)]
+    fn collision(time: f64, partner: usize, image_code: usize, version: u32) -> Self {
+        RunnerUp {
+            time,
+            entry: partner as u32 | (image_code as u32) << Self::INDEX_BITS,
+            version,
+        }
+    }
+
+    /// The partner and its image, when the runner-up is a collision.
+    fn partner(&self) -> Option<(usize, [i8; 3])> {
+        (self.entry < Self::SPENT).then(|| {
+            let index = self.entry & ((1 << Self::INDEX_BITS) - 1);
+            (
+                index as usize,
+                IMAGES[(self.entry >> Self::INDEX_BITS) as usize],
+            )
+        })
+    }
+}
+
 /// A flier's last plate-hit search, valid for one trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct PlateCache {
@@ -150,6 +205,11 @@ struct PairScan {
     /// Grain `i` flies free of any force (no gravity, no charge): a
     /// neighbour in the same case moves on a straight line relative to it.
     force_free: bool,
+    /// Every grain flies free of any force (no gravity, no field, no
+    /// plates: the hard-sphere gas), so no neighbour needs checking.
+    all_force_free: bool,
+    /// The second-earliest collision found (hard-sphere list scans only).
+    runner_up: RunnerUp,
 }
 
 /// Position and velocity at `t` of a flight with no vertical force: the
@@ -164,6 +224,9 @@ fn force_free_state(flight: &Flight, t: f64) -> (Vector3<f64>, Vector3<f64>) {
 
 impl PairScan {
     fn new(sim: &Simulation, i: usize) -> Self {
+        if sim.all_force_free() {
+            return Self::straight(sim, i);
+        }
         let (r, v) = sim.raw_state(i, sim.now);
         let (electric, gravity) = sim.vertical_terms(i);
         PairScan {
@@ -180,6 +243,33 @@ impl PairScan {
             tests: 0,
             undecided: None,
             force_free: sim.grains[i].is_flying() && electric == 0.0 && gravity == 0.0,
+            all_force_free: false,
+            runner_up: RunnerUp::NONE,
+        }
+    }
+
+    /// [`PairScan::new`] in a hard-sphere gas: no force, no field phase.
+    #[inline(always)]
+    fn straight(sim: &Simulation, i: usize) -> Self {
+        let g = &sim.grains[i];
+        let (r, v) = force_free_state(&g.flight, sim.now);
+        let horizon = sim.horizon();
+        PairScan {
+            i,
+            now: sim.now,
+            r,
+            v,
+            electric: 0.0,
+            gravity: 0.0,
+            radius: g.radius,
+            phase: (0.0, 1.0),
+            horizon,
+            scanned_until: horizon,
+            tests: 0,
+            undecided: None,
+            force_free: true,
+            all_force_free: true,
+            runner_up: RunnerUp::NONE,
         }
     }
 
@@ -245,6 +335,9 @@ impl PairScan {
         // a straight line, and this loop is `test` for that case alone,
         // with the same numbers.
         let span = self.horizon - self.now;
+        if self.all_force_free {
+            return self.listed_straight(sim, lists, span, best_time, pair);
+        }
         for nb in lists.of(self.i) {
             let k = nb.grain;
             let gk = &sim.grains[k];
@@ -271,6 +364,61 @@ impl PairScan {
                 );
             }
         }
+    }
+
+    /// The list loop of a hard-sphere gas: every pair flies on a straight
+    /// line, so nothing of a neighbour but its flight and radius is read
+    /// until it is found to hit first (the numbers of `test`).
+    #[inline(always)]
+    fn listed_straight(
+        &mut self,
+        sim: &Simulation,
+        lists: &NeighborLists,
+        span: f64,
+        best_time: &mut f64,
+        pair: &mut PairCandidate,
+    ) {
+        let (now, r, v, radius) = (self.now, self.r, self.v, self.radius);
+        let grains = &sim.grains[..];
+        let mut tests = 0;
+        let mut second = RunnerUp {
+            time: self.horizon,
+            entry: RunnerUp::HORIZON,
+            version: 0,
+        };
+        // The best pair's index and image code (`pair` holds its image).
+        let image = pair.image.map(|c| (c + 1) as usize);
+        let (mut best_grain, mut best_code) = (
+            pair.partner as usize,
+            image[0] + 3 * image[1] + 9 * image[2],
+        );
+        for nb in lists.of(self.i) {
+            tests += 1;
+            let gk = &grains[nb.grain];
+            let (rk, vk) = force_free_state(&gk.flight, now);
+            let hit = time_of_impact_grain_grain_linear(
+                rk + lists.shift(nb.image_code) - r,
+                vk - v,
+                radius + gk.radius,
+                span,
+            );
+            if hit.status != PairStatus::Impact {
+                continue;
+            }
+            let t = now + hit.time;
+            if t < pair.time {
+                if pair.time < second.time {
+                    second = RunnerUp::collision(pair.time, best_grain, best_code, pair.version);
+                }
+                best_code = nb.image_code;
+                best_grain = nb.grain;
+                pair.offer(t, nb.grain, gk.version, IMAGES[nb.image_code], best_time);
+            } else if t < second.time {
+                second = RunnerUp::collision(t, nb.grain, nb.image_code, gk.version);
+            }
+        }
+        self.tests += tests;
+        self.runner_up = second;
     }
 
     /// Tests grain `k`, in the periodic image `image` (displaced by
@@ -421,6 +569,9 @@ pub struct Counters {
     pub dislodged: u64,
     /// Image-force zone crossings (`image_force`; bookkeeping).
     pub zone_crossings: u64,
+    /// Stale collisions followed by the runner-up of the grain's last
+    /// scan instead of a new scan (hard-sphere gas with lists).
+    pub runner_ups: u64,
 }
 
 impl Counters {
@@ -512,6 +663,9 @@ pub struct Simulation {
     grains: Vec<Grain>,
     pending: Vec<Pending>,
     pair_best: Vec<PairCandidate>,
+    /// Per grain, the runner-up of its last scan (with the lists only;
+    /// empty, every stale pop scans again).
+    runner_up: Vec<RunnerUp>,
     plate_cache: Vec<PlateCache>,
     calendar: Calendar,
     /// The cell grid of the grains' positions, when the pairs are found by
@@ -664,6 +818,7 @@ impl Simulation {
             // Only partial cell scans read the best pair of a grain's last
             // scan, and only plate searches their cache.
             pair_best: vec![PairCandidate::NONE; if lists.is_none() { n } else { 0 }],
+            runner_up: vec![RunnerUp::NONE; if lists.is_some() { n } else { 0 }],
             plate_cache: vec![PlateCache::NONE; if plates { n } else { 0 }],
             grains,
             cells,
@@ -731,6 +886,7 @@ impl Simulation {
             + if self.cells.is_some() { 3 * size_of::<u32>() } else { 0 }
             + if self.resting.is_some() { 3 * size_of::<u32>() } else { 0 };
         let tables = self.pair_best.len() * size_of::<PairCandidate>()
+            + self.runner_up.len() * size_of::<RunnerUp>()
             + self.plate_cache.len() * size_of::<PlateCache>()
             + self
                 .cells
@@ -831,7 +987,7 @@ impl Simulation {
                 let j = partner as usize;
                 if self.grains[j].version != version {
                     self.counters.stale += 1;
-                    self.predict(i)?;
+                    self.predict_after_stale(i)?;
                 } else {
                     self.collide(i, j, image, handler)?;
                 }
@@ -1456,6 +1612,14 @@ impl Simulation {
         (self.now + self.lookahead).min(self.next_change)
     }
 
+    /// True when every grain flies free of any force, now and until the
+    /// next field change: no gravity, no field, no plates to rest on (the
+    /// hard-sphere gas), so every pair moves on a straight line.
+    #[inline]
+    fn all_force_free(&self) -> bool {
+        self.drive.gravity == 0.0 && self.params.field.is_off() && !self.params.has_plates()
+    }
+
     /// Vertical relative-acceleration terms of a grain: (electric, gravity).
     #[inline]
     fn vertical_terms(&self, i: usize) -> (f64, f64) {
@@ -1503,6 +1667,45 @@ impl Simulation {
             self.calendar.schedule(i, event_time(time, i)?);
         }
         Ok(())
+    }
+
+    /// The next event of grain `i` after its pending collision went stale
+    /// (the partner's trajectory changed; its own did not), from the
+    /// runner-up of its last scan: that collision if its partner is
+    /// unchanged, else a recheck at its time; its skin exit if that comes
+    /// first. A new scan when there is no runner-up (already used, or not
+    /// a hard-sphere gas).
+    fn predict_after_stale(&mut self, i: usize) -> Result<()> {
+        let second = self.runner_up.get(i).copied().unwrap_or(RunnerUp::NONE);
+        if second.entry == RunnerUp::SPENT || !self.all_force_free() {
+            return self.predict(i);
+        }
+        self.counters.runner_ups += 1;
+        self.runner_up[i].entry = RunnerUp::SPENT;
+        let lists = self.lists.as_ref().expect("runner-ups come with lists");
+        let exit = time_of_exit_grain_sphere(
+            &self.grains[i].flight,
+            &self.drive,
+            self.now,
+            lists.centre(i),
+            lists.reach(),
+            second.time,
+        );
+        let (what, time) = match second.partner() {
+            _ if exit < second.time => (Pending::SkinExit, exit),
+            Some((k, image)) if self.grains[k].version == second.version => {
+                let what = Pending::Collision {
+                    partner: k as u32,
+                    version: second.version,
+                    image,
+                };
+                (what, second.time)
+            }
+            // No second collision, or its partner changed too: every pair
+            // i holds comes no earlier, so a new scan can wait till then.
+            _ => (Pending::Recheck, second.time),
+        };
+        self.set_pending(i, what, time.max(self.now))
     }
 
     /// Predicts the next event of grain `i` from now, scanning all its
@@ -1639,6 +1842,9 @@ impl Simulation {
             let mut scan = PairScan::new(self, i);
             scan.listed(self, lists, &mut best_time, &mut pair);
             self.counters.pair_tests += scan.tests;
+            if let Some(slot) = self.runner_up.get_mut(i) {
+                *slot = scan.runner_up;
+            }
             return self.schedule_best(i, best, best_time, &pair, scan.undecided);
         }
         let Some(cells) = &self.cells else {
@@ -1727,7 +1933,14 @@ impl Simulation {
                 version: pair.version,
                 image: pair.image,
             };
-            if self.grains[k].is_flying() && pair.time < self.pending_time(k) {
+            // Between plates the partner is told (it pops the pair first
+            // if its index is lower: the order of the event stream). With
+            // the lists it need not be: its own pending event comes later,
+            // and the collision re-predicts it anyway.
+            if self.lists.is_none()
+                && self.grains[k].is_flying()
+                && pair.time < self.pending_time(k)
+            {
                 let back = Pending::Collision {
                     partner: i as u32,
                     version: self.grains[i].version,
