@@ -46,6 +46,7 @@ pub mod events;
 pub mod fastmath;
 pub mod field;
 pub mod grain;
+pub mod huge_pages;
 pub mod hysteresis;
 pub mod image_zones;
 pub mod neighbor_list;
@@ -61,3 +62,8 @@ pub mod schedule;
 pub mod sweep;
 pub mod timestep;
 pub mod trajectory;
+
+/// Large tables on huge pages (`huge_pages`): the allocator of every
+/// program built on this crate.
+#[global_allocator]
+static ALLOCATOR: huge_pages::HugePageAllocator = huge_pages::HugePageAllocator;
