@@ -107,6 +107,9 @@ struct PlateCache {
     time: f64,
     /// Vertical velocity at the hit (the search's last sample).
     velocity: f64,
+    /// `sin` and `cos` of the field phase at the hit, when the search
+    /// knows them.
+    phase: Option<(f64, f64)>,
     horizon: f64,
     /// With image-force zones: the exit is a zone crossing, up or down.
     crossing: Option<bool>,
@@ -119,6 +122,7 @@ impl PlateCache {
         status: PlateStatus::Neither,
         time: f64::INFINITY,
         velocity: 0.0,
+        phase: None,
         horizon: f64::NEG_INFINITY,
         crossing: None,
     };
@@ -1176,35 +1180,39 @@ impl Simulation {
         (rebound > 0.0 && rebound >= least).then_some(rebound)
     }
 
-    /// Position (at height `level`) and velocity of flier `i` at its plate
-    /// hit now. The vertical velocity is the plate search's, when the
-    /// search was for this flight and this instant.
+    /// Position (at height `level`), velocity and field phase `(sin, cos)`
+    /// of flier `i` at its plate hit now. The vertical velocity and the
+    /// phase are the plate search's, when the search was for this flight
+    /// and this instant.
     #[inline]
-    fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>) {
+    fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>, (f64, f64)) {
         let g = &self.grains[i];
         let hit = &self.plate_cache[i];
-        let (mut r, v) =
+        let ((mut r, v), phase) =
             if hit.version == g.version && hit.t0 == g.flight.t0 && hit.time == self.now {
                 let f = &g.flight;
                 let dt = self.now - f.t0;
                 (
-                    Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
-                    Vector3::new(f.v0.x, f.v0.y, hit.velocity),
+                    (
+                        Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
+                        Vector3::new(f.v0.x, f.v0.y, hit.velocity),
+                    ),
+                    hit.phase,
                 )
             } else {
-                self.raw_state(i, self.now)
+                (self.raw_state(i, self.now), None)
             };
         r.z = level;
-        (r, v)
+        let phase = phase.unwrap_or_else(|| self.params.field.sin_cos_at(self.now));
+        (r, v, phase)
     }
 
     fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
         let g = self.grains[i];
-        let (r, mut v) = self.plate_hit_state(i, g.radius);
+        let (r, mut v, phase) = self.plate_hit_state(i, g.radius);
         let vn = v.z.abs();
         let chi = self.screening_factor(i);
-        let phase = self.params.field.sin_cos_at(t);
         let e = self.params.field.value_at_phase(phase.0);
         let q = self.params.charging.bottom_charge(g.radius, e, chi);
         let rebound = self.params.plate_restitution * vn;
@@ -1228,9 +1236,11 @@ impl Simulation {
         };
         self.counters.events[kind.index()] += 1;
         let kept = if settles { 0.0 } else { rebound };
-        let mut rec = self.record(i, kind, None, vn, g.mass * (vn + kept));
-        rec.charge_delivered = g.charge - q;
-        handler.on_event(&rec)?;
+        if handler.wants_records() {
+            let mut rec = self.record(i, kind, None, vn, g.mass * (vn + kept));
+            rec.charge_delivered = g.charge - q;
+            handler.on_event(&rec)?;
+        }
         if settles {
             self.update_resting_neighbors(i, true)?;
         }
@@ -1242,11 +1252,9 @@ impl Simulation {
     }
 
     fn top_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
-        let t = self.now;
         let g = self.grains[i];
-        let (r, mut v) = self.plate_hit_state(i, self.params.gap - g.radius);
+        let (r, mut v, phase) = self.plate_hit_state(i, self.params.gap - g.radius);
         let vn = v.z.abs();
-        let phase = self.params.field.sin_cos_at(t);
         let e = self.params.field.value_at_phase(phase.0);
         let q = self.params.charging.top_charge(g.radius, e);
         let rebound = self.params.plate_restitution * vn;
@@ -1254,9 +1262,11 @@ impl Simulation {
         v.z = -rebound;
         self.relaunch_at_phase(i, r, v, q, phase);
         self.counters.events[EventKind::Top.index()] += 1;
-        let mut rec = self.record(i, EventKind::Top, None, vn, g.mass * (vn + rebound));
-        rec.charge_delivered = g.charge - q;
-        handler.on_event(&rec)?;
+        if handler.wants_records() {
+            let mut rec = self.record(i, EventKind::Top, None, vn, g.mass * (vn + rebound));
+            rec.charge_delivered = g.charge - q;
+            handler.on_event(&rec)?;
+        }
         self.predict(i)?;
         self.after_event(&[i])
     }
@@ -1529,11 +1539,11 @@ impl Simulation {
         let (span, t0, tol) = (horizon - g.flight.t0, g.flight.t0, self.params.tolerance);
         // With image-force zones the search is for the first exit from the
         // grain's zone: a plate hit or a crossing (up or down).
-        let (dt, status, velocity, crossing) = match &self.image_zones {
+        let (dt, status, velocity, crossing, phase) = match &self.image_zones {
             None => {
                 let hit =
                     time_of_impact_grain_plates(&motion, g.radius, self.params.gap, span, t0, tol);
-                (hit.time, hit.status, hit.velocity, None)
+                (hit.time, hit.status, hit.velocity, None, hit.phase)
             }
             Some(zones) => {
                 let exit = zones.time_of_exit_grain_zone(
@@ -1548,20 +1558,25 @@ impl Simulation {
                 // A crossing is cached as a found exit (status not `Neither`).
                 let (time, velocity) = (exit.time, exit.velocity);
                 match exit.status {
-                    ZoneExitStatus::Plate(status) => (time, status, velocity, None),
-                    ZoneExitStatus::Up => (time, PlateStatus::Top, velocity, Some(true)),
-                    ZoneExitStatus::Down => (time, PlateStatus::Bottom, velocity, Some(false)),
-                    ZoneExitStatus::Neither => (time, PlateStatus::Neither, velocity, None),
+                    ZoneExitStatus::Plate(status) => (time, status, velocity, None, None),
+                    ZoneExitStatus::Up => (time, PlateStatus::Top, velocity, Some(true), None),
+                    ZoneExitStatus::Down => {
+                        (time, PlateStatus::Bottom, velocity, Some(false), None)
+                    }
+                    ZoneExitStatus::Neither => (time, PlateStatus::Neither, velocity, None, None),
                 }
             }
         };
         let time = (t0 + dt).max(self.now);
+        // The search's phase is that of t0 + dt.
+        let phase = phase.filter(|_| time == t0 + dt);
         self.plate_cache[i] = PlateCache {
             version: g.version,
             t0,
             status,
             time,
             velocity,
+            phase,
             horizon,
             crossing,
         };

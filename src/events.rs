@@ -84,6 +84,13 @@ pub struct EventRecord {
 pub trait EventHandler {
     /// Called once per record, in time order.
     fn on_event(&mut self, event: &EventRecord) -> crate::error::Result<()>;
+
+    /// False when the handler ignores every record, so that the engine
+    /// need not build them (the event itself happens all the same).
+    #[inline]
+    fn wants_records(&self) -> bool {
+        true
+    }
 }
 
 /// A handler that ignores everything (benchmarks).
@@ -94,6 +101,11 @@ impl EventHandler for NoOutput {
     fn on_event(&mut self, _event: &EventRecord) -> crate::error::Result<()> {
         Ok(())
     }
+
+    #[inline]
+    fn wants_records(&self) -> bool {
+        false
+    }
 }
 
 /// Several handlers fed in turn.
@@ -102,10 +114,18 @@ impl<A: EventHandler, B: EventHandler> EventHandler for (A, B) {
         self.0.on_event(event)?;
         self.1.on_event(event)
     }
+
+    fn wants_records(&self) -> bool {
+        self.0.wants_records() || self.1.wants_records()
+    }
 }
 
 impl<H: EventHandler + ?Sized> EventHandler for &mut H {
     fn on_event(&mut self, event: &EventRecord) -> crate::error::Result<()> {
         (**self).on_event(event)
+    }
+
+    fn wants_records(&self) -> bool {
+        (**self).wants_records()
     }
 }

@@ -33,6 +33,7 @@
 //! plates or events.
 
 use crate::trajectory::{AcMotion, VerticalKinematics, VerticalMotion};
+use std::cell::Cell;
 use std::f64::consts::{PI, TAU};
 
 /// Which way the height must cross the level.
@@ -75,6 +76,12 @@ pub struct Crossing {
     /// Vertical velocity `z'` at that time, m/s (from the last sample of
     /// the search, so that callers need not evaluate the flight again).
     pub velocity: f64,
+    /// `sin` and `cos` of the field phase `theta0 + w T` at the absolute
+    /// time `t0 + time` as rounded, when the search sampled the field (AC
+    /// flights): the last sample's phase turned by the short remaining
+    /// step, so that callers need not take the sine and cosine of the
+    /// absolute time again.
+    pub phase: Option<(f64, f64)>,
 }
 
 /// The earliest `T` in `[0, horizon]` at which `z(T)` crosses `level` in
@@ -104,6 +111,7 @@ pub fn earliest_crossing(
         .map(|time| Crossing {
             time,
             velocity: motion.vz0 + acc * time,
+            phase: None,
         });
     }
     let piece = Piece::new(motion, level, direction, t0, tol);
@@ -436,6 +444,9 @@ struct Piece<'a> {
     tol: RootTolerance,
     /// How far the cubic Taylor model of `h` may stand in for a sample.
     taylor: TaylorReach,
+    /// The time of the last sample and the field's turn `(sin wT, cos wT)`
+    /// since the anchor there, from which the phase at the crossing follows.
+    last_turn: Cell<(f64, f64, f64)>,
 }
 
 impl<'a> Piece<'a> {
@@ -463,13 +474,43 @@ impl<'a> Piece<'a> {
                 fourth: motion.electric.abs() * (w * w),
                 negligible: 1e-3 * f64::EPSILON * (level.abs() + motion.z0.abs()),
             },
+            last_turn: Cell::new((0.0, 0.0, 1.0)),
         }
     }
 
     /// `h` and its derivatives at `t`.
     #[inline]
     fn sample(&self, t: f64) -> Sample {
-        self.sample_of(t, self.ac.kinematics(t))
+        let (k, (sin_turn, cos_turn)) = self.ac.kinematics_and_turn(t);
+        self.last_turn.set((t, sin_turn, cos_turn));
+        self.sample_of(t, k)
+    }
+
+    /// `sin` and `cos` of the field phase at `t`, or rather at the absolute
+    /// time `t0 + t` as rounded (the event time callers report): the
+    /// anchor's phase turned by the last sample's turn and then by the step
+    /// from that sample (a short one, by a short series, after a polish).
+    fn phase_at(&self, t: f64) -> (f64, f64) {
+        let t = (self.t0 + t) - self.t0;
+        let (t_last, sin_last, cos_last) = self.last_turn.get();
+        let step = self.motion.omega * (t - t_last);
+        let (sin_step, cos_step) = if step.abs() <= 1e-3 {
+            // Truncation below 1e-21 of the terms kept.
+            let s2 = step * step;
+            (
+                step - step * s2 * (1.0 / 6.0 - s2 * (1.0 / 120.0)),
+                1.0 - s2 * (0.5 - s2 * (1.0 / 24.0)),
+            )
+        } else {
+            crate::fastmath::sin_cos(step)
+        };
+        let sin_turn = sin_last * cos_step + cos_last * sin_step;
+        let cos_turn = cos_last * cos_step - sin_last * sin_step;
+        let (sin0, cos0) = (self.motion.sin0, self.motion.cos0);
+        (
+            sin0 * cos_turn + cos0 * sin_turn,
+            cos0 * cos_turn - sin0 * sin_turn,
+        )
     }
 
     /// `h` and its derivatives at the anchor (no sine or cosine to take).
@@ -498,6 +539,7 @@ impl<'a> Piece<'a> {
         Crossing {
             time: s.t,
             velocity: self.sign * s.v,
+            phase: Some(self.phase_at(s.t)),
         }
     }
 
@@ -517,6 +559,7 @@ impl<'a> Piece<'a> {
         Crossing {
             time: root.t,
             velocity: self.sign * root.dg,
+            phase: Some(self.phase_at(root.t)),
         }
     }
 

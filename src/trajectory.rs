@@ -186,16 +186,24 @@ impl AcMotion {
     /// of sine and cosine.
     #[inline]
     pub fn kinematics(&self, dt: f64) -> VerticalKinematics {
+        self.kinematics_and_turn(dt).0
+    }
+
+    /// [`AcMotion::kinematics`] and the field's turn `(sin wT, cos wT)`
+    /// since the anchor.
+    #[inline]
+    pub fn kinematics_and_turn(&self, dt: f64) -> (VerticalKinematics, (f64, f64)) {
         let w = self.omega;
         let t = crate::fastmath::sin_cos_terms(w * dt);
         let (s, c) = (self.s, self.c);
-        VerticalKinematics {
+        let kinematics = VerticalKinematics {
             height: (self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt)
                 + (s * t.one_minus_cos + c * t.x_minus_sin),
             velocity: (self.vz0 - self.gravity * dt) + w * (s * t.sin + c * t.one_minus_cos),
             acceleration: (w * w) * (s * t.cos + c * t.sin) - self.gravity,
             jerk: (w * w * w) * (c * t.cos - s * t.sin),
-        }
+        };
+        (kinematics, (t.sin, t.cos))
     }
 }
 

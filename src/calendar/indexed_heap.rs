@@ -107,6 +107,9 @@ impl EventCalendar for IndexedHeap {
                 grain: grain as u32,
             });
             self.sift_up(self.heap.len() - 1);
+        } else if self.heap.len() == 1 {
+            // A lone entry (one grain in flight) is in order whatever its time.
+            self.heap[0].time = t;
         } else {
             let old = self.heap[pos as usize].time;
             self.heap[pos as usize].time = t;

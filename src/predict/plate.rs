@@ -25,6 +25,9 @@ pub struct PlateHit {
     /// Vertical velocity at the hit, m/s (from the search's last sample; 0
     /// when `Neither`).
     pub velocity: f64,
+    /// `sin` and `cos` of the field phase at the hit, when the search
+    /// sampled the field there (see [`crate::roots::Crossing::phase`]).
+    pub phase: Option<(f64, f64)>,
 }
 
 /// A time before which a flier at `distance >= 0` from a plate level, moving
@@ -85,16 +88,19 @@ pub fn time_of_impact_grain_plates(
             status: PlateStatus::Top,
             time: t.time,
             velocity: t.velocity,
+            phase: t.phase,
         },
         (Some(b), _) => PlateHit {
             status: PlateStatus::Bottom,
             time: b.time,
             velocity: b.velocity,
+            phase: b.phase,
         },
         _ => PlateHit {
             status: PlateStatus::Neither,
             time: horizon,
             velocity: 0.0,
+            phase: None,
         },
     }
 }
