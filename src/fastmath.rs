@@ -104,6 +104,24 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `(sin x, cos x)` to within about `1e-8`, for first guesses that are
+/// never trusted as values (see `roots`): a plain reduction by `pi/2` and
+/// Taylor polynomials on `[-pi/4, pi/4]` (truncation below `7e-9`).
+#[inline]
+pub fn rough_sin_cos(x: f64) -> (f64, f64) {
+    let n_f = (x * INV_PIO2 + TO_INT) - TO_INT;
+    let r = x - n_f * std::f64::consts::FRAC_PI_2;
+    let z = r * r;
+    let s = r * (1.0 + z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z / 362_880.0))));
+    let c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z / 40_320.0)));
+    match (n_f as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
 /// `x - floor(x)`, bit for bit, without a call: at the portable x86-64
 /// baseline `floor` is a library call, and the field phase takes it at
 /// every event. Truncation is exact below `2^52`, where it differs from

@@ -193,8 +193,10 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
     if !(monotone && x > 0.0 && x <= horizon) {
         return None;
     }
-    // First guess: the drift's own crossing, by a Newton step back from X.
-    let guess = x - band / (d1 - g * x).abs();
+    // First guess: the drift's own crossing, by a Newton step back from X,
+    // refined by one model step on a rough sample there, which usually
+    // lands so close that one exact sample closes the bracket.
+    let guess = piece.scout(x - band / (d1 - g * x).abs());
     let end = RootEnd { t: x, jet: None };
     Some(piece.polish(start.root_end(), end, Some(guess)))
 }
@@ -511,6 +513,22 @@ impl<'a> Piece<'a> {
             sin0 * cos_turn + cos0 * sin_turn,
             cos0 * cos_turn - sin0 * sin_turn,
         )
+    }
+
+    /// A better guess at the crossing than `t`: one model step from a rough
+    /// sample at `t` ([`AcMotion::rough_kinematics`]). Only ever a guess:
+    /// the polish checks it against exact samples.
+    #[inline]
+    fn scout(&self, t: f64) -> f64 {
+        let next = t + self
+            .sample_of(t, self.ac.rough_kinematics(t))
+            .jet()
+            .model_step();
+        if next.is_finite() {
+            next
+        } else {
+            t
+        }
     }
 
     /// `h` and its derivatives at the anchor (no sine or cosine to take).

@@ -207,6 +207,25 @@ impl AcMotion {
     }
 }
 
+impl AcMotion {
+    /// [`AcMotion::kinematics`] to about `1e-8` of the electric terms, from
+    /// [`crate::fastmath::rough_sin_cos`]: for first guesses only.
+    #[inline]
+    pub fn rough_kinematics(&self, dt: f64) -> VerticalKinematics {
+        let w = self.omega;
+        let x = w * dt;
+        let (sin, cos) = crate::fastmath::rough_sin_cos(x);
+        let (s, c) = (self.s, self.c);
+        VerticalKinematics {
+            height: (self.z0 + self.vz0 * dt - 0.5 * self.gravity * dt * dt)
+                + (s * (1.0 - cos) + c * (x - sin)),
+            velocity: (self.vz0 - self.gravity * dt) + w * (s * sin + c * (1.0 - cos)),
+            acceleration: (w * w) * (s * cos + c * sin) - self.gravity,
+            jerk: (w * w * w) * (c * cos - s * sin),
+        }
+    }
+}
+
 /// The vertical state of a flier at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VerticalKinematics {
