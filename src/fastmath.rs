@@ -106,14 +106,16 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 
 /// `(sin x, cos x)` to within about `1e-8`, for first guesses that are
 /// never trusted as values (see `roots`): a plain reduction by `pi/2` and
-/// Taylor polynomials on `[-pi/4, pi/4]` (truncation below `7e-9`).
+/// Taylor polynomials on `[-pi/4, pi/4]` (truncation below `2e-9`).
 #[inline]
 pub fn rough_sin_cos(x: f64) -> (f64, f64) {
     let n_f = (x * INV_PIO2 + TO_INT) - TO_INT;
     let r = x - n_f * std::f64::consts::FRAC_PI_2;
     let z = r * r;
     let s = r * (1.0 + z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z / 362_880.0))));
-    let c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z / 40_320.0)));
+    let c = 1.0
+        + z * (-0.5
+            + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40_320.0 - z / 3_628_800.0))));
     match (n_f as i64) & 3 {
         0 => (s, c),
         1 => (c, -s),
@@ -226,6 +228,17 @@ mod tests {
         }
         let scale = a.abs().max(b.abs());
         (a - b).abs() / (scale * f64::EPSILON)
+    }
+
+    #[test]
+    fn rough_sin_cos_is_within_its_bound() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(6);
+        for _ in 0..100_000 {
+            let x: f64 = rng.random_range(-20.0..20.0);
+            let (s, c) = rough_sin_cos(x);
+            assert!((s - x.sin()).abs() < 1e-8, "sin {x}: {s}");
+            assert!((c - x.cos()).abs() < 1e-8, "cos {x}: {c}");
+        }
     }
 
     #[test]

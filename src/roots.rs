@@ -1223,6 +1223,15 @@ mod random_tests {
                         "case {case}: velocity {} against {v}",
                         c.velocity
                     );
+                    // The phase at the absolute time t0 + T as rounded.
+                    let (sin, cos) = c.phase.expect("an AC search knows the phase");
+                    let turn = m.omega * ((t0 + c.time) - t0);
+                    let theta = m.sin0.atan2(m.cos0) + turn;
+                    let tol = 1e-14 * (1.0 + turn);
+                    assert!(
+                        (sin - theta.sin()).abs() <= tol && (cos - theta.cos()).abs() <= tol,
+                        "case {case}: phase ({sin}, {cos}) against {theta}"
+                    );
                 }
                 (None, None) => {}
                 other => panic!("case {case}: {other:?}"),
