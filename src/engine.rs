@@ -1209,17 +1209,18 @@ impl Simulation {
 
     fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
-        let g = self.grains[i];
-        let (r, mut v, phase) = self.plate_hit_state(i, g.radius);
+        let g = &self.grains[i];
+        let (radius, mass, charge_before) = (g.radius, g.mass, g.charge);
+        let (r, mut v, phase) = self.plate_hit_state(i, radius);
         let vn = v.z.abs();
         let chi = self.screening_factor(i);
         let e = self.params.field.value_at_phase(phase.0);
-        let q = self.params.charging.bottom_charge(g.radius, e, chi);
+        let q = self.params.charging.bottom_charge(radius, e, chi);
         let rebound = self.params.plate_restitution * vn;
         let lifts = self
             .params
             .charging
-            .lifts(g.radius, g.mass, self.params.gravity, chi, e);
+            .lifts(radius, mass, self.params.gravity, chi, e);
         let settles = rebound < self.params.settle_speed && !lifts;
         let kind = if settles {
             let gr = &mut self.grains[i];
@@ -1237,8 +1238,8 @@ impl Simulation {
         self.counters.events[kind.index()] += 1;
         let kept = if settles { 0.0 } else { rebound };
         if handler.wants_records() {
-            let mut rec = self.record(i, kind, None, vn, g.mass * (vn + kept));
-            rec.charge_delivered = g.charge - q;
+            let mut rec = self.record(i, kind, None, vn, mass * (vn + kept));
+            rec.charge_delivered = charge_before - q;
             handler.on_event(&rec)?;
         }
         if settles {
@@ -1252,19 +1253,20 @@ impl Simulation {
     }
 
     fn top_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
-        let g = self.grains[i];
-        let (r, mut v, phase) = self.plate_hit_state(i, self.params.gap - g.radius);
+        let g = &self.grains[i];
+        let (radius, mass, charge_before) = (g.radius, g.mass, g.charge);
+        let (r, mut v, phase) = self.plate_hit_state(i, self.params.gap - radius);
         let vn = v.z.abs();
         let e = self.params.field.value_at_phase(phase.0);
-        let q = self.params.charging.top_charge(g.radius, e);
+        let q = self.params.charging.top_charge(radius, e);
         let rebound = self.params.plate_restitution * vn;
         (v.x, v.y) = self.rebound_tangential(v.x, v.y, rebound);
         v.z = -rebound;
         self.relaunch_at_phase(i, r, v, q, phase);
         self.counters.events[EventKind::Top.index()] += 1;
         if handler.wants_records() {
-            let mut rec = self.record(i, EventKind::Top, None, vn, g.mass * (vn + rebound));
-            rec.charge_delivered = g.charge - q;
+            let mut rec = self.record(i, EventKind::Top, None, vn, mass * (vn + rebound));
+            rec.charge_delivered = charge_before - q;
             handler.on_event(&rec)?;
         }
         self.predict(i)?;
@@ -1611,9 +1613,9 @@ impl Simulation {
     fn predict_scanning(&mut self, i: usize, entered: Option<(usize, i32)>) -> Result<()> {
         self.counters.predictions += 1;
         let now = self.now;
-        let g = self.grains[i];
-        if !g.is_flying() {
+        if !self.grains[i].is_flying() {
             let chi = self.screening_factor(i);
+            let g = &self.grains[i];
             let threshold =
                 self.params
                     .charging
@@ -1636,7 +1638,7 @@ impl Simulation {
         }
         if let Some(lists) = &self.lists {
             let exit = time_of_exit_grain_sphere(
-                &g.flight,
+                &self.grains[i].flight,
                 &self.drive,
                 now,
                 lists.centre(i),
@@ -1660,7 +1662,7 @@ impl Simulation {
         let cell = cells.cell_of(i);
         let (lo, hi) = cells.bounds(cell);
         let exit = time_of_exit_grain_cell(
-            &g.flight,
+            &self.grains[i].flight,
             &self.drive,
             now,
             lo,
