@@ -994,7 +994,16 @@ impl Simulation {
 
     /// The screening factor of grain `i` touching the bottom plate: from its
     /// maintained count when it rests, counted now when it lands.
+    #[inline]
     fn screening_factor(&self, i: usize) -> f64 {
+        if self.resting.is_none() {
+            return 1.0;
+        }
+        self.screening_factor_counted(i)
+    }
+
+    /// [`Simulation::screening_factor`] when screening is on.
+    fn screening_factor_counted(&self, i: usize) -> f64 {
         let Some(screening) = self
             .params
             .charging
@@ -1104,20 +1113,27 @@ impl Simulation {
     }
 
     /// Tangential kick of a rough plate for a rebound at speed `rebound`.
+    #[inline]
     fn roughness_kick(&mut self, rebound: f64) -> (f64, f64) {
         let r = self.params.plate_roughness;
         if r == 0.0 {
             return (0.0, 0.0);
         }
+        self.random_kick(r * rebound)
+    }
+
+    /// Two independent normal kicks of standard deviation `scale`.
+    #[cold]
+    fn random_kick(&mut self, scale: f64) -> (f64, f64) {
         let xi_x: f64 = StandardNormal.sample(&mut self.rng);
         let xi_y: f64 = StandardNormal.sample(&mut self.rng);
-        (r * rebound * xi_x, r * rebound * xi_y)
+        (scale * xi_x, scale * xi_y)
     }
 
     /// Tangential velocity after a plate rebound at speed `rebound`: the
     /// incoming one times the tangential restitution `e_t`, plus the
     /// roughness kick.
-    #[inline]
+    #[inline(always)]
     fn rebound_tangential(&mut self, vx: f64, vy: f64, rebound: f64) -> (f64, f64) {
         let et = self.params.plate_tangential_restitution;
         let (vx, vy) = if et == 1.0 {
@@ -1184,7 +1200,7 @@ impl Simulation {
     /// of flier `i` at its plate hit now. The vertical velocity and the
     /// phase are the plate search's, when the search was for this flight
     /// and this instant.
-    #[inline]
+    #[inline(always)]
     fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>, (f64, f64)) {
         let g = &self.grains[i];
         let hit = &self.plate_cache[i];
@@ -1504,6 +1520,7 @@ impl Simulation {
             .map_or(f64::INFINITY, |t| t.into_inner())
     }
 
+    #[inline]
     fn set_pending(&mut self, i: usize, what: Pending, time: f64) -> Result<()> {
         self.pending[i] = what;
         if what == Pending::Idle {
