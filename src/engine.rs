@@ -1520,7 +1520,7 @@ impl Simulation {
             .map_or(f64::INFINITY, |t| t.into_inner())
     }
 
-    #[inline]
+    #[inline(always)]
     fn set_pending(&mut self, i: usize, what: Pending, time: f64) -> Result<()> {
         self.pending[i] = what;
         if what == Pending::Idle {

@@ -891,7 +891,16 @@ fn polish_root(
         if b.hi - b.lo <= width {
             break;
         }
-        let d = s.model_step();
+        // Newton's step, when the curvature moves the model's root by less
+        // than a twentieth of the tolerance from it (the last step of a
+        // polish); else the model's root. (Only the step is chosen here: the
+        // bracket is closed by the checks below, whichever it is.)
+        let newton = -s.g / s.dg;
+        let d = if (s.ddg * newton * newton).abs() <= 0.1 * width * s.dg.abs() {
+            newton
+        } else {
+            s.model_step()
+        };
         let next = x + d;
         // (A step that lands on an end, d = 0 included, has converged: it
         // goes to the probes, not to bisection.)

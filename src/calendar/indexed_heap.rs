@@ -98,7 +98,7 @@ impl EventCalendar for IndexedHeap {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn schedule(&mut self, grain: usize, time: EventTime) {
         let t = time.into_inner();
         let pos = self.slot[grain];
