@@ -25,7 +25,13 @@
 //! Most flights never need the windows' samples: the velocity lies within
 //! `|b| / w` of the drift's slope, so when that band keeps the height moving
 //! towards the level until the height band puts it past the level, the
-//! crossing is the one sign change in between, decided in closed form.
+//! crossing is the one sign change in between, decided in closed form. Its
+//! first guess comes from a rough sample (cheap sine and cosine, never used
+//! to decide a sign), so that one exact sample usually polishes it.
+//!
+//! A crossing also carries the field phase at its (rounded) absolute time,
+//! turned from the last exact sample, so that callers need no fresh sine
+//! and cosine of the absolute time.
 //!
 //! Parabolic motion (DC or no field) is solved in closed form.
 //!
@@ -166,7 +172,8 @@ impl Drift {
 /// the velocity band `|z' - D'| <= |b| / w` keeps `h` strictly rising on
 /// `[0, X]`. Then the one sign change of `h` on `[0, X]` is the earliest
 /// crossing, and it is polished from a first guess at the drift's own
-/// crossing. `None` when any premise fails (the general search decides).
+/// crossing, refined by one model step on a rough sample ([`Piece::scout`]).
+/// `None` when any premise fails (the general search decides).
 fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option<Crossing> {
     let Drift {
         d0,
