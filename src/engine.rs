@@ -104,13 +104,13 @@ struct PlateCache {
     version: u32,
     t0: f64,
     status: PlateStatus,
+    /// The hit's absolute time; with `Neither`, the horizon searched to.
     time: f64,
     /// Vertical velocity at the hit (the search's last sample).
     velocity: f64,
-    /// `sin` and `cos` of the field phase at the hit, when the search
-    /// knows them.
-    phase: Option<(f64, f64)>,
-    horizon: f64,
+    /// `sin` and `cos` of the field phase at the hit (the search's, when
+    /// it sampled the field).
+    phase: (f64, f64),
     /// With image-force zones: the exit is a zone crossing, up or down.
     crossing: Option<bool>,
 }
@@ -120,10 +120,10 @@ impl PlateCache {
         version: u32::MAX,
         t0: f64::NAN,
         status: PlateStatus::Neither,
-        time: f64::INFINITY,
+        // Searched to no horizon at all.
+        time: f64::NEG_INFINITY,
         velocity: 0.0,
-        phase: None,
-        horizon: f64::NEG_INFINITY,
+        phase: (0.0, 1.0),
         crossing: None,
     };
 
@@ -1204,22 +1204,27 @@ impl Simulation {
     fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>, (f64, f64)) {
         let g = &self.grains[i];
         let hit = &self.plate_cache[i];
-        let ((mut r, v), phase) =
-            if hit.version == g.version && hit.t0 == g.flight.t0 && hit.time == self.now {
-                let f = &g.flight;
-                let dt = self.now - f.t0;
+        let ((mut r, v), phase) = if hit.version == g.version
+            && hit.t0 == g.flight.t0
+            && hit.status != PlateStatus::Neither
+            && hit.time == self.now
+        {
+            let f = &g.flight;
+            let dt = self.now - f.t0;
+            (
                 (
-                    (
-                        Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
-                        Vector3::new(f.v0.x, f.v0.y, hit.velocity),
-                    ),
-                    hit.phase,
-                )
-            } else {
-                (self.raw_state(i, self.now), None)
-            };
+                    Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
+                    Vector3::new(f.v0.x, f.v0.y, hit.velocity),
+                ),
+                hit.phase,
+            )
+        } else {
+            (
+                self.raw_state(i, self.now),
+                self.params.field.sin_cos_at(self.now),
+            )
+        };
         r.z = level;
-        let phase = phase.unwrap_or_else(|| self.params.field.sin_cos_at(self.now));
         (r, v, phase)
     }
 
@@ -1549,7 +1554,7 @@ impl Simulation {
         let cached = self.plate_cache[i];
         if cached.version == g.version
             && cached.t0 == g.flight.t0
-            && (cached.status != PlateStatus::Neither || cached.horizon >= horizon)
+            && (cached.status != PlateStatus::Neither || cached.time >= horizon)
         {
             return cached.pending();
         }
@@ -1586,9 +1591,17 @@ impl Simulation {
                 }
             }
         };
-        let time = (t0 + dt).max(self.now);
-        // The search's phase is that of t0 + dt.
-        let phase = phase.filter(|_| time == t0 + dt);
+        let (time, phase) = if status == PlateStatus::Neither {
+            (horizon, (0.0, 1.0))
+        } else {
+            let time = (t0 + dt).max(self.now);
+            // The search's phase is that of t0 + dt.
+            let known = phase.filter(|_| time == t0 + dt);
+            (
+                time,
+                known.unwrap_or_else(|| self.params.field.sin_cos_at(time)),
+            )
+        };
         self.plate_cache[i] = PlateCache {
             version: g.version,
             t0,
@@ -1596,7 +1609,6 @@ impl Simulation {
             time,
             velocity,
             phase,
-            horizon,
             crossing,
         };
         self.plate_cache[i].pending()
