@@ -159,10 +159,13 @@ struct PlateCache {
     version: u32,
     t0: f64,
     status: PlateStatus,
+    /// The hit's absolute time; with `Neither`, the horizon searched to.
     time: f64,
     /// Vertical velocity at the hit (the search's last sample).
     velocity: f64,
-    horizon: f64,
+    /// `sin` and `cos` of the field phase at the hit (the search's, when
+    /// it sampled the field).
+    phase: (f64, f64),
     /// With image-force zones: the exit is a zone crossing, up or down.
     crossing: Option<bool>,
 }
@@ -172,9 +175,10 @@ impl PlateCache {
         version: u32::MAX,
         t0: f64::NAN,
         status: PlateStatus::Neither,
-        time: f64::INFINITY,
+        // Searched to no horizon at all.
+        time: f64::NEG_INFINITY,
         velocity: 0.0,
-        horizon: f64::NEG_INFINITY,
+        phase: (0.0, 1.0),
         crossing: None,
     };
 
@@ -1148,7 +1152,16 @@ impl Simulation {
 
     /// The screening factor of grain `i` touching the bottom plate: from its
     /// maintained count when it rests, counted now when it lands.
+    #[inline]
     fn screening_factor(&self, i: usize) -> f64 {
+        if self.resting.is_none() {
+            return 1.0;
+        }
+        self.screening_factor_counted(i)
+    }
+
+    /// [`Simulation::screening_factor`] when screening is on.
+    fn screening_factor_counted(&self, i: usize) -> f64 {
         let Some(screening) = self
             .params
             .charging
@@ -1258,20 +1271,27 @@ impl Simulation {
     }
 
     /// Tangential kick of a rough plate for a rebound at speed `rebound`.
+    #[inline]
     fn roughness_kick(&mut self, rebound: f64) -> (f64, f64) {
         let r = self.params.plate_roughness;
         if r == 0.0 {
             return (0.0, 0.0);
         }
+        self.random_kick(r * rebound)
+    }
+
+    /// Two independent normal kicks of standard deviation `scale`.
+    #[cold]
+    fn random_kick(&mut self, scale: f64) -> (f64, f64) {
         let xi_x: f64 = StandardNormal.sample(&mut self.rng);
         let xi_y: f64 = StandardNormal.sample(&mut self.rng);
-        (r * rebound * xi_x, r * rebound * xi_y)
+        (scale * xi_x, scale * xi_y)
     }
 
     /// Tangential velocity after a plate rebound at speed `rebound`: the
     /// incoming one times the tangential restitution `e_t`, plus the
     /// roughness kick.
-    #[inline]
+    #[inline(always)]
     fn rebound_tangential(&mut self, vx: f64, vy: f64, rebound: f64) -> (f64, f64) {
         let et = self.params.plate_tangential_restitution;
         let (vx, vy) = if et == 1.0 {
@@ -1334,42 +1354,52 @@ impl Simulation {
         (rebound > 0.0 && rebound >= least).then_some(rebound)
     }
 
-    /// Position (at height `level`) and velocity of flier `i` at its plate
-    /// hit now. The vertical velocity is the plate search's, when the
-    /// search was for this flight and this instant.
-    #[inline]
-    fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>) {
+    /// Position (at height `level`), velocity and field phase `(sin, cos)`
+    /// of flier `i` at its plate hit now. The vertical velocity and the
+    /// phase are the plate search's, when the search was for this flight
+    /// and this instant.
+    #[inline(always)]
+    fn plate_hit_state(&self, i: usize, level: f64) -> (Vector3<f64>, Vector3<f64>, (f64, f64)) {
         let g = &self.grains[i];
         let hit = &self.plate_cache[i];
-        let (mut r, v) =
-            if hit.version == g.version && hit.t0 == g.flight.t0 && hit.time == self.now {
-                let f = &g.flight;
-                let dt = self.now - f.t0;
+        let ((mut r, v), phase) = if hit.version == g.version
+            && hit.t0 == g.flight.t0
+            && hit.status != PlateStatus::Neither
+            && hit.time == self.now
+        {
+            let f = &g.flight;
+            let dt = self.now - f.t0;
+            (
                 (
                     Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
                     Vector3::new(f.v0.x, f.v0.y, hit.velocity),
-                )
-            } else {
-                self.raw_state(i, self.now)
-            };
+                ),
+                hit.phase,
+            )
+        } else {
+            (
+                self.raw_state(i, self.now),
+                self.params.field.sin_cos_at(self.now),
+            )
+        };
         r.z = level;
-        (r, v)
+        (r, v, phase)
     }
 
     fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
-        let g = self.grains[i];
-        let (r, mut v) = self.plate_hit_state(i, g.radius);
+        let g = &self.grains[i];
+        let (radius, mass, charge_before) = (g.radius, g.mass, g.charge);
+        let (r, mut v, phase) = self.plate_hit_state(i, radius);
         let vn = v.z.abs();
         let chi = self.screening_factor(i);
-        let phase = self.params.field.sin_cos_at(t);
         let e = self.params.field.value_at_phase(phase.0);
-        let q = self.params.charging.bottom_charge(g.radius, e, chi);
+        let q = self.params.charging.bottom_charge(radius, e, chi);
         let rebound = self.params.plate_restitution * vn;
         let lifts = self
             .params
             .charging
-            .lifts(g.radius, g.mass, self.params.gravity, chi, e);
+            .lifts(radius, mass, self.params.gravity, chi, e);
         let settles = rebound < self.params.settle_speed && !lifts;
         let kind = if settles {
             let gr = &mut self.grains[i];
@@ -1386,9 +1416,11 @@ impl Simulation {
         };
         self.counters.events[kind.index()] += 1;
         let kept = if settles { 0.0 } else { rebound };
-        let mut rec = self.record(i, kind, None, vn, g.mass * (vn + kept));
-        rec.charge_delivered = g.charge - q;
-        handler.on_event(&rec)?;
+        if handler.wants_records() {
+            let mut rec = self.record(i, kind, None, vn, mass * (vn + kept));
+            rec.charge_delivered = charge_before - q;
+            handler.on_event(&rec)?;
+        }
         if settles {
             self.update_resting_neighbors(i, true)?;
         }
@@ -1400,21 +1432,22 @@ impl Simulation {
     }
 
     fn top_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
-        let t = self.now;
-        let g = self.grains[i];
-        let (r, mut v) = self.plate_hit_state(i, self.params.gap - g.radius);
+        let g = &self.grains[i];
+        let (radius, mass, charge_before) = (g.radius, g.mass, g.charge);
+        let (r, mut v, phase) = self.plate_hit_state(i, self.params.gap - radius);
         let vn = v.z.abs();
-        let phase = self.params.field.sin_cos_at(t);
         let e = self.params.field.value_at_phase(phase.0);
-        let q = self.params.charging.top_charge(g.radius, e);
+        let q = self.params.charging.top_charge(radius, e);
         let rebound = self.params.plate_restitution * vn;
         (v.x, v.y) = self.rebound_tangential(v.x, v.y, rebound);
         v.z = -rebound;
         self.relaunch_at_phase(i, r, v, q, phase);
         self.counters.events[EventKind::Top.index()] += 1;
-        let mut rec = self.record(i, EventKind::Top, None, vn, g.mass * (vn + rebound));
-        rec.charge_delivered = g.charge - q;
-        handler.on_event(&rec)?;
+        if handler.wants_records() {
+            let mut rec = self.record(i, EventKind::Top, None, vn, mass * (vn + rebound));
+            rec.charge_delivered = charge_before - q;
+            handler.on_event(&rec)?;
+        }
         self.predict(i)?;
         self.after_event(&[i])
     }
@@ -1658,6 +1691,7 @@ impl Simulation {
             .map_or(f64::INFINITY, |t| t.into_inner())
     }
 
+    #[inline(always)]
     fn set_pending(&mut self, i: usize, what: Pending, time: f64) -> Result<()> {
         self.pending[i] = what;
         if what == Pending::Idle {
@@ -1725,7 +1759,7 @@ impl Simulation {
         let cached = self.plate_cache[i];
         if cached.version == g.version
             && cached.t0 == g.flight.t0
-            && (cached.status != PlateStatus::Neither || cached.horizon >= horizon)
+            && (cached.status != PlateStatus::Neither || cached.time >= horizon)
         {
             return cached.pending();
         }
@@ -1734,11 +1768,11 @@ impl Simulation {
         let (span, t0, tol) = (horizon - g.flight.t0, g.flight.t0, self.params.tolerance);
         // With image-force zones the search is for the first exit from the
         // grain's zone: a plate hit or a crossing (up or down).
-        let (dt, status, velocity, crossing) = match &self.image_zones {
+        let (dt, status, velocity, crossing, phase) = match &self.image_zones {
             None => {
                 let hit =
                     time_of_impact_grain_plates(&motion, g.radius, self.params.gap, span, t0, tol);
-                (hit.time, hit.status, hit.velocity, None)
+                (hit.time, hit.status, hit.velocity, None, hit.phase)
             }
             Some(zones) => {
                 let exit = zones.time_of_exit_grain_zone(
@@ -1753,21 +1787,33 @@ impl Simulation {
                 // A crossing is cached as a found exit (status not `Neither`).
                 let (time, velocity) = (exit.time, exit.velocity);
                 match exit.status {
-                    ZoneExitStatus::Plate(status) => (time, status, velocity, None),
-                    ZoneExitStatus::Up => (time, PlateStatus::Top, velocity, Some(true)),
-                    ZoneExitStatus::Down => (time, PlateStatus::Bottom, velocity, Some(false)),
-                    ZoneExitStatus::Neither => (time, PlateStatus::Neither, velocity, None),
+                    ZoneExitStatus::Plate(status) => (time, status, velocity, None, None),
+                    ZoneExitStatus::Up => (time, PlateStatus::Top, velocity, Some(true), None),
+                    ZoneExitStatus::Down => {
+                        (time, PlateStatus::Bottom, velocity, Some(false), None)
+                    }
+                    ZoneExitStatus::Neither => (time, PlateStatus::Neither, velocity, None, None),
                 }
             }
         };
-        let time = (t0 + dt).max(self.now);
+        let (time, phase) = if status == PlateStatus::Neither {
+            (horizon, (0.0, 1.0))
+        } else {
+            let time = (t0 + dt).max(self.now);
+            // The search's phase is that of t0 + dt.
+            let known = phase.filter(|_| time == t0 + dt);
+            (
+                time,
+                known.unwrap_or_else(|| self.params.field.sin_cos_at(time)),
+            )
+        };
         self.plate_cache[i] = PlateCache {
             version: g.version,
             t0,
             status,
             time,
             velocity,
-            horizon,
+            phase,
             crossing,
         };
         self.plate_cache[i].pending()
@@ -1801,9 +1847,9 @@ impl Simulation {
     fn predict_scanning(&mut self, i: usize, entered: Option<(usize, i32)>) -> Result<()> {
         self.counters.predictions += 1;
         let now = self.now;
-        let g = self.grains[i];
-        if !g.is_flying() {
+        if !self.grains[i].is_flying() {
             let chi = self.screening_factor(i);
+            let g = &self.grains[i];
             let threshold =
                 self.params
                     .charging
@@ -1826,7 +1872,7 @@ impl Simulation {
         }
         if let Some(lists) = &self.lists {
             let exit = time_of_exit_grain_sphere(
-                &g.flight,
+                &self.grains[i].flight,
                 &self.drive,
                 now,
                 lists.centre(i),
@@ -1853,7 +1899,7 @@ impl Simulation {
         let cell = cells.cell_of(i);
         let (lo, hi) = cells.bounds(cell);
         let exit = time_of_exit_grain_cell(
-            &g.flight,
+            &self.grains[i].flight,
             &self.drive,
             now,
             lo,

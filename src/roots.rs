@@ -25,7 +25,13 @@
 //! Most flights never need the windows' samples: the velocity lies within
 //! `|b| / w` of the drift's slope, so when that band keeps the height moving
 //! towards the level until the height band puts it past the level, the
-//! crossing is the one sign change in between, decided in closed form.
+//! crossing is the one sign change in between, decided in closed form. Its
+//! first guess comes from a rough sample (cheap sine and cosine, never used
+//! to decide a sign), so that one exact sample usually polishes it.
+//!
+//! A crossing also carries the field phase at its (rounded) absolute time,
+//! turned from the last exact sample, so that callers need no fresh sine
+//! and cosine of the absolute time.
 //!
 //! Parabolic motion (DC or no field) is solved in closed form.
 //!
@@ -33,6 +39,7 @@
 //! plates or events.
 
 use crate::trajectory::{AcMotion, VerticalKinematics, VerticalMotion};
+use std::cell::Cell;
 use std::f64::consts::{PI, TAU};
 
 /// Which way the height must cross the level.
@@ -75,6 +82,12 @@ pub struct Crossing {
     /// Vertical velocity `z'` at that time, m/s (from the last sample of
     /// the search, so that callers need not evaluate the flight again).
     pub velocity: f64,
+    /// `sin` and `cos` of the field phase `theta0 + w T` at the absolute
+    /// time `t0 + time` as rounded, when the search sampled the field (AC
+    /// flights): the last sample's phase turned by the short remaining
+    /// step, so that callers need not take the sine and cosine of the
+    /// absolute time again.
+    pub phase: Option<(f64, f64)>,
 }
 
 /// The earliest `T` in `[0, horizon]` at which `z(T)` crosses `level` in
@@ -104,6 +117,7 @@ pub fn earliest_crossing(
         .map(|time| Crossing {
             time,
             velocity: motion.vz0 + acc * time,
+            phase: None,
         });
     }
     let piece = Piece::new(motion, level, direction, t0, tol);
@@ -158,7 +172,8 @@ impl Drift {
 /// the velocity band `|z' - D'| <= |b| / w` keeps `h` strictly rising on
 /// `[0, X]`. Then the one sign change of `h` on `[0, X]` is the earliest
 /// crossing, and it is polished from a first guess at the drift's own
-/// crossing. `None` when any premise fails (the general search decides).
+/// crossing, refined by one model step on a rough sample ([`Piece::scout`]).
+/// `None` when any premise fails (the general search decides).
 fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option<Crossing> {
     let Drift {
         d0,
@@ -185,8 +200,10 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
     if !(monotone && x > 0.0 && x <= horizon) {
         return None;
     }
-    // First guess: the drift's own crossing, by a Newton step back from X.
-    let guess = x - band / (d1 - g * x).abs();
+    // First guess: the drift's own crossing, by a Newton step back from X,
+    // refined by one model step on a rough sample there, which usually
+    // lands so close that one exact sample closes the bracket.
+    let guess = piece.scout(x - band / (d1 - g * x).abs());
     let end = RootEnd { t: x, jet: None };
     Some(piece.polish(start.root_end(), end, Some(guess)))
 }
@@ -436,6 +453,9 @@ struct Piece<'a> {
     tol: RootTolerance,
     /// How far the cubic Taylor model of `h` may stand in for a sample.
     taylor: TaylorReach,
+    /// The time of the last sample and the field's turn `(sin wT, cos wT)`
+    /// since the anchor there, from which the phase at the crossing follows.
+    last_turn: Cell<(f64, f64, f64)>,
 }
 
 impl<'a> Piece<'a> {
@@ -463,13 +483,59 @@ impl<'a> Piece<'a> {
                 fourth: motion.electric.abs() * (w * w),
                 negligible: 1e-3 * f64::EPSILON * (level.abs() + motion.z0.abs()),
             },
+            last_turn: Cell::new((0.0, 0.0, 1.0)),
         }
     }
 
     /// `h` and its derivatives at `t`.
     #[inline]
     fn sample(&self, t: f64) -> Sample {
-        self.sample_of(t, self.ac.kinematics(t))
+        let (k, (sin_turn, cos_turn)) = self.ac.kinematics_and_turn(t);
+        self.last_turn.set((t, sin_turn, cos_turn));
+        self.sample_of(t, k)
+    }
+
+    /// `sin` and `cos` of the field phase at `t`, or rather at the absolute
+    /// time `t0 + t` as rounded (the event time callers report): the
+    /// anchor's phase turned by the last sample's turn and then by the step
+    /// from that sample (a short one, by a short series, after a polish).
+    fn phase_at(&self, t: f64) -> (f64, f64) {
+        let t = (self.t0 + t) - self.t0;
+        let (t_last, sin_last, cos_last) = self.last_turn.get();
+        let step = self.motion.omega * (t - t_last);
+        let (sin_step, cos_step) = if step.abs() <= 1e-3 {
+            // Truncation below 1e-21 of the terms kept.
+            let s2 = step * step;
+            (
+                step - step * s2 * (1.0 / 6.0 - s2 * (1.0 / 120.0)),
+                1.0 - s2 * (0.5 - s2 * (1.0 / 24.0)),
+            )
+        } else {
+            crate::fastmath::sin_cos(step)
+        };
+        let sin_turn = sin_last * cos_step + cos_last * sin_step;
+        let cos_turn = cos_last * cos_step - sin_last * sin_step;
+        let (sin0, cos0) = (self.motion.sin0, self.motion.cos0);
+        (
+            sin0 * cos_turn + cos0 * sin_turn,
+            cos0 * cos_turn - sin0 * sin_turn,
+        )
+    }
+
+    /// A better guess at the crossing than `t`: one model step from a rough
+    /// sample at `t` ([`AcMotion::rough_kinematics`]). Only ever a guess:
+    /// the polish checks it against exact samples.
+    #[inline]
+    fn scout(&self, t: f64) -> f64 {
+        let next = t + self
+            .sample_of(t, self.ac.rough_kinematics(t))
+            .jet()
+            .model_step();
+        if next.is_finite() {
+            next
+        } else {
+            t
+        }
     }
 
     /// `h` and its derivatives at the anchor (no sine or cosine to take).
@@ -498,6 +564,7 @@ impl<'a> Piece<'a> {
         Crossing {
             time: s.t,
             velocity: self.sign * s.v,
+            phase: Some(self.phase_at(s.t)),
         }
     }
 
@@ -517,6 +584,7 @@ impl<'a> Piece<'a> {
         Crossing {
             time: root.t,
             velocity: self.sign * root.dg,
+            phase: Some(self.phase_at(root.t)),
         }
     }
 
@@ -830,7 +898,16 @@ fn polish_root(
         if b.hi - b.lo <= width {
             break;
         }
-        let d = s.model_step();
+        // Newton's step, when the curvature moves the model's root by less
+        // than a twentieth of the tolerance from it (the last step of a
+        // polish); else the model's root. (Only the step is chosen here: the
+        // bracket is closed by the checks below, whichever it is.)
+        let newton = -s.g / s.dg;
+        let d = if (s.ddg * newton * newton).abs() <= 0.1 * width * s.dg.abs() {
+            newton
+        } else {
+            s.model_step()
+        };
         let next = x + d;
         // (A step that lands on an end, d = 0 included, has converged: it
         // goes to the probes, not to bisection.)
@@ -1161,6 +1238,15 @@ mod random_tests {
                         (c.velocity - v).abs() <= 1e-14 * scale,
                         "case {case}: velocity {} against {v}",
                         c.velocity
+                    );
+                    // The phase at the absolute time t0 + T as rounded.
+                    let (sin, cos) = c.phase.expect("an AC search knows the phase");
+                    let turn = m.omega * ((t0 + c.time) - t0);
+                    let theta = m.sin0.atan2(m.cos0) + turn;
+                    let tol = 1e-14 * (1.0 + turn);
+                    assert!(
+                        (sin - theta.sin()).abs() <= tol && (cos - theta.cos()).abs() <= tol,
+                        "case {case}: phase ({sin}, {cos}) against {theta}"
                     );
                 }
                 (None, None) => {}

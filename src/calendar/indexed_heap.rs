@@ -98,6 +98,7 @@ impl EventCalendar for IndexedHeap {
         }
     }
 
+    #[inline(always)]
     fn schedule(&mut self, grain: usize, time: EventTime) {
         let t = time.into_inner();
         let pos = self.slot[grain];
@@ -107,6 +108,9 @@ impl EventCalendar for IndexedHeap {
                 grain: grain as u32,
             });
             self.sift_up(self.heap.len() - 1);
+        } else if self.heap.len() == 1 {
+            // A lone entry (one grain in flight) is in order whatever its time.
+            self.heap[0].time = t;
         } else {
             let old = self.heap[pos as usize].time;
             self.heap[pos as usize].time = t;
