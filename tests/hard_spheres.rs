@@ -336,7 +336,10 @@ fn carnahan_starling_and_enskog_eta_04_from_a_lattice() {
         init: "lattice",
         seed: 14,
     };
-    check_equilibrium(&gas, 100.0);
+    // Longer blocks than at lower eta: the block-to-block scatter of the
+    // collision frequency is larger in the dense gas, and its error bar
+    // must come out under 0.1% to test 0.2%.
+    check_equilibrium(&gas, 140.0);
 }
 
 /// Total momentum, kg m/s.
