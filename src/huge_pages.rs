@@ -47,37 +47,38 @@ fn advise_huge_pages(start: *mut u8, len: usize) {
 #[cfg(not(target_os = "linux"))]
 fn advise_huge_pages(_start: *mut u8, _len: usize) {}
 
+/// A block from the system allocator, zeroed or not; large blocks aligned
+/// to a huge page and advised onto huge pages.
+///
+/// # Safety
+/// `layout` has a non-zero size (the contract of `GlobalAlloc::alloc`).
+unsafe fn allocate(layout: Layout, zeroed: bool) -> *mut u8 {
+    let served = large_layout(layout).unwrap_or(layout);
+    // SAFETY: `served` has the caller's non-zero size.
+    let block = unsafe {
+        if zeroed {
+            System.alloc_zeroed(served)
+        } else {
+            System.alloc(served)
+        }
+    };
+    if !block.is_null() && served.size() >= LARGE_FROM {
+        advise_huge_pages(block, served.size());
+    }
+    block
+}
+
 // SAFETY: every block is obtained from and returned to `System` with the
 // same layout (`large_layout` is a pure function of the caller's layout).
 unsafe impl GlobalAlloc for HugePageAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        match large_layout(layout) {
-            Some(large) => {
-                // SAFETY: `large` has the caller's non-zero size.
-                let block = unsafe { System.alloc(large) };
-                if !block.is_null() {
-                    advise_huge_pages(block, large.size());
-                }
-                block
-            }
-            // SAFETY: the caller's layout, as the caller asked.
-            None => unsafe { System.alloc(layout) },
-        }
+        // SAFETY: the caller's contract for `alloc`.
+        unsafe { allocate(layout, false) }
     }
 
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        match large_layout(layout) {
-            Some(large) => {
-                // SAFETY: as in `alloc`.
-                let block = unsafe { System.alloc_zeroed(large) };
-                if !block.is_null() {
-                    advise_huge_pages(block, large.size());
-                }
-                block
-            }
-            // SAFETY: as in `alloc`.
-            None => unsafe { System.alloc_zeroed(layout) },
-        }
+        // SAFETY: the caller's contract for `alloc_zeroed`.
+        unsafe { allocate(layout, true) }
     }
 
     unsafe fn dealloc(&self, block: *mut u8, layout: Layout) {
