@@ -1080,7 +1080,8 @@ impl Simulation {
     /// when zones are on.
     #[inline]
     fn electric_term(&self, i: usize, charge: f64) -> f64 {
-        let electric = charge * self.params.field.amplitude / self.grains[i].mass;
+        // (The quotient first: it does not wait for the charge.)
+        let electric = charge * (self.params.field.amplitude / self.grains[i].mass);
         match &self.image_zones {
             Some(zones) => electric * zones.factor(i),
             None => electric,

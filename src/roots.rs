@@ -121,7 +121,7 @@ pub fn earliest_crossing(
         });
     }
     let piece = Piece::new(motion, level, direction, t0, tol);
-    let drift = Drift::new(motion, level);
+    let drift = Drift::new(motion, &piece.ac, level);
     if let Some(found) = crossing_while_monotone(&piece, &drift, horizon) {
         return Some(found);
     }
@@ -149,19 +149,18 @@ struct Drift {
 }
 
 impl Drift {
-    /// The drift and bands of an AC `motion` about `level`, widened a
-    /// little so that round-off in the decomposition can never exclude a
-    /// true root.
-    fn new(motion: &VerticalMotion, level: f64) -> Self {
-        let w = motion.omega;
-        let b_w = motion.electric / w;
-        let b_w2 = b_w / w;
+    /// The drift and bands of an AC motion (`ac`, from `motion`) about
+    /// `level`, widened a little so that round-off in the decomposition can
+    /// never exclude a true root.
+    #[inline]
+    fn new(motion: &VerticalMotion, ac: &AcMotion, level: f64) -> Self {
+        let drift = ac.drift();
         Drift {
-            d0: motion.z0 + b_w2 * motion.sin0 - level,
-            d1: motion.vz0 + b_w * motion.cos0,
+            d0: drift.offset - level,
+            d1: drift.slope,
             g: motion.gravity,
-            band: b_w2.abs() * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs()),
-            velocity_band: b_w.abs() * (1.0 + 1e-9) + 1e-15 * motion.vz0.abs(),
+            band: drift.height_amplitude * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs()),
+            velocity_band: drift.velocity_amplitude * (1.0 + 1e-9) + 1e-15 * motion.vz0.abs(),
         }
     }
 }
@@ -187,23 +186,30 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
         return None;
     }
     let rising = piece.sign > 0.0;
+    // The drift's own crossing, for the first guess, worked out alongside
+    // X (it does not wait for it).
+    let drift_roots = quadratic_roots(d0, d1, -0.5 * g);
     // Up: the first time D = band; down: the last time D = -band.
-    let (x, monotone) = if rising {
+    let (x, monotone, drift_root) = if rising {
         let (past, _) = quadratic_roots(d0 - band, d1, -0.5 * g)?;
         // z' >= D' - |b|/w, and D' falls: its least value on [0, X] is at X.
-        (past, d1 - g * past > velocity_band)
+        (
+            past,
+            d1 - g * past > velocity_band,
+            drift_roots.map(|r| r.0),
+        )
     } else {
         let (_, past) = quadratic_roots(d0 + band, d1, -0.5 * g)?;
         // z' <= D' + |b|/w, and D' is largest at T = 0.
-        (past, d1 + velocity_band < 0.0)
+        (past, d1 + velocity_band < 0.0, drift_roots.map(|r| r.1))
     };
     if !(monotone && x > 0.0 && x <= horizon) {
         return None;
     }
-    // First guess: the drift's own crossing, by a Newton step back from X,
-    // refined by one model step on a rough sample there, which usually
-    // lands so close that one exact sample closes the bracket.
-    let guess = piece.scout(x - band / (d1 - g * x).abs());
+    // First guess: the drift's own crossing (else a Newton step back from
+    // X towards it), refined by one model step on a rough sample there,
+    // which usually lands so close that one exact sample closes the bracket.
+    let guess = piece.scout(drift_root.unwrap_or_else(|| x - band / (d1 - g * x).abs()));
     let end = RootEnd { t: x, jet: None };
     Some(piece.polish(start.root_end(), end, Some(guess)))
 }
@@ -973,12 +979,12 @@ impl Bracket {
     /// The bracket after learning `g` and `g'` at `x` inside it.
     #[inline]
     fn narrow(&mut self, x: f64, g: f64, dg: f64) {
-        if g >= 0.0 {
-            self.hi = x;
-            self.hi_dg = Some(dg);
-        } else {
-            self.lo = x;
-        }
+        // Selects, not a branch: which side a probe lands on is a coin toss
+        // the branch predictor loses.
+        let above = g >= 0.0;
+        self.hi = if above { x } else { self.hi };
+        self.lo = if above { self.lo } else { x };
+        self.hi_dg = if above { Some(dg) } else { self.hi_dg };
     }
 }
 
@@ -1218,7 +1224,7 @@ mod random_tests {
             let got = earliest_crossing(&m, level, dir, horizon, t0, tol);
             let want = brute(&m, level, dir, horizon, 200_000);
             let piece = Piece::new(&m, level, dir, t0, tol);
-            let fast = crossing_while_monotone(&piece, &Drift::new(&m, level), horizon);
+            let fast = crossing_while_monotone(&piece, &Drift::new(&m, &piece.ac, level), horizon);
             if let Some(c) = fast {
                 decided += 1;
                 assert_eq!(Some(c), got, "case {case}");

@@ -164,6 +164,23 @@ pub struct AcMotion {
     s: f64,
     /// `b cos(theta0) / w^2`, m.
     c: f64,
+    /// `b / w^2`, m: the amplitude of the electric term of the height.
+    b_w2: f64,
+}
+
+/// The drift parabola `C(T) = z0 + s + (vz0 + w c) T - g T^2 / 2` of an AC
+/// motion (the height without its oscillation `-(b / w^2) sin(theta)`), and
+/// the oscillation's amplitudes in height and velocity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drift {
+    /// `C(0)`, m.
+    pub offset: f64,
+    /// `C'(0)`, m/s.
+    pub slope: f64,
+    /// `|b| / w^2`, m.
+    pub height_amplitude: f64,
+    /// `|b| / w`, m/s.
+    pub velocity_amplitude: f64,
 }
 
 impl AcMotion {
@@ -171,7 +188,9 @@ impl AcMotion {
     #[inline]
     pub fn new(motion: &VerticalMotion) -> Self {
         let w = motion.omega;
-        let b_w2 = motion.electric / (w * w);
+        // A product, not a quotient: the reciprocal does not wait for the
+        // charge, which arrives last.
+        let b_w2 = motion.electric * (1.0 / (w * w));
         AcMotion {
             z0: motion.z0,
             vz0: motion.vz0,
@@ -179,6 +198,20 @@ impl AcMotion {
             omega: w,
             s: b_w2 * motion.sin0,
             c: b_w2 * motion.cos0,
+            b_w2,
+        }
+    }
+
+    /// The drift parabola and the oscillation's amplitudes, from the
+    /// constants above (no further division).
+    #[inline]
+    pub fn drift(&self) -> Drift {
+        let w = self.omega;
+        Drift {
+            offset: self.z0 + self.s,
+            slope: self.vz0 + w * self.c,
+            height_amplitude: self.b_w2.abs(),
+            velocity_amplitude: self.b_w2.abs() * w,
         }
     }
 
