@@ -459,9 +459,9 @@ struct Piece<'a> {
     tol: RootTolerance,
     /// How far the cubic Taylor model of `h` may stand in for a sample.
     taylor: TaylorReach,
-    /// The time of the last sample and the field's turn `(sin wT, cos wT)`
-    /// since the anchor there, from which the phase at the crossing follows.
-    last_turn: Cell<(f64, f64, f64)>,
+    /// The time of the last sample and `sin` and `cos` of the field phase
+    /// there, from which the phase at the crossing follows.
+    last_phase: Cell<(f64, f64, f64)>,
 }
 
 impl<'a> Piece<'a> {
@@ -489,7 +489,7 @@ impl<'a> Piece<'a> {
                 fourth: motion.electric.abs() * (w * w),
                 negligible: 1e-3 * f64::EPSILON * (level.abs() + motion.z0.abs()),
             },
-            last_turn: Cell::new((0.0, 0.0, 1.0)),
+            last_phase: Cell::new((0.0, motion.sin0, motion.cos0)),
         }
     }
 
@@ -497,17 +497,24 @@ impl<'a> Piece<'a> {
     #[inline]
     fn sample(&self, t: f64) -> Sample {
         let (k, (sin_turn, cos_turn)) = self.ac.kinematics_and_turn(t);
-        self.last_turn.set((t, sin_turn, cos_turn));
+        // The phase itself, turned here rather than at the crossing, where
+        // it would lengthen the chain the next flight waits for.
+        let (sin0, cos0) = (self.motion.sin0, self.motion.cos0);
+        self.last_phase.set((
+            t,
+            sin0 * cos_turn + cos0 * sin_turn,
+            cos0 * cos_turn - sin0 * sin_turn,
+        ));
         self.sample_of(t, k)
     }
 
     /// `sin` and `cos` of the field phase at `t`, or rather at the absolute
-    /// time `t0 + t` as rounded (the event time callers report): the
-    /// anchor's phase turned by the last sample's turn and then by the step
-    /// from that sample (a short one, by a short series, after a polish).
+    /// time `t0 + t` as rounded (the event time callers report): the last
+    /// sample's phase turned by the step from that sample (a short one, by
+    /// a short series, after a polish).
     fn phase_at(&self, t: f64) -> (f64, f64) {
         let t = (self.t0 + t) - self.t0;
-        let (t_last, sin_last, cos_last) = self.last_turn.get();
+        let (t_last, sin_last, cos_last) = self.last_phase.get();
         let step = self.motion.omega * (t - t_last);
         let (sin_step, cos_step) = if step.abs() <= 1e-3 {
             // Truncation below 1e-21 of the terms kept.
@@ -519,12 +526,9 @@ impl<'a> Piece<'a> {
         } else {
             crate::fastmath::sin_cos(step)
         };
-        let sin_turn = sin_last * cos_step + cos_last * sin_step;
-        let cos_turn = cos_last * cos_step - sin_last * sin_step;
-        let (sin0, cos0) = (self.motion.sin0, self.motion.cos0);
         (
-            sin0 * cos_turn + cos0 * sin_turn,
-            cos0 * cos_turn - sin0 * sin_turn,
+            sin_last * cos_step + cos_last * sin_step,
+            cos_last * cos_step - sin_last * sin_step,
         )
     }
 
