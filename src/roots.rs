@@ -773,6 +773,20 @@ impl Jet {
         (g, dg)
     }
 
+    /// The step to the root of the cubic Taylor model nearest this instant
+    /// by its series in Newton's step `n = -g / g'`:
+    /// `n - c2 n^2 + (2 c2^2 - c3) n^3` with `c2 = g'' / 2g'` and
+    /// `c3 = g''' / 6g'` (an error of fourth order in `n`), from one
+    /// quotient: for the last steps of a polish, where `n` is tiny.
+    #[inline]
+    fn series_step(&self) -> f64 {
+        let inverse = 1.0 / self.dg;
+        let n = -self.g * inverse;
+        let c2 = 0.5 * self.ddg * inverse;
+        let c3 = (self.dddg * (1.0 / 6.0)) * inverse;
+        n + (n * n) * (n * (2.0 * c2 * c2 - c3) - c2)
+    }
+
     /// The step to the root of the cubic Taylor model nearest this instant:
     /// Halley's step on `g`, refined by one Newton step on the model (an
     /// error of fourth order in the distance to the root).
@@ -908,16 +922,10 @@ fn polish_root(
         if b.hi - b.lo <= width {
             break;
         }
-        // Newton's step, when the curvature moves the model's root by less
-        // than a twentieth of the tolerance from it (the last step of a
-        // polish); else the model's root. (Only the step is chosen here: the
-        // bracket is closed by the checks below, whichever it is.)
-        let newton = -s.g / s.dg;
-        let d = if (s.ddg * newton * newton).abs() <= 0.1 * width * s.dg.abs() {
-            newton
-        } else {
-            s.model_step()
-        };
+        // The model's root by its series about Newton's step (one quotient,
+        // no branch; the bracket is closed by the checks below, however good
+        // the step).
+        let d = s.series_step();
         let next = x + d;
         // (A step that lands on an end, d = 0 included, has converged: it
         // goes to the probes, not to bisection.)
