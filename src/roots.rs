@@ -121,7 +121,7 @@ pub fn earliest_crossing(
         });
     }
     let piece = Piece::new(motion, level, direction, t0, tol);
-    let drift = Drift::new(motion, level);
+    let drift = Drift::new(motion, &piece.ac, level);
     if let Some(found) = crossing_while_monotone(&piece, &drift, horizon) {
         return Some(found);
     }
@@ -149,19 +149,18 @@ struct Drift {
 }
 
 impl Drift {
-    /// The drift and bands of an AC `motion` about `level`, widened a
-    /// little so that round-off in the decomposition can never exclude a
-    /// true root.
-    fn new(motion: &VerticalMotion, level: f64) -> Self {
-        let w = motion.omega;
-        let b_w = motion.electric / w;
-        let b_w2 = b_w / w;
+    /// The drift and bands of an AC motion (`ac`, from `motion`) about
+    /// `level`, widened a little so that round-off in the decomposition can
+    /// never exclude a true root.
+    #[inline]
+    fn new(motion: &VerticalMotion, ac: &AcMotion, level: f64) -> Self {
+        let drift = ac.drift();
         Drift {
-            d0: motion.z0 + b_w2 * motion.sin0 - level,
-            d1: motion.vz0 + b_w * motion.cos0,
+            d0: drift.offset - level,
+            d1: drift.slope,
             g: motion.gravity,
-            band: b_w2.abs() * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs()),
-            velocity_band: b_w.abs() * (1.0 + 1e-9) + 1e-15 * motion.vz0.abs(),
+            band: drift.height_amplitude * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs()),
+            velocity_band: drift.velocity_amplitude * (1.0 + 1e-9) + 1e-15 * motion.vz0.abs(),
         }
     }
 }
@@ -187,23 +186,30 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
         return None;
     }
     let rising = piece.sign > 0.0;
+    // The drift's own crossing, for the first guess, worked out alongside
+    // X (it does not wait for it).
+    let drift_roots = quadratic_roots(d0, d1, -0.5 * g);
     // Up: the first time D = band; down: the last time D = -band.
-    let (x, monotone) = if rising {
+    let (x, monotone, drift_root) = if rising {
         let (past, _) = quadratic_roots(d0 - band, d1, -0.5 * g)?;
         // z' >= D' - |b|/w, and D' falls: its least value on [0, X] is at X.
-        (past, d1 - g * past > velocity_band)
+        (
+            past,
+            d1 - g * past > velocity_band,
+            drift_roots.map(|r| r.0),
+        )
     } else {
         let (_, past) = quadratic_roots(d0 + band, d1, -0.5 * g)?;
         // z' <= D' + |b|/w, and D' is largest at T = 0.
-        (past, d1 + velocity_band < 0.0)
+        (past, d1 + velocity_band < 0.0, drift_roots.map(|r| r.1))
     };
     if !(monotone && x > 0.0 && x <= horizon) {
         return None;
     }
-    // First guess: the drift's own crossing, by a Newton step back from X,
-    // refined by one model step on a rough sample there, which usually
-    // lands so close that one exact sample closes the bracket.
-    let guess = piece.scout(x - band / (d1 - g * x).abs());
+    // First guess: the drift's own crossing (else a Newton step back from
+    // X towards it), refined by one model step on a rough sample there,
+    // which usually lands so close that one exact sample closes the bracket.
+    let guess = piece.scout(drift_root.unwrap_or_else(|| x - band / (d1 - g * x).abs()));
     let end = RootEnd { t: x, jet: None };
     Some(piece.polish(start.root_end(), end, Some(guess)))
 }
@@ -453,9 +459,9 @@ struct Piece<'a> {
     tol: RootTolerance,
     /// How far the cubic Taylor model of `h` may stand in for a sample.
     taylor: TaylorReach,
-    /// The time of the last sample and the field's turn `(sin wT, cos wT)`
-    /// since the anchor there, from which the phase at the crossing follows.
-    last_turn: Cell<(f64, f64, f64)>,
+    /// The time of the last sample and `sin` and `cos` of the field phase
+    /// there, from which the phase at the crossing follows.
+    last_phase: Cell<(f64, f64, f64)>,
 }
 
 impl<'a> Piece<'a> {
@@ -483,7 +489,7 @@ impl<'a> Piece<'a> {
                 fourth: motion.electric.abs() * (w * w),
                 negligible: 1e-3 * f64::EPSILON * (level.abs() + motion.z0.abs()),
             },
-            last_turn: Cell::new((0.0, 0.0, 1.0)),
+            last_phase: Cell::new((0.0, motion.sin0, motion.cos0)),
         }
     }
 
@@ -491,17 +497,24 @@ impl<'a> Piece<'a> {
     #[inline]
     fn sample(&self, t: f64) -> Sample {
         let (k, (sin_turn, cos_turn)) = self.ac.kinematics_and_turn(t);
-        self.last_turn.set((t, sin_turn, cos_turn));
+        // The phase itself, turned here rather than at the crossing, where
+        // it would lengthen the chain the next flight waits for.
+        let (sin0, cos0) = (self.motion.sin0, self.motion.cos0);
+        self.last_phase.set((
+            t,
+            sin0 * cos_turn + cos0 * sin_turn,
+            cos0 * cos_turn - sin0 * sin_turn,
+        ));
         self.sample_of(t, k)
     }
 
     /// `sin` and `cos` of the field phase at `t`, or rather at the absolute
-    /// time `t0 + t` as rounded (the event time callers report): the
-    /// anchor's phase turned by the last sample's turn and then by the step
-    /// from that sample (a short one, by a short series, after a polish).
+    /// time `t0 + t` as rounded (the event time callers report): the last
+    /// sample's phase turned by the step from that sample (a short one, by
+    /// a short series, after a polish).
     fn phase_at(&self, t: f64) -> (f64, f64) {
         let t = (self.t0 + t) - self.t0;
-        let (t_last, sin_last, cos_last) = self.last_turn.get();
+        let (t_last, sin_last, cos_last) = self.last_phase.get();
         let step = self.motion.omega * (t - t_last);
         let (sin_step, cos_step) = if step.abs() <= 1e-3 {
             // Truncation below 1e-21 of the terms kept.
@@ -513,12 +526,9 @@ impl<'a> Piece<'a> {
         } else {
             crate::fastmath::sin_cos(step)
         };
-        let sin_turn = sin_last * cos_step + cos_last * sin_step;
-        let cos_turn = cos_last * cos_step - sin_last * sin_step;
-        let (sin0, cos0) = (self.motion.sin0, self.motion.cos0);
         (
-            sin0 * cos_turn + cos0 * sin_turn,
-            cos0 * cos_turn - sin0 * sin_turn,
+            sin_last * cos_step + cos_last * sin_step,
+            cos_last * cos_step - sin_last * sin_step,
         )
     }
 
@@ -763,6 +773,20 @@ impl Jet {
         (g, dg)
     }
 
+    /// The step to the root of the cubic Taylor model nearest this instant
+    /// by its series in Newton's step `n = -g / g'`:
+    /// `n - c2 n^2 + (2 c2^2 - c3) n^3` with `c2 = g'' / 2g'` and
+    /// `c3 = g''' / 6g'` (an error of fourth order in `n`), from one
+    /// quotient: for the last steps of a polish, where `n` is tiny.
+    #[inline]
+    fn series_step(&self) -> f64 {
+        let inverse = 1.0 / self.dg;
+        let n = -self.g * inverse;
+        let c2 = 0.5 * self.ddg * inverse;
+        let c3 = (self.dddg * (1.0 / 6.0)) * inverse;
+        n + (n * n) * (n * (2.0 * c2 * c2 - c3) - c2)
+    }
+
     /// The step to the root of the cubic Taylor model nearest this instant:
     /// Halley's step on `g`, refined by one Newton step on the model (an
     /// error of fourth order in the distance to the root).
@@ -898,16 +922,10 @@ fn polish_root(
         if b.hi - b.lo <= width {
             break;
         }
-        // Newton's step, when the curvature moves the model's root by less
-        // than a twentieth of the tolerance from it (the last step of a
-        // polish); else the model's root. (Only the step is chosen here: the
-        // bracket is closed by the checks below, whichever it is.)
-        let newton = -s.g / s.dg;
-        let d = if (s.ddg * newton * newton).abs() <= 0.1 * width * s.dg.abs() {
-            newton
-        } else {
-            s.model_step()
-        };
+        // The model's root by its series about Newton's step (one quotient,
+        // no branch; the bracket is closed by the checks below, however good
+        // the step).
+        let d = s.series_step();
         let next = x + d;
         // (A step that lands on an end, d = 0 included, has converged: it
         // goes to the probes, not to bisection.)
@@ -973,12 +991,12 @@ impl Bracket {
     /// The bracket after learning `g` and `g'` at `x` inside it.
     #[inline]
     fn narrow(&mut self, x: f64, g: f64, dg: f64) {
-        if g >= 0.0 {
-            self.hi = x;
-            self.hi_dg = Some(dg);
-        } else {
-            self.lo = x;
-        }
+        // Selects, not a branch: which side a probe lands on is a coin toss
+        // the branch predictor loses.
+        let above = g >= 0.0;
+        self.hi = if above { x } else { self.hi };
+        self.lo = if above { self.lo } else { x };
+        self.hi_dg = if above { Some(dg) } else { self.hi_dg };
     }
 }
 
@@ -1218,7 +1236,7 @@ mod random_tests {
             let got = earliest_crossing(&m, level, dir, horizon, t0, tol);
             let want = brute(&m, level, dir, horizon, 200_000);
             let piece = Piece::new(&m, level, dir, t0, tol);
-            let fast = crossing_while_monotone(&piece, &Drift::new(&m, level), horizon);
+            let fast = crossing_while_monotone(&piece, &Drift::new(&m, &piece.ac, level), horizon);
             if let Some(c) = fast {
                 decided += 1;
                 assert_eq!(Some(c), got, "case {case}");
