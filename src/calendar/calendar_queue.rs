@@ -70,7 +70,12 @@ enum Place {
 /// an indexed heap for the current bucket. See the module documentation.
 #[derive(Debug, Clone)]
 pub struct CalendarQueue {
+    /// Every grain's entry; empty while the queue is the plain heap of its
+    /// start (built at the first rebuild, so that the start does not hold
+    /// every entry twice).
     nodes: Vec<Node>,
+    /// Grains the calendar is for.
+    grains: usize,
     /// First grain of each list: ring buckets `0..ring`, then the overflow.
     heads: Vec<u32>,
     /// The current bucket's entries, ordered.
@@ -128,8 +133,8 @@ impl CalendarQueue {
 
     /// Memory per grain, bytes: the entries, the heap, the ring's heads.
     pub fn bytes_per_grain(&self) -> f64 {
-        let n = self.nodes.len().max(1) as f64;
-        std::mem::size_of::<Node>() as f64
+        let n = self.grains.max(1) as f64;
+        (self.nodes.len() * std::mem::size_of::<Node>()) as f64 / n
             + self.heap.bytes_per_grain()
             + (self.heads.len() * std::mem::size_of::<u32>()) as f64 / n
     }
@@ -140,6 +145,23 @@ impl CalendarQueue {
         assert!(width > 0.0 && width.is_finite(), "bucket width {width}");
         self.rebuilds += 1;
         self.pops_since_rebuild = 0;
+        if self.nodes.is_empty() {
+            // The first rebuild: every entry is in the start-up heap.
+            self.nodes = (0..self.grains)
+                .map(|g| match self.heap.time_of(g) {
+                    Some(time) => Node {
+                        time,
+                        next: NIL,
+                        prev: IN_HEAP,
+                    },
+                    None => Node {
+                        time: EventTime::default(),
+                        next: NIL,
+                        prev: ABSENT,
+                    },
+                })
+                .collect();
+        }
         while let Some((g, _)) = self.heap.peek() {
             self.heap.cancel(g);
         }
@@ -265,7 +287,7 @@ impl CalendarQueue {
         }
         let width = POPS_PER_BUCKET * between;
         let off = self.heap_only || !(0.5..=2.0).contains(&(width / self.width));
-        if off && (self.heap_only || self.pops_since_rebuild >= self.nodes.len() as u64 / 2) {
+        if off && (self.heap_only || self.pops_since_rebuild >= self.grains as u64 / 2) {
             self.pending_width = Some(width);
         }
     }
@@ -352,14 +374,8 @@ impl EventCalendar for CalendarQueue {
             "calendar queue: {n} grains is too many"
         );
         CalendarQueue {
-            nodes: vec![
-                Node {
-                    time: EventTime::default(),
-                    next: NIL,
-                    prev: ABSENT,
-                };
-                n
-            ],
+            nodes: Vec::new(),
+            grains: n,
             heads: vec![NIL; ring + 1],
             // It starts as a plain heap of every grain (room for all of them
             // reserved at once, not doubled into), given back at the first
@@ -384,6 +400,15 @@ impl EventCalendar for CalendarQueue {
 
     fn schedule(&mut self, grain: usize, time: EventTime) {
         self.note_update(grain);
+        if self.nodes.is_empty() {
+            // The start-up plain heap.
+            if self.heap.time_of(grain).is_none() {
+                self.len += 1;
+            }
+            self.heap.schedule(grain, time);
+            self.settle();
+            return;
+        }
         let place = self.place_of(time.into_inner());
         let prev = self.nodes[grain].prev;
         self.nodes[grain].time = time;
@@ -401,6 +426,16 @@ impl EventCalendar for CalendarQueue {
     }
 
     fn cancel(&mut self, grain: usize) {
+        if self.nodes.is_empty() {
+            // The start-up plain heap.
+            if self.heap.time_of(grain).is_some() {
+                self.note_update(grain);
+                self.heap.cancel(grain);
+                self.len -= 1;
+                self.settle();
+            }
+            return;
+        }
         if self.nodes[grain].prev == ABSENT {
             return;
         }
@@ -416,6 +451,9 @@ impl EventCalendar for CalendarQueue {
     }
 
     fn time_of(&self, grain: usize) -> Option<EventTime> {
+        if self.nodes.is_empty() {
+            return self.heap.time_of(grain);
+        }
         let node = self.nodes[grain];
         (node.prev != ABSENT).then_some(node.time)
     }
