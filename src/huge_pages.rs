@@ -53,7 +53,8 @@ fn advise_huge_pages(_start: *mut u8, _len: usize) {}
 /// # Safety
 /// `layout` has a non-zero size (the contract of `GlobalAlloc::alloc`).
 unsafe fn allocate(layout: Layout, zeroed: bool) -> *mut u8 {
-    let served = large_layout(layout).unwrap_or(layout);
+    let large = large_layout(layout);
+    let served = large.unwrap_or(layout);
     // SAFETY: `served` has the caller's non-zero size.
     let block = unsafe {
         if zeroed {
@@ -62,7 +63,7 @@ unsafe fn allocate(layout: Layout, zeroed: bool) -> *mut u8 {
             System.alloc(served)
         }
     };
-    if !block.is_null() && served.size() >= LARGE_FROM {
+    if large.is_some() && !block.is_null() {
         advise_huge_pages(block, served.size());
     }
     block
