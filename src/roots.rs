@@ -540,7 +540,7 @@ impl<'a> Piece<'a> {
         let next = t + self
             .sample_of(t, self.ac.rough_kinematics(t))
             .jet()
-            .model_step();
+            .series_step();
         if next.is_finite() {
             next
         } else {
