@@ -105,10 +105,29 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 }
 
 /// `(sin x, cos x)` to within about `1e-8`, for first guesses that are
-/// never trusted as values (see `roots`): a plain reduction by `pi/2` and
-/// Taylor polynomials on `[-pi/4, pi/4]` (truncation below `2e-9`).
+/// never trusted as values (see `roots`). For `|x| <= pi/2` (the flights of
+/// the letter's cell) the Taylor polynomials of `x` itself, up to `x^13`
+/// and `x^14` (truncation below `7e-10`), without a reduction and in
+/// Estrin's order (a short chain of dependent operations); beyond, a plain
+/// reduction by `pi/2` and Taylor polynomials on `[-pi/4, pi/4]`
+/// (truncation below `2e-9`).
 #[inline]
 pub fn rough_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() <= std::f64::consts::FRAC_PI_2 {
+        let z = x * x;
+        let z2 = z * z;
+        let z4 = z2 * z2;
+        let s = x
+            * ((1.0 - z * (1.0 / 6.0))
+                + z2 * (1.0 / 120.0 - z * (1.0 / 5040.0))
+                + z4 * ((1.0 / 362_880.0 - z * (1.0 / 39_916_800.0))
+                    + z2 * (1.0 / 6_227_020_800.0)));
+        let c = (1.0 - z * 0.5)
+            + z2 * (1.0 / 24.0 - z * (1.0 / 720.0))
+            + z4 * ((1.0 / 40_320.0 - z * (1.0 / 3_628_800.0))
+                + z2 * (1.0 / 479_001_600.0 - z * (1.0 / 87_178_291_200.0)));
+        return (s, c);
+    }
     let n_f = (x * INV_PIO2 + TO_INT) - TO_INT;
     let r = x - n_f * std::f64::consts::FRAC_PI_2;
     let z = r * r;
@@ -233,8 +252,13 @@ mod tests {
     #[test]
     fn rough_sin_cos_is_within_its_bound() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(6);
-        for _ in 0..100_000 {
-            let x: f64 = rng.random_range(-20.0..20.0);
+        for k in 0..100_000 {
+            // Half of them in [-pi/2, pi/2], where no reduction is made.
+            let x: f64 = if k % 2 == 0 {
+                rng.random_range(-20.0..20.0)
+            } else {
+                rng.random_range(-1.6..1.6)
+            };
             let (s, c) = rough_sin_cos(x);
             assert!((s - x.sin()).abs() < 1e-8, "sin {x}: {s}");
             assert!((c - x.cos()).abs() < 1e-8, "cos {x}: {c}");
