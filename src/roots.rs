@@ -121,7 +121,7 @@ pub fn earliest_crossing(
         });
     }
     let piece = Piece::new(motion, level, direction, t0, tol);
-    let drift = Drift::new(motion, &piece.ac, level);
+    let drift = Drift::new(&piece);
     if let Some(found) = crossing_while_monotone(&piece, &drift, horizon) {
         return Some(found);
     }
@@ -149,15 +149,18 @@ struct Drift {
 }
 
 impl Drift {
-    /// The drift and bands of an AC motion (`ac`, from `motion`) about
-    /// `level`, widened a little so that round-off in the decomposition can
-    /// never exclude a true root.
+    /// The drift and bands of the AC motion of `piece` about its level,
+    /// widened a little so that round-off in the decomposition can never
+    /// exclude a true root.
     #[inline]
-    fn new(motion: &VerticalMotion, ac: &AcMotion, level: f64) -> Self {
-        let drift = ac.drift();
+    fn new(piece: &Piece) -> Self {
+        let (motion, level) = (piece.motion, piece.level);
+        // The drift of h = sign (z - level), turned back to z - level (a
+        // change of sign is exact).
+        let drift = piece.h_motion.drift();
         Drift {
-            d0: drift.offset - level,
-            d1: drift.slope,
+            d0: piece.sign * drift.offset,
+            d1: piece.sign * drift.slope,
             g: motion.gravity,
             band: drift.height_amplitude * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs()),
             velocity_band: drift.velocity_amplitude * (1.0 + 1e-9) + 1e-15 * motion.vz0.abs(),
@@ -449,8 +452,10 @@ impl Sample {
 /// The crossing question on one window, for its convex or concave pieces.
 struct Piece<'a> {
     motion: &'a VerticalMotion,
-    /// The same motion, ready to sample.
-    ac: AcMotion,
+    /// The motion of `h = sign (z - level)` itself, ready to sample: the
+    /// sign and the level folded into its constants (exact but for the
+    /// rounding of `z0 - level`), so that no sample waits for them.
+    h_motion: AcMotion,
     level: f64,
     /// +1 for an upward crossing, -1 for a downward one: the crossing is
     /// always `h = sign (z - level)` rising through 0.
@@ -473,14 +478,21 @@ impl<'a> Piece<'a> {
         tol: RootTolerance,
     ) -> Self {
         let w = motion.omega;
+        let sign = match direction {
+            Direction::Up => 1.0,
+            Direction::Down => -1.0,
+        };
         Piece {
             motion,
-            ac: AcMotion::new(motion),
+            h_motion: AcMotion::new(&VerticalMotion {
+                z0: sign * (motion.z0 - level),
+                vz0: sign * motion.vz0,
+                gravity: sign * motion.gravity,
+                electric: sign * motion.electric,
+                ..*motion
+            }),
             level,
-            sign: match direction {
-                Direction::Up => 1.0,
-                Direction::Down => -1.0,
-            },
+            sign,
             t0,
             tol,
             // The fourth derivative of h is b w^2 sin(theta) at most; a
@@ -496,7 +508,7 @@ impl<'a> Piece<'a> {
     /// `h` and its derivatives at `t`.
     #[inline]
     fn sample(&self, t: f64) -> Sample {
-        let (k, (sin_turn, cos_turn)) = self.ac.kinematics_and_turn(t);
+        let (k, (sin_turn, cos_turn)) = self.h_motion.kinematics_and_turn(t);
         // The phase itself, turned here rather than at the crossing, where
         // it would lengthen the chain the next flight waits for.
         let (sin0, cos0) = (self.motion.sin0, self.motion.cos0);
@@ -505,7 +517,7 @@ impl<'a> Piece<'a> {
             sin0 * cos_turn + cos0 * sin_turn,
             cos0 * cos_turn - sin0 * sin_turn,
         ));
-        self.sample_of(t, k)
+        self.sample_of_h(t, k)
     }
 
     /// `sin` and `cos` of the field phase at `t`, or rather at the absolute
@@ -538,7 +550,7 @@ impl<'a> Piece<'a> {
     #[inline]
     fn scout(&self, t: f64) -> f64 {
         let next = t + self
-            .sample_of(t, self.ac.rough_kinematics(t))
+            .sample_of_h(t, self.h_motion.rough_kinematics(t))
             .jet()
             .series_step();
         if next.is_finite() {
@@ -565,6 +577,21 @@ impl<'a> Piece<'a> {
             a: self.sign * k.acceleration,
             jerk: self.sign * k.jerk,
             snap: -(w * w) * (self.sign * (k.acceleration + self.motion.gravity)),
+        }
+    }
+
+    /// `h` and its derivatives from the kinematics `k` of `h` itself
+    /// ([`Piece::h_motion`]) at `t`.
+    #[inline]
+    fn sample_of_h(&self, t: f64, k: VerticalKinematics) -> Sample {
+        let w = self.motion.omega;
+        Sample {
+            t,
+            h: k.height,
+            v: k.velocity,
+            a: k.acceleration,
+            jerk: k.jerk,
+            snap: -(w * w) * (k.acceleration + self.sign * self.motion.gravity),
         }
     }
 
@@ -1236,7 +1263,7 @@ mod random_tests {
             let got = earliest_crossing(&m, level, dir, horizon, t0, tol);
             let want = brute(&m, level, dir, horizon, 200_000);
             let piece = Piece::new(&m, level, dir, t0, tol);
-            let fast = crossing_while_monotone(&piece, &Drift::new(&m, &piece.ac, level), horizon);
+            let fast = crossing_while_monotone(&piece, &Drift::new(&piece), horizon);
             if let Some(c) = fast {
                 decided += 1;
                 assert_eq!(Some(c), got, "case {case}");
