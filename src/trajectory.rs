@@ -223,8 +223,9 @@ impl AcMotion {
     }
 
     /// [`AcMotion::kinematics`] and the field's turn `(sin wT, cos wT)`
-    /// since the anchor.
-    #[inline]
+    /// since the anchor. Always inline: its results feed the next steps of
+    /// a search at once, which a call would route through memory.
+    #[inline(always)]
     pub fn kinematics_and_turn(&self, dt: f64) -> (VerticalKinematics, (f64, f64)) {
         let w = self.omega;
         let t = crate::fastmath::sin_cos_terms(w * dt);
