@@ -185,26 +185,25 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
         velocity_band,
     } = *drift;
     let start = piece.sample_at_anchor();
-    if !(start.h < 0.0 && g > 0.0) {
+    let rising = piece.sign > 0.0;
+    // The drift heads for the level (else the velocity band below fails
+    // too); then every root wanted here is the parabola's near root.
+    let towards = if rising { d1 > 0.0 } else { d1 < 0.0 };
+    if !(start.h < 0.0 && g > 0.0 && towards) {
         return None;
     }
-    let rising = piece.sign > 0.0;
     // The drift's own crossing, for the first guess, worked out alongside
     // X (it does not wait for it).
-    let drift_roots = quadratic_roots(d0, d1, -0.5 * g);
+    let drift_root = quadratic_near_root(d0, d1, -0.5 * g);
     // Up: the first time D = band; down: the last time D = -band.
-    let (x, monotone, drift_root) = if rising {
-        let (past, _) = quadratic_roots(d0 - band, d1, -0.5 * g)?;
+    let (x, monotone) = if rising {
+        let past = quadratic_near_root(d0 - band, d1, -0.5 * g)?;
         // z' >= D' - |b|/w, and D' falls: its least value on [0, X] is at X.
-        (
-            past,
-            d1 - g * past > velocity_band,
-            drift_roots.map(|r| r.0),
-        )
+        (past, d1 - g * past > velocity_band)
     } else {
-        let (_, past) = quadratic_roots(d0 + band, d1, -0.5 * g)?;
+        let past = quadratic_near_root(d0 + band, d1, -0.5 * g)?;
         // z' <= D' + |b|/w, and D' is largest at T = 0.
-        (past, d1 + velocity_band < 0.0, drift_roots.map(|r| r.1))
+        (past, d1 + velocity_band < 0.0)
     };
     if !(monotone && x > 0.0 && x <= horizon) {
         return None;
@@ -293,6 +292,20 @@ fn quadratic_roots(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
         (q / c2, c0 / q)
     };
     Some(if a <= b { (a, b) } else { (b, a) })
+}
+
+/// The root of `c0 + c1 T + c2 T^2` (`c1 != 0`) that a small curvature
+/// moves least, `c0 / q` of [`quadratic_roots`]: for `c2 < 0` the smaller
+/// root when `c1 > 0` and the larger when `c1 < 0`, the one a drift
+/// heading for the level meets. One quotient instead of two and no
+/// ordering.
+#[inline]
+fn quadratic_near_root(c0: f64, c1: f64, c2: f64) -> Option<f64> {
+    let disc = c1 * c1 - 4.0 * c2 * c0;
+    if disc < 0.0 {
+        return None;
+    }
+    Some(c0 / (-0.5 * (c1 + c1.signum() * disc.sqrt())))
 }
 
 /// Earliest crossing of `f(T) = f0 + f1 T + f2 T^2` through zero in
