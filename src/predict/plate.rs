@@ -30,18 +30,21 @@ pub struct PlateHit {
     pub phase: Option<(f64, f64)>,
 }
 
-/// A time before which a flier at `distance >= 0` from a plate level, moving
-/// away from it at `speed >= 0`, cannot be back on it: its distance is at
-/// least `distance + speed T - A T^2 / 2` with `A` the largest acceleration,
-/// positive before the root of that parabola (taken a little early against
-/// round-off). 0 when the premises fail, so that the plate is searched.
-fn earliest_return(motion: &VerticalMotion, distance: f64, speed: f64) -> f64 {
+/// False when a flier at `distance >= 0` from a plate level, moving away
+/// from it at `speed >= 0`, cannot be back on it by `horizon`: its distance
+/// is at least `distance + speed T - A T^2 / 2` with `A` the largest
+/// acceleration, and that parabola is still positive a little after the
+/// horizon (against round-off: a relative 1e-9 in time is far more than
+/// the rounding of its terms near the root). True when the premises fail,
+/// so that the plate is searched. (No square root or quotient: the value of
+/// the bound, not its root.)
+fn may_return_by(motion: &VerticalMotion, distance: f64, speed: f64, horizon: f64) -> bool {
     let a = motion.max_acceleration();
     if !(distance >= 0.0 && speed >= 0.0 && a > 0.0) {
-        return 0.0;
+        return true;
     }
-    let root = (speed + (speed * speed + 2.0 * a * distance).sqrt()) / a;
-    root * (1.0 - 1e-9)
+    let t = horizon * (1.0 + 1e-9);
+    !(distance + t * (speed - 0.5 * a * t) > 0.0)
 }
 
 /// The first plate contact of a grain of radius `radius` in a gap `gap`
@@ -60,7 +63,7 @@ pub fn time_of_impact_grain_plates(
     let (top, bottom) = if motion.vz0 < 0.0 {
         let bottom = earliest_crossing(motion, bottom_level, Direction::Down, horizon, t0, tol);
         let top_horizon = bottom.map_or(horizon, |c| c.time);
-        let top = (top_horizon >= earliest_return(motion, top_level - motion.z0, -motion.vz0))
+        let top = may_return_by(motion, top_level - motion.z0, -motion.vz0, top_horizon)
             .then(|| earliest_crossing(motion, top_level, Direction::Up, top_horizon, t0, tol))
             .flatten();
         (top, bottom)
@@ -68,19 +71,18 @@ pub fn time_of_impact_grain_plates(
         // The top first also at rest: its band window is usually empty.
         let top = earliest_crossing(motion, top_level, Direction::Up, horizon, t0, tol);
         let bottom_horizon = top.map_or(horizon, |c| c.time);
-        let bottom = (bottom_horizon
-            >= earliest_return(motion, motion.z0 - bottom_level, motion.vz0))
-        .then(|| {
-            earliest_crossing(
-                motion,
-                bottom_level,
-                Direction::Down,
-                bottom_horizon,
-                t0,
-                tol,
-            )
-        })
-        .flatten();
+        let bottom = may_return_by(motion, motion.z0 - bottom_level, motion.vz0, bottom_horizon)
+            .then(|| {
+                earliest_crossing(
+                    motion,
+                    bottom_level,
+                    Direction::Down,
+                    bottom_horizon,
+                    t0,
+                    tol,
+                )
+            })
+            .flatten();
         (top, bottom)
     };
     match (bottom, top) {
