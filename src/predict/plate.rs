@@ -44,7 +44,9 @@ fn may_return_by(motion: &VerticalMotion, distance: f64, speed: f64, horizon: f6
         return true;
     }
     let t = horizon * (1.0 + 1e-9);
-    !(distance + t * (speed - 0.5 * a * t) > 0.0)
+    let bound = distance + t * (speed - 0.5 * a * t);
+    // (A NaN bound searches too.)
+    bound.is_nan() || bound <= 0.0
 }
 
 /// The first plate contact of a grain of radius `radius` in a gap `gap`
