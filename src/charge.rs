@@ -39,18 +39,21 @@ pub enum ScreeningKernel {
     /// MODEL.md: weight 1 within `sigma (1 + reach)`, 0 beyond; the
     /// engine keeps the count of such neighbours per resting grain.
     Step,
-    /// Weight `(2 a_j / max(d, sigma))^3` for `d < range * sigma`, 0
-    /// beyond, `a_j` the neighbour's radius. A grain touching the plate in
-    /// field `E` carries `q ~ a_j^2 E` and, with its image in the plate,
-    /// forms a vertical dipole of moment `~ a_j^3 E`; at lateral distance
-    /// `d` that dipole lowers the field on the plate by a fraction falling
-    /// off as `(a_j / d)^3`. The weight is normalised to the step kernel's
-    /// 1 for an equal neighbour at contact (`d = 2 a`), so a full cluster
-    /// of equal grains still screens to `chi_min`, and equal radii give
-    /// `(sigma / d)^3`; a larger neighbour screens more (a seed of radius
-    /// `2a` at contact counts `(4/3)^3`), a smaller one less. Grains beyond
-    /// the first shell screen a little, so a grain at the edge of a large
-    /// cluster is more screened than one at the edge of a small one.
+    /// Weight `(2 a_j / max(d, d_c))^3` for `d < range * sigma`, 0
+    /// beyond, `a_j` the neighbour's radius, `sigma = a_i + a_j` and
+    /// `d_c = 2 sqrt(a_i a_j)` the planar distance of two touching
+    /// spheres resting on the plate. A grain touching the plate in field
+    /// `E` carries `q ~ a_j^2 E` and, with its image in the plate, forms
+    /// a vertical dipole of moment `~ a_j^3 E`; at lateral distance `d`
+    /// that dipole lowers the field on the plate by a fraction falling off
+    /// as `(a_j / d)^3`. The weight is normalised to the step kernel's 1
+    /// for an equal neighbour at contact (`d = 2 a`), so a full cluster of
+    /// equal grains still screens to `chi_min`, and equal radii give
+    /// `(sigma / d)^3`; a larger neighbour screens more (at contact
+    /// `(a_j / a_i)^(3/2)`: 2.83 for a seed of radius `2a`), a smaller one
+    /// less. Grains beyond the first shell screen a little, so a grain at
+    /// the edge of a large cluster is more screened than one at the edge
+    /// of a small one.
     Dipole {
         /// Cutoff in contact distances (> 1).
         range: f64,
@@ -59,9 +62,10 @@ pub enum ScreeningKernel {
 
 impl Screening {
     /// The weight of a resting neighbour of radius `neighbor_radius` at
-    /// squared planar distance `d2` with contact distance `sigma` (0 when
-    /// it is out of reach).
-    pub fn neighbor_weight(&self, d2: f64, sigma: f64, neighbor_radius: f64) -> f64 {
+    /// squared planar distance `d2` from a grain of radius `radius` (0
+    /// when it is out of reach).
+    pub fn neighbor_weight(&self, d2: f64, radius: f64, neighbor_radius: f64) -> f64 {
+        let sigma = radius + neighbor_radius;
         match self.kernel {
             ScreeningKernel::Step => {
                 let reach = sigma * (1.0 + self.reach);
@@ -74,17 +78,19 @@ impl Screening {
             ScreeningKernel::Dipole { range } => {
                 let s2 = sigma * sigma;
                 if d2 >= range * range * s2 {
-                    0.0
-                } else {
-                    // Resting grains do not overlap; round-off may bring
-                    // d a hair below sigma.
-                    let x = (s2 / d2).min(1.0);
-                    // (2 a_j / d)^3 = (sigma / d)^3 (2 a_j / sigma)^3; for
-                    // equal radii 2 a_j = a_i + a_j exactly, the size
-                    // factor is exactly 1 and the weight keeps its bits.
-                    let size = 2.0 * neighbor_radius / sigma;
-                    x * x.sqrt() * (size * size * size)
+                    return 0.0;
                 }
+                // Touching spheres on the plate lie d_c apart; resting
+                // grains are no closer, but round-off may bring d a hair
+                // below. For equal radii d_c^2 = 4 a a = sigma^2 exactly.
+                let contact2 = 4.0 * radius * neighbor_radius;
+                let x = s2 / d2.max(contact2);
+                // (2 a_j / d)^3 = (sigma / d)^3 (2 a_j / sigma)^3; for
+                // equal radii 2 a_j = a_i + a_j exactly, the size factor
+                // is exactly 1 and the weight is the first kernel's to
+                // the bit.
+                let size = 2.0 * neighbor_radius / sigma;
+                x * x.sqrt() * (size * size * size)
             }
         }
     }

@@ -1191,8 +1191,9 @@ impl Simulation {
     /// accumulates over a long run.
     fn screening_weight(&self, i: usize, screening: &Screening) -> f64 {
         let mut weight = 0.0;
-        self.for_each_resting_neighbor(i, |k, d2, sigma| {
-            weight += screening.neighbor_weight(d2, sigma, self.grains[k].radius)
+        let radius = self.grains[i].radius;
+        self.for_each_resting_neighbor(i, |k, d2, _| {
+            weight += screening.neighbor_weight(d2, radius, self.grains[k].radius)
         });
         weight
     }

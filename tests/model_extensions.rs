@@ -162,13 +162,23 @@ fn dipole_kernel_chi_of_constructed_configurations() {
 }
 
 /// The events of grains resting at `rows` (centre grain first) in field
-/// `E0 sin(w t)` for `duration`, with the dipole kernel (range 2.9).
+/// `E0 sin(w t)` for `duration`, with the dipole kernel (range 2.9). A
+/// grain lifting off beside a larger resting one pushes into it (their
+/// line of centres is tilted), so the separation floor of section 4 keeps
+/// that contact from stalling the run.
 fn seeded_run(name: &str, rows: &[Row], e0: f64, f: f64, duration: f64) -> Vec<EventRecord> {
     let extra = format!(
         "[field]\namplitude = {e0:?}\nfrequency = {f:?}\n[screening]\nenabled = true\n\
-         kernel = \"dipole\"\nkernel_range = 2.9\n[run]\nduration = {duration:?}\n"
+         kernel = \"dipole\"\nkernel_range = 2.9\n[contact]\nmin_separation_speed = 5e-3\n\
+         [run]\nduration = {duration:?}\n"
     );
     run(name, rows, &extra)
+}
+
+/// Planar distance of two touching spheres of radii `a` and `b` resting
+/// on the plate.
+fn touching(a: f64, b: f64) -> f64 {
+    ((a + b).powi(2) - (a - b).powi(2)).sqrt()
 }
 
 #[test]
@@ -176,35 +186,39 @@ fn dipole_weight_grows_with_the_neighbours_radius() {
     // A resting sphere j of radius a_j carries q ~ a_j^2 E; with its image
     // it is a dipole of moment ~ a_j^3 E whose field at lateral distance
     // d opposes E by ~ (a_j / d)^3. Normalised to 1 for an equal
-    // neighbour at contact: w = (2 a_j / max(d, a_i + a_j))^3, S = sum w,
-    // chi = 1 - (1 - chi_min) min(S, 6) / 6, and a grain with threshold
-    // E_1i lifts at asin(E_1i / (sqrt(chi) E0)) / w_f.
+    // neighbour at contact: w = (2 a_j / d)^3, d no less than the planar
+    // distance of touching spheres; S = sum w, chi = 1 - (1 - chi_min)
+    // min(S, 6) / 6, and a grain of threshold E_1i lifts at
+    // asin(E_1i / (sqrt(chi) E0)) / w_f.
     let e0 = 2.0 * e1();
     let f = 40.0;
     let wf = 2.0 * PI * f;
     let chi = |s: f64| 1.0 - 0.5 * s.min(6.0) / 6.0;
     let expect = |e_th: f64, s: f64| (e_th / (chi(s).sqrt() * e0)).asin() / wf;
-    let weight = |a_j: f64, d: f64| (2.0 * a_j / d.max(A + a_j)).powi(3);
+    let weight = |a_j: f64, d: f64| (2.0 * a_j / d).powi(3);
     let c = 1e-3;
     let seed = 2.0 * A;
     let close = |t: f64, want: f64| assert!((t - want).abs() <= 1e-12 * want, "{t} vs {want}");
-    // A heavy seed of radius 2a at 1.2 contact distances: S = (4a / 3.6a)^3.
+    // A heavy seed of radius 2a at 1.2 (a + 2a): S = (4a / 3.6a)^3.
     let d = 1.2 * (A + seed);
     let rows = [resting(c, c, RHO), resting_sized(c + d, c, HEAVY, seed)];
     let t = first_liftoff(&seeded_run("seed-far", &rows, e0, f, 0.02), 0);
     close(t, expect(e1(), weight(seed, d)));
-    // At contact: S = (4/3)^3 = 2.37, against 1 for an equal neighbour.
-    let d = A + seed;
-    assert!((weight(seed, d) - (4.0f64 / 3.0).powi(3)).abs() < 1e-14);
+    // Touching it (d = 2 sqrt(2) a): S = 2^(3/2) = 2.83, against 1 for an
+    // equal neighbour at contact.
+    let d = touching(A, seed);
+    assert!((weight(seed, d) - 2f64.powf(1.5)).abs() < 1e-12);
     let rows = [resting(c, c, RHO), resting_sized(c + d, c, HEAVY, seed)];
     let t_seed = first_liftoff(&seeded_run("seed-contact", &rows, e0, f, 0.02), 0);
-    close(t_seed, expect(e1(), (4.0f64 / 3.0).powi(3)));
+    close(t_seed, expect(e1(), 2f64.powf(1.5)));
     let rows = [resting(c, c, RHO), resting(c + 2.0 * A, c, HEAVY)];
     let t_equal = first_liftoff(&seeded_run("equal-contact", &rows, e0, f, 0.02), 0);
     close(t_equal, expect(e1(), 1.0));
     assert!(t_seed > t_equal, "a seed screens more than an equal grain");
-    // Three seeds touching it, 120 degrees apart: S = 3 (4/3)^3 = 7.1 is
-    // capped at n_full = 6, chi = chi_min.
+    // Three seeds at 1.05 (a + 2a), 120 degrees apart: S = 3 (4 / 3.15)^3
+    // = 6.14 is capped at n_full = 6, chi = chi_min.
+    let d = 1.05 * (A + seed);
+    assert!(3.0 * weight(seed, d) > 6.0);
     let mut rows = vec![resting(c, c, RHO)];
     rows.extend((0..3).map(|k| {
         let p = 2.0 * PI / 3.0 * k as f64;
@@ -213,27 +227,28 @@ fn dipole_weight_grows_with_the_neighbours_radius() {
     let t = first_liftoff(&seeded_run("three-seeds", &rows, e0, f, 0.02), 0);
     close(t, expect(e1(), 6.0));
     // The other way round: a copper seed (E1 ~ sqrt(a): threshold
-    // sqrt(2) E1) beside a heavy grain of radius a at contact, which
-    // counts (2a / 3a)^3 = 0.30 for it.
+    // sqrt(2) E1) touching a heavy grain of radius a, which counts
+    // (2a / 2 sqrt(2) a)^3 = 0.35 for it.
+    let d = touching(A, seed);
     let rows = [resting_sized(c, c, RHO, seed), resting(c + d, c, HEAVY)];
     let t = first_liftoff(&seeded_run("small-beside-seed", &rows, e0, f, 0.02), 0);
-    close(t, expect(2f64.sqrt() * e1(), (2.0f64 / 3.0).powi(3)));
+    close(t, expect(2f64.sqrt() * e1(), weight(A, d)));
 }
 
 #[test]
 fn a_grain_beside_a_seed_stays_at_1_1_e1_and_one_beside_an_equal_grain_leaves() {
     // All copper, E0 = 1.1 E1. Beside an equal grain at contact S = 1,
     // the threshold E1 / sqrt(chi(1)) = 1.044 E1 < 1.1 E1: both lift at
-    // asin(E1 / (sqrt(chi) E0)) / w. Beside a seed of radius 2a, S =
-    // (4/3)^3 > 6 (1 - (E1 / 1.1 E1)^2) / 0.5 = 2.08: the threshold
+    // asin(E1 / (sqrt(chi) E0)) / w. Touching a seed of radius 2a, S =
+    // 2^(3/2) > 6 (1 - (E1 / 1.1 E1)^2) / 0.5 = 2.08: the threshold
     // exceeds 1.1 E1, and the seed's own threshold, sqrt(2) E1 over
-    // sqrt(chi) of the grain's weight (2/3)^3, exceeds it too. Over four
+    // sqrt(chi) of the grain's weight 2^(-3/2), exceeds it too. Over four
     // periods nothing lifts.
     let e0 = 1.1 * e1();
     let f = 40.0;
     let chi = |s: f64| 1.0 - 0.5 * s / 6.0;
-    let threshold = e1() / chi((4.0f64 / 3.0).powi(3)).sqrt();
-    assert!(threshold > e0 && threshold < 1.12 * e1(), "{}", threshold / e1());
+    let threshold = e1() / chi(2f64.powf(1.5)).sqrt();
+    assert!(threshold > e0 && threshold < 1.15 * e1(), "{}", threshold / e1());
     let c = 1e-3;
     let rows = [resting(c, c, RHO), resting(c + 2.0 * A, c, RHO)];
     let events = seeded_run("pair-1.1", &rows, e0, f, 0.1);
@@ -242,10 +257,8 @@ fn a_grain_beside_a_seed_stays_at_1_1_e1_and_one_beside_an_equal_grain_leaves() 
         let t = first_liftoff(&events, grain);
         assert!((t - want).abs() <= 1e-12 * want, "{t} vs {want}");
     }
-    let rows = [
-        resting(c, c, RHO),
-        resting_sized(c + 3.0 * A, c, RHO, 2.0 * A),
-    ];
+    let d = touching(A, 2.0 * A);
+    let rows = [resting(c, c, RHO), resting_sized(c + d, c, RHO, 2.0 * A)];
     let events = seeded_run("seed-1.1", &rows, e0, f, 0.1);
     assert!(
         events.iter().all(|e| e.kind != EventKind::Liftoff),
