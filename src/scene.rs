@@ -289,8 +289,9 @@ pub enum ScreeningKernelKind {
     /// Weight 1 within the neighbour reach, 0 beyond (MODEL.md).
     #[default]
     Step,
-    /// Weight `(sigma / d)^3` out to `kernel_range` contact distances: the
-    /// field of a charged grain and its image is a vertical dipole.
+    /// Weight `(2 a_j / d)^3` (`(sigma / d)^3` for equal radii) out to
+    /// `kernel_range` contact distances: the field of a charged grain of
+    /// radius `a_j` and its image is a vertical dipole of moment `~ a_j^3 E`.
     Dipole,
 }
 
