@@ -248,7 +248,11 @@ fn a_grain_beside_a_seed_stays_at_1_1_e1_and_one_beside_an_equal_grain_leaves() 
     let f = 40.0;
     let chi = |s: f64| 1.0 - 0.5 * s / 6.0;
     let threshold = e1() / chi(2f64.powf(1.5)).sqrt();
-    assert!(threshold > e0 && threshold < 1.15 * e1(), "{}", threshold / e1());
+    assert!(
+        threshold > e0 && threshold < 1.15 * e1(),
+        "{}",
+        threshold / e1()
+    );
     let c = 1e-3;
     let rows = [resting(c, c, RHO), resting(c + 2.0 * A, c, RHO)];
     let events = seeded_run("pair-1.1", &rows, e0, f, 0.1);
