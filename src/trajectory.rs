@@ -274,7 +274,10 @@ pub struct VerticalKinematics {
 
 /// A flier's anchor: its state at the instant `t0` of its last event. The
 /// trajectory is a pure function of the anchor, the charge and the drive.
+/// Laid out in this order (`repr(C)`): time, position and velocity first,
+/// what a straight-line pair test reads (see [`crate::grain::Grain`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 pub struct Flight {
     /// Anchor time, s.
     pub t0: f64,
