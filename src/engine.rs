@@ -372,7 +372,10 @@ impl PairScan {
 
     /// The list loop of a hard-sphere gas: every pair flies on a straight
     /// line, so nothing of a neighbour but its flight and radius is read
-    /// until it is found to hit first (the numbers of `test`).
+    /// (the numbers of `test`): the first cache line of its record. The
+    /// versions of the best pair and the runner-up are read after the
+    /// loop (no version changes during a scan), not at every impact
+    /// found, which would touch the record's second line.
     #[inline(always)]
     fn listed_straight(
         &mut self,
@@ -382,6 +385,9 @@ impl PairScan {
         best_time: &mut f64,
         pair: &mut PairCandidate,
     ) {
+        // Every pair held at the end was found here (the versions are
+        // read after the loop).
+        debug_assert_eq!(*pair, PairCandidate::NONE);
         let (now, r, v, radius) = (self.now, self.r, self.v, self.radius);
         let grains = &sim.grains[..];
         let mut tests = 0;
@@ -412,14 +418,21 @@ impl PairScan {
             let t = now + hit.time;
             if t < pair.time {
                 if pair.time < second.time {
-                    second = RunnerUp::collision(pair.time, best_grain, best_code, pair.version);
+                    second = RunnerUp::collision(pair.time, best_grain, best_code, 0);
                 }
                 best_code = nb.image_code;
                 best_grain = nb.grain;
-                pair.offer(t, nb.grain, gk.version, IMAGES[nb.image_code], best_time);
+                pair.offer(t, nb.grain, 0, IMAGES[nb.image_code], best_time);
             } else if t < second.time {
-                second = RunnerUp::collision(t, nb.grain, nb.image_code, gk.version);
+                second = RunnerUp::collision(t, nb.grain, nb.image_code, 0);
             }
+        }
+        // The versions (0 above) of the pairs found.
+        if pair.time < f64::INFINITY {
+            pair.version = grains[best_grain].version;
+        }
+        if let Some((k, _)) = second.partner() {
+            second.version = grains[k].version;
         }
         self.tests += tests;
         self.runner_up = second;
