@@ -26,6 +26,7 @@ use crate::predict::{
     time_of_impact_grain_grain_linear, time_of_impact_grain_plates, PairStatus, PlateStatus,
     RelativeMotion,
 };
+use crate::prefetch::prefetch_read;
 use crate::scene::{ChargeExchange, GrainInit, Scene};
 use crate::trajectory::{Drive, Flight};
 use nalgebra::Vector3;
@@ -1489,6 +1490,17 @@ impl Simulation {
         image: [i8; 3],
         handler: &mut dyn EventHandler,
     ) -> Result<()> {
+        // Both grains scan their lists and are rescheduled at the end:
+        // their neighbours' records, their pending events and calendar
+        // entries load while the collision is worked out.
+        for k in [i, j] {
+            self.prefetch_neighbors(k);
+            prefetch_read(&self.pending[k]);
+            if let Some(second) = self.runner_up.get(k) {
+                prefetch_read(second);
+            }
+            self.calendar.prefetch(k);
+        }
         let t = self.now;
         let shift = self.image_shift(image);
         let (ri, vi) = self.raw_state(i, t);
@@ -1717,6 +1729,19 @@ impl Simulation {
         Ok(())
     }
 
+    /// Starts loading the records of grain `i`'s listed neighbours (with
+    /// the lists): the first cache line of each, all that a straight-line
+    /// pair test reads. At large `N` they are scattered over a table far
+    /// larger than the caches; loaded together, their misses overlap.
+    #[inline(always)]
+    fn prefetch_neighbors(&self, i: usize) {
+        if let Some(lists) = &self.lists {
+            for nb in lists.of(i) {
+                prefetch_read(&self.grains[nb.grain]);
+            }
+        }
+    }
+
     /// The next event of grain `i` after its pending collision went stale
     /// (the partner's trajectory changed; its own did not), from the
     /// runner-up of its last scan: that collision if its partner is
@@ -1885,6 +1910,7 @@ impl Simulation {
             }
         }
         if let Some(lists) = &self.lists {
+            self.prefetch_neighbors(i);
             let exit = time_of_exit_grain_sphere(
                 &self.grains[i].flight,
                 &self.drive,

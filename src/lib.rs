@@ -13,7 +13,8 @@
 //! - physics: [`constants`], [`field`], [`schedule`], [`charge`], [`trajectory`],
 //!   [`fastmath`], [`image_zones`];
 //! - geometry and numerics: [`roots`], [`predict`], [`cells`], [`neighbor_list`], [`neighbors`];
-//! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`];
+//! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`],
+//!   [`prefetch`];
 //!   its benchmark systems and cost report: [`perf`];
 //! - input and output: [`scene`], [`events`], [`output`], [`analysis`],
 //!   [`cli`];
@@ -55,6 +56,7 @@ pub mod output;
 pub mod params;
 pub mod perf;
 pub mod predict;
+pub mod prefetch;
 pub mod reference;
 pub mod roots;
 pub mod scene;

@@ -121,6 +121,15 @@ impl CalendarQueue {
         }
     }
 
+    /// Starts loading `grain`'s node, the first thing an update of its
+    /// entry reads (see [`crate::prefetch`]).
+    #[inline(always)]
+    pub fn prefetch(&self, grain: usize) {
+        if let Some(node) = self.nodes.get(grain) {
+            crate::prefetch::prefetch_read(node);
+        }
+    }
+
     /// Number of times the buckets were rebuilt.
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds

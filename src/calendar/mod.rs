@@ -143,6 +143,17 @@ impl Calendar {
         }
     }
 
+    /// Starts loading what an update of `grain`'s entry reads first (a
+    /// hint for large calendars; it changes nothing).
+    #[inline(always)]
+    pub fn prefetch(&self, grain: usize) {
+        match self {
+            Calendar::CalendarQueue(c) => c.prefetch(grain),
+            Calendar::Tournament(c) => c.prefetch(grain),
+            Calendar::Heap(_) | Calendar::Reference(_) => {}
+        }
+    }
+
     /// The time of `grain`'s entry, if it has one.
     #[inline]
     pub fn time_of(&self, grain: usize) -> Option<EventTime> {

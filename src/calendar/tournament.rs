@@ -75,6 +75,15 @@ impl TournamentTree {
         bytes as f64 / n
     }
 
+    /// Starts loading leaf `g`'s time, the first thing an update of its
+    /// entry reads (see [`crate::prefetch`]).
+    #[inline(always)]
+    pub fn prefetch(&self, g: usize) {
+        if let Some(time) = self.leaves.get(g) {
+            crate::prefetch::prefetch_read(time);
+        }
+    }
+
     /// The entry of leaf `g`.
     #[inline(always)]
     fn leaf(&self, g: usize) -> Winner {
