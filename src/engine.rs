@@ -655,6 +655,12 @@ fn use_neighbor_lists(params: &Parameters, grains: &[Grain]) -> bool {
     grains.len() > 1 && !params.has_plates() && large <= LISTED_RADIUS_RATIO * small
 }
 
+/// From this many grains on a collision prefetches what it will read
+/// (`Simulation::prefetch_neighbors`): at about 300 bytes per grain the
+/// tables then outgrow a 2 MiB cache, and below they stay in it, where the
+/// prefetches would only add instructions (about 6% per event).
+const PREFETCH_FROM_GRAINS: usize = 8000;
+
 /// The dynamics' random stream: the seed's generator jumped 2^128 steps
 /// ahead, so it never overlaps the placement stream of the same seed.
 fn dynamics_rng(seed: u64) -> Xoshiro256PlusPlus {
@@ -707,6 +713,9 @@ pub struct Simulation {
     audit: bool,
     audit_countdown: usize,
     box_length: Vector3<f64>,
+    /// The tables are larger than the caches: a collision prefetches what
+    /// it will read (see [`PREFETCH_FROM_GRAINS`]).
+    prefetch: bool,
 }
 
 impl Simulation {
@@ -849,6 +858,7 @@ impl Simulation {
             audit: false,
             audit_countdown: 0,
             box_length,
+            prefetch: n >= PREFETCH_FROM_GRAINS,
         };
         for i in 0..n {
             if !sim.grains[i].is_flying() {
@@ -1491,15 +1501,18 @@ impl Simulation {
         handler: &mut dyn EventHandler,
     ) -> Result<()> {
         // Both grains scan their lists and are rescheduled at the end:
-        // their neighbours' records, their pending events and calendar
-        // entries load while the collision is worked out.
-        for k in [i, j] {
-            self.prefetch_neighbors(k);
-            prefetch_read(&self.pending[k]);
-            if let Some(second) = self.runner_up.get(k) {
-                prefetch_read(second);
+        // with large tables, their neighbours' records, their pending
+        // events and calendar entries load while the collision is worked
+        // out.
+        if self.prefetch {
+            for k in [i, j] {
+                self.prefetch_neighbors(k);
+                prefetch_read(&self.pending[k]);
+                if let Some(second) = self.runner_up.get(k) {
+                    prefetch_read(second);
+                }
+                self.calendar.prefetch(k);
             }
-            self.calendar.prefetch(k);
         }
         let t = self.now;
         let shift = self.image_shift(image);
@@ -1910,7 +1923,6 @@ impl Simulation {
             }
         }
         if let Some(lists) = &self.lists {
-            self.prefetch_neighbors(i);
             let exit = time_of_exit_grain_sphere(
                 &self.grains[i].flight,
                 &self.drive,
