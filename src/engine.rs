@@ -26,6 +26,7 @@ use crate::predict::{
     time_of_impact_grain_grain_linear, time_of_impact_grain_plates, PairStatus, PlateStatus,
     RelativeMotion,
 };
+use crate::prefetch::prefetch_read;
 use crate::scene::{ChargeExchange, GrainInit, Scene};
 use crate::trajectory::{Drive, Flight};
 use nalgebra::Vector3;
@@ -372,7 +373,10 @@ impl PairScan {
 
     /// The list loop of a hard-sphere gas: every pair flies on a straight
     /// line, so nothing of a neighbour but its flight and radius is read
-    /// until it is found to hit first (the numbers of `test`).
+    /// (the numbers of `test`): the first cache line of its record. The
+    /// versions of the best pair and the runner-up are read after the
+    /// loop (no version changes during a scan), not at every impact
+    /// found, which would touch the record's second line.
     #[inline(always)]
     fn listed_straight(
         &mut self,
@@ -382,6 +386,9 @@ impl PairScan {
         best_time: &mut f64,
         pair: &mut PairCandidate,
     ) {
+        // Every pair held at the end was found here (the versions are
+        // read after the loop).
+        debug_assert_eq!(*pair, PairCandidate::NONE);
         let (now, r, v, radius) = (self.now, self.r, self.v, self.radius);
         let grains = &sim.grains[..];
         let mut tests = 0;
@@ -412,14 +419,21 @@ impl PairScan {
             let t = now + hit.time;
             if t < pair.time {
                 if pair.time < second.time {
-                    second = RunnerUp::collision(pair.time, best_grain, best_code, pair.version);
+                    second = RunnerUp::collision(pair.time, best_grain, best_code, 0);
                 }
                 best_code = nb.image_code;
                 best_grain = nb.grain;
-                pair.offer(t, nb.grain, gk.version, IMAGES[nb.image_code], best_time);
+                pair.offer(t, nb.grain, 0, IMAGES[nb.image_code], best_time);
             } else if t < second.time {
-                second = RunnerUp::collision(t, nb.grain, nb.image_code, gk.version);
+                second = RunnerUp::collision(t, nb.grain, nb.image_code, 0);
             }
+        }
+        // The versions (0 above) of the pairs found.
+        if pair.time < f64::INFINITY {
+            pair.version = grains[best_grain].version;
+        }
+        if let Some((k, _)) = second.partner() {
+            second.version = grains[k].version;
         }
         self.tests += tests;
         self.runner_up = second;
@@ -641,6 +655,12 @@ fn use_neighbor_lists(params: &Parameters, grains: &[Grain]) -> bool {
     grains.len() > 1 && !params.has_plates() && large <= LISTED_RADIUS_RATIO * small
 }
 
+/// From this many grains on a collision prefetches what it will read
+/// (`Simulation::prefetch_neighbors`): at about 300 bytes per grain the
+/// tables then outgrow a 2 MiB cache, and below they stay in it, where the
+/// prefetches would only add instructions (about 6% per event).
+const PREFETCH_FROM_GRAINS: usize = 8000;
+
 /// The dynamics' random stream: the seed's generator jumped 2^128 steps
 /// ahead, so it never overlaps the placement stream of the same seed.
 fn dynamics_rng(seed: u64) -> Xoshiro256PlusPlus {
@@ -693,6 +713,9 @@ pub struct Simulation {
     audit: bool,
     audit_countdown: usize,
     box_length: Vector3<f64>,
+    /// The tables are larger than the caches: a collision prefetches what
+    /// it will read (see [`PREFETCH_FROM_GRAINS`]).
+    prefetch: bool,
 }
 
 impl Simulation {
@@ -835,6 +858,7 @@ impl Simulation {
             audit: false,
             audit_countdown: 0,
             box_length,
+            prefetch: n >= PREFETCH_FROM_GRAINS,
         };
         for i in 0..n {
             if !sim.grains[i].is_flying() {
@@ -1477,6 +1501,20 @@ impl Simulation {
         image: [i8; 3],
         handler: &mut dyn EventHandler,
     ) -> Result<()> {
+        // Both grains scan their lists and are rescheduled at the end:
+        // with large tables, their neighbours' records, their pending
+        // events and calendar entries load while the collision is worked
+        // out.
+        if self.prefetch {
+            for k in [i, j] {
+                self.prefetch_neighbors(k);
+                prefetch_read(&self.pending[k]);
+                if let Some(second) = self.runner_up.get(k) {
+                    prefetch_read(second);
+                }
+                self.calendar.prefetch(k);
+            }
+        }
         let t = self.now;
         let shift = self.image_shift(image);
         let (ri, vi) = self.raw_state(i, t);
@@ -1703,6 +1741,19 @@ impl Simulation {
             self.calendar.schedule(i, event_time(time, i)?);
         }
         Ok(())
+    }
+
+    /// Starts loading the records of grain `i`'s listed neighbours (with
+    /// the lists): the first cache line of each, all that a straight-line
+    /// pair test reads. At large `N` they are scattered over a table far
+    /// larger than the caches; loaded together, their misses overlap.
+    #[inline(always)]
+    fn prefetch_neighbors(&self, i: usize) {
+        if let Some(lists) = &self.lists {
+            for nb in lists.of(i) {
+                prefetch_read(&self.grains[nb.grain]);
+            }
+        }
     }
 
     /// The next event of grain `i` after its pending collision went stale
