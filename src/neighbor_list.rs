@@ -12,6 +12,10 @@
 //! neighbours when a sphere moves, skipping the cells of its 27 that lie
 //! out of range.
 //!
+//! The lists are packed one after another in one array, each with a little
+//! room to grow, so that their memory follows the mean
+//! list length, not the longest list.
+//!
 //! It stores no trajectories and schedules nothing: the engine moves a
 //! grain's sphere to where the grain is (`rebuild`) before the grain can
 //! leave it, and tests pairs only within the lists.
@@ -34,8 +38,6 @@ pub fn skin_factor(eta: f64) -> f64 {
 /// Bits of a list entry that hold the grain index; the rest hold the image.
 const INDEX_BITS: u32 = 27;
 const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
-/// Spare list slots added per grain when a list overflows.
-const GROWTH: usize = 2;
 /// Margin, in cell sides, by which the search for neighbours shrinks its
 /// distances to cells: far above the round-off of positions and cell
 /// bounds, far below a cell.
@@ -90,21 +92,23 @@ pub struct NeighborLists {
     /// Centres closer than this are neighbours: `sigma_max + s`, m.
     range: f64,
     centres: Vec<Vector3<f64>>,
-    counts: Vec<u32>,
-    /// Slots per grain in `entries`.
-    stride: usize,
-    entries: Vec<u32>,
+    /// Every grain's list.
+    store: ListStore,
     /// The cell grid of the centres.
     grid: CellGrid,
     /// The displacement of each image code, m.
     shifts: [Vector3<f64>; 27],
     /// Scratch space of `rebuild`.
     found: Vec<u32>,
-    /// Per grain, the last rebuild (`epoch`) that found it in the old list
-    /// (`epoch`) or in both lists (`epoch + 1`).
-    mark: Vec<u32>,
-    epoch: u32,
+    /// Per grain, during a rebuild: [`OLD`] in the old list, [`KEPT`] in
+    /// both lists; else 0 (each rebuild clears the marks it set).
+    mark: Vec<u8>,
 }
+
+/// [`NeighborLists::mark`] of a grain in the rebuilt grain's old list.
+const OLD: u8 = 1;
+/// [`NeighborLists::mark`] of a grain in its old and its new list.
+const KEPT: u8 = 2;
 
 impl NeighborLists {
     /// Lists for grains of largest contact distance `sigma_max` whose
@@ -137,32 +141,27 @@ impl NeighborLists {
             skin,
             range,
             centres: centres.to_vec(),
-            counts: vec![0; n],
-            stride: 0,
-            entries: Vec::new(),
+            store: ListStore::default(),
             grid,
             shifts,
             found: Vec::new(),
             mark: vec![0; n],
-            epoch: 1,
         };
         // The criterion is symmetric and so is the cell walk: listing only
         // each grain's own neighbours gives symmetric lists. A first pass
         // sizes them.
         let mut found = Vec::new();
-        let mut most = 0;
+        let mut lengths = Vec::with_capacity(n);
         for i in 0..n {
             found.clear();
             lists.find(i, &mut found);
-            most = most.max(found.len());
+            lengths.push(found.len());
         }
-        lists.widen(most + GROWTH);
+        lists.store = ListStore::with_lengths(&lengths);
         for i in 0..n {
             found.clear();
             lists.find(i, &mut found);
-            for &e in &found {
-                lists.push(i, e);
-            }
+            lists.store.set(i, &found);
         }
         lists
     }
@@ -196,28 +195,13 @@ impl NeighborLists {
         self.shifts[code]
     }
 
-    /// Grain `i`'s list entries, copied (for tests).
-    #[cfg(test)]
-    fn entries_of_for_test(&self, i: usize) -> Vec<u32> {
-        let start = i * self.stride;
-        self.entries[start..start + self.counts[i] as usize].to_vec()
-    }
-
-    /// List slots per grain.
-    pub fn stride(&self) -> usize {
-        self.stride
-    }
-
     /// The neighbours of grain `i`.
     #[inline]
     pub fn of(&self, i: usize) -> impl Iterator<Item = Neighbor> + '_ {
-        let start = i * self.stride;
-        self.entries[start..start + self.counts[i] as usize]
-            .iter()
-            .map(|&e| Neighbor {
-                grain: (e & INDEX_MASK) as usize,
-                image_code: (e >> INDEX_BITS) as usize,
-            })
+        self.store.list(i).iter().map(|&e| Neighbor {
+            grain: (e & INDEX_MASK) as usize,
+            image_code: (e >> INDEX_BITS) as usize,
+        })
     }
 
     /// Moves grain `i`'s sphere to `centre` (inside the box) and lists its
@@ -232,16 +216,8 @@ impl NeighborLists {
             return self.rebuild_all(i, centre);
         }
         // Mark the old neighbours.
-        if self.epoch >= u32::MAX - 2 {
-            self.mark.fill(0);
-            self.epoch = 1;
-        }
-        let old = self.epoch;
-        let kept = old + 1;
-        self.epoch += 2;
-        let start = i * self.stride;
-        for slot in start..start + self.counts[i] as usize {
-            self.mark[(self.entries[slot] & INDEX_MASK) as usize] = old;
+        for &e in self.store.list(i) {
+            self.mark[(e & INDEX_MASK) as usize] = OLD;
         }
         self.move_centre(i, centre);
         let mut found = std::mem::take(&mut self.found);
@@ -250,33 +226,25 @@ impl NeighborLists {
         // The new neighbours not listed before gain grain i...
         for &e in &found {
             let k = (e & INDEX_MASK) as usize;
-            if self.mark[k] == old {
-                self.mark[k] = kept;
+            if self.mark[k] == OLD {
+                self.mark[k] = KEPT;
             } else {
                 let back = (26 - (e >> INDEX_BITS)) << INDEX_BITS;
-                self.push(k, i as u32 | back);
+                self.store.push(k, i as u32 | back);
             }
         }
-        // ...and the old ones no longer found lose it.
-        let start = i * self.stride;
-        for slot in start..start + self.counts[i] as usize {
-            let k = (self.entries[slot] & INDEX_MASK) as usize;
-            if self.mark[k] == old {
-                self.remove_from(k, i);
+        // ...and the old ones no longer found lose it. (The pushes may
+        // have moved grain i's list, the removals do not.)
+        let old = self.store.spans[i];
+        for slot in old.start as usize..old.start as usize + old.len as usize {
+            let k = (self.store.entries[slot] & INDEX_MASK) as usize;
+            if self.mark[k] == OLD {
+                self.store.remove(k, i);
             }
+            self.mark[k] = 0;
         }
-        self.set_list(i, &found);
+        self.store.set(i, &found);
         self.found = found;
-    }
-
-    /// Makes `entries` grain `i`'s list.
-    fn set_list(&mut self, i: usize, entries: &[u32]) {
-        if entries.len() > self.stride {
-            self.widen(entries.len() + GROWTH);
-        }
-        let start = i * self.stride;
-        self.entries[start..start + entries.len()].copy_from_slice(entries);
-        self.counts[i] = entries.len() as u32;
     }
 
     /// Moves grain `i`'s sphere's centre, and its cell.
@@ -292,21 +260,20 @@ impl NeighborLists {
     /// [`NeighborLists::rebuild`] taking grain `i` out of all its old
     /// neighbours' lists and putting it into all its new ones.
     fn rebuild_all(&mut self, i: usize, centre: Vector3<f64>) {
-        let start = i * self.stride;
-        for slot in start..start + self.counts[i] as usize {
-            let k = (self.entries[slot] & INDEX_MASK) as usize;
-            self.remove_from(k, i);
+        for slot in 0..self.store.list(i).len() {
+            let k = (self.store.list(i)[slot] & INDEX_MASK) as usize;
+            self.store.remove(k, i);
         }
-        self.counts[i] = 0;
+        self.store.set(i, &[]);
         self.move_centre(i, centre);
         let mut found = std::mem::take(&mut self.found);
         found.clear();
         self.find(i, &mut found);
         for &e in &found {
-            self.push(i, e);
+            self.store.push(i, e);
             let k = (e & INDEX_MASK) as usize;
             let back = (26 - (e >> INDEX_BITS)) << INDEX_BITS;
-            self.push(k, i as u32 | back);
+            self.store.push(k, i as u32 | back);
         }
         self.found = found;
     }
@@ -396,8 +363,7 @@ impl NeighborLists {
     pub fn check(&self, i: usize) -> Option<String> {
         let mut found = Vec::new();
         self.find(i, &mut found);
-        let start = i * self.stride;
-        let mut listed = self.entries[start..start + self.counts[i] as usize].to_vec();
+        let mut listed = self.store.list(i).to_vec();
         found.sort_unstable();
         listed.sort_unstable();
         if found != listed {
@@ -410,28 +376,97 @@ impl NeighborLists {
         for nb in self.of(i) {
             let back = i as u32 | ((26 - nb.image_code) as u32) << INDEX_BITS;
             let k = nb.grain;
-            let theirs = &self.entries[k * self.stride..k * self.stride + self.counts[k] as usize];
-            if !theirs.contains(&back) {
+            if !self.store.list(k).contains(&back) {
                 return Some(format!("grain {i} lists {k}, which does not list it back"));
             }
         }
         None
     }
 
-    /// Appends an entry to grain `i`'s list, widening every list when it
-    /// is full.
-    fn push(&mut self, i: usize, entry: u32) {
-        if self.counts[i] as usize == self.stride {
-            self.widen(self.stride + GROWTH);
-        }
-        self.entries[i * self.stride + self.counts[i] as usize] = entry;
-        self.counts[i] += 1;
+    /// Bytes held per grain: centre, mark, the lists (their places and
+    /// every slot of their array, used or not) and the grid's lists (its
+    /// cell heads shared out over the grains).
+    pub fn bytes_per_grain(&self) -> f64 {
+        use std::mem::size_of;
+        let n = self.centres.len().max(1) as f64;
+        let per_grain = size_of::<Vector3<f64>>() + size_of::<u8>() + 3 * size_of::<u32>();
+        per_grain as f64
+            + self.store.bytes_per_grain()
+            + (self.grid.len() * size_of::<u32>()) as f64 / n
+    }
+}
+
+/// Free slots a list gets past its length wherever it is placed, so that
+/// a list that gains a neighbour seldom has to move.
+const SPARE: usize = 2;
+/// Free slots kept at the end of the array when the lists are packed, as
+/// a fraction of the packed slots: room for lists that outgrow their place.
+const RESERVE: f64 = 0.125;
+
+/// Where one grain's list lives in [`ListStore::entries`].
+#[derive(Debug, Clone, Copy, Default)]
+struct Span {
+    /// First slot.
+    start: u32,
+    /// Entries in the list.
+    len: u16,
+    /// Slots the list may fill in place.
+    room: u16,
+}
+
+/// Lists of `u32` entries, one per grain, packed in one array.
+///
+/// A list that outgrows its room moves to the free end of the array (its
+/// old slots stay unused); when the free end is used up, all lists are
+/// packed again in grain order, each with [`SPARE`] free slots, and the
+/// array gets [`RESERVE`] free slots at its end. The memory thus follows
+/// the lists' mean length. A list keeps the order of its entries through
+/// every move.
+#[derive(Debug, Clone, Default)]
+struct ListStore {
+    spans: Vec<Span>,
+    /// The lists; `len()` is where the free end begins, `capacity()` the
+    /// slots held.
+    entries: Vec<u32>,
+}
+
+impl ListStore {
+    /// Empty lists, packed with room for the given lengths.
+    fn with_lengths(lengths: &[usize]) -> Self {
+        let mut store = ListStore {
+            spans: vec![Span::default(); lengths.len()],
+            entries: Vec::new(),
+        };
+        store.pack(lengths.iter().copied());
+        store
     }
 
-    /// Takes every entry of grain `j` out of grain `k`'s list.
-    fn remove_from(&mut self, k: usize, j: usize) {
-        let start = k * self.stride;
-        let mut count = self.counts[k] as usize;
+    /// Grain `i`'s list.
+    #[inline]
+    fn list(&self, i: usize) -> &[u32] {
+        let span = self.spans[i];
+        let start = span.start as usize;
+        &self.entries[start..start + span.len as usize]
+    }
+
+    /// Appends an entry to grain `i`'s list.
+    #[inline]
+    fn push(&mut self, i: usize, entry: u32) {
+        let mut span = self.spans[i];
+        if span.len == span.room {
+            self.make_room(i, span.len as usize + 1);
+            span = self.spans[i];
+        }
+        self.entries[span.start as usize + span.len as usize] = entry;
+        self.spans[i].len += 1;
+    }
+
+    /// Takes every entry of grain `j` out of grain `k`'s list (the last
+    /// entry takes the place of each one taken).
+    fn remove(&mut self, k: usize, j: usize) {
+        let span = self.spans[k];
+        let start = span.start as usize;
+        let mut count = span.len as usize;
         let mut slot = 0;
         while slot < count {
             if (self.entries[start + slot] & INDEX_MASK) as usize == j {
@@ -441,32 +476,92 @@ impl NeighborLists {
                 slot += 1;
             }
         }
-        self.counts[k] = count as u32;
+        self.spans[k].len = count as u16;
     }
 
-    /// Gives every list `stride` slots.
-    fn widen(&mut self, stride: usize) {
-        let n = self.counts.len();
-        let mut entries = vec![0; n * stride];
-        for i in 0..n {
-            let count = self.counts[i] as usize;
-            let old = i * self.stride;
-            entries[i * stride..i * stride + count]
-                .copy_from_slice(&self.entries[old..old + count]);
+    /// Makes `entries` grain `i`'s list.
+    #[inline]
+    fn set(&mut self, i: usize, entries: &[u32]) {
+        if entries.len() > self.spans[i].room as usize {
+            self.spans[i].len = 0;
+            self.make_room(i, entries.len());
+        }
+        let start = self.spans[i].start as usize;
+        self.entries[start..start + entries.len()].copy_from_slice(entries);
+        self.spans[i].len = list_length(entries.len());
+    }
+
+    /// Gives grain `i`'s list room for `needed` entries (and [`SPARE`]
+    /// more): at the free end, or by packing all lists again.
+    #[cold]
+    #[inline(never)]
+    fn make_room(&mut self, i: usize, needed: usize) {
+        let room = needed + SPARE;
+        let end = self.entries.len();
+        if end + room > self.entries.capacity() {
+            let spans = &self.spans;
+            let lengths = (0..spans.len()).map(|k| {
+                if k == i {
+                    needed
+                } else {
+                    spans[k].len as usize
+                }
+            });
+            return self.pack(lengths.collect::<Vec<_>>().into_iter());
+        }
+        let span = self.spans[i];
+        let start = span.start as usize;
+        self.entries
+            .extend_from_within(start..start + span.len as usize);
+        self.entries.resize(end + room, 0);
+        self.spans[i] = Span {
+            start: end as u32,
+            len: span.len,
+            room: list_length(room),
+        };
+    }
+
+    /// Packs the lists in grain order into a new array, each with room for
+    /// its entry of `lengths` (at least its length) and [`SPARE`] more.
+    fn pack(&mut self, lengths: impl ExactSizeIterator<Item = usize>) {
+        let rooms: Vec<usize> = lengths.map(|l| l + SPARE).collect();
+        let packed: usize = rooms.iter().sum();
+        let capacity = packed + (RESERVE * packed as f64).ceil() as usize;
+        assert!(
+            capacity <= u32::MAX as usize,
+            "neighbour lists of {capacity} slots"
+        );
+        let mut entries = Vec::with_capacity(capacity);
+        for (span, room) in self.spans.iter_mut().zip(rooms) {
+            let start = span.start as usize;
+            let old = &self.entries[start..start + span.len as usize];
+            let at = entries.len();
+            entries.extend_from_slice(old);
+            entries.resize(at + room, 0);
+            *span = Span {
+                start: at as u32,
+                len: span.len,
+                room: list_length(room),
+            };
         }
         self.entries = entries;
-        self.stride = stride;
     }
 
-    /// Bytes held per grain: centre, count, mark, list slots and the
-    /// grid's lists (its cell heads shared out over the grains).
-    pub fn bytes_per_grain(&self) -> f64 {
+    /// Bytes held per grain: the places of the lists and every slot of
+    /// the array.
+    fn bytes_per_grain(&self) -> f64 {
         use std::mem::size_of;
-        let n = self.counts.len().max(1) as f64;
-        let per_grain =
-            size_of::<Vector3<f64>>() + size_of::<u32>() * (2 + self.stride) + 3 * size_of::<u32>();
-        per_grain as f64 + (self.grid.len() * size_of::<u32>()) as f64 / n
+        let n = self.spans.len().max(1) as f64;
+        (self.spans.len() * size_of::<Span>() + self.entries.capacity() * size_of::<u32>()) as f64
+            / n
     }
+}
+
+/// A list length or room as stored. A list holds only the centres within
+/// reach of one centre, each another grain's or another image's, which
+/// the geometry of nearly equal spheres bounds far below `u16::MAX`.
+fn list_length(len: usize) -> u16 {
+    u16::try_from(len).expect("a neighbour list longer than the geometry allows")
 }
 
 #[cfg(test)]
@@ -502,7 +597,7 @@ mod tests {
     }
 
     fn sorted(lists: &NeighborLists, i: usize) -> Vec<u32> {
-        let mut v = lists.entries_of_for_test(i);
+        let mut v = lists.store.list(i).to_vec();
         v.sort_unstable();
         v
     }
