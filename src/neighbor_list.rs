@@ -419,15 +419,20 @@ struct Span {
 /// A list that outgrows its room moves to the free end of the array (its
 /// old slots stay unused); when the free end is used up, all lists are
 /// packed again in grain order, each with [`SPARE`] free slots, and the
-/// array gets [`RESERVE`] free slots at its end. The memory thus follows
-/// the lists' mean length. A list keeps the order of its entries through
-/// every move.
+/// array gets [`RESERVE`] free slots at its end. So that lists that have
+/// shrunk (a melting lattice) give their room back, the lists are also
+/// packed again when, checked once every `n` lists set, the array holds
+/// more than `1 + RESERVE` times the slots a packing would give it. The
+/// memory thus follows the lists' mean length. A list keeps the order of
+/// its entries through every move.
 #[derive(Debug, Clone, Default)]
 struct ListStore {
     spans: Vec<Span>,
     /// The lists; `len()` is where the free end begins, `capacity()` the
     /// slots held.
     entries: Vec<u32>,
+    /// Lists to set before the size is checked.
+    sets_to_check: usize,
 }
 
 impl ListStore {
@@ -436,8 +441,9 @@ impl ListStore {
         let mut store = ListStore {
             spans: vec![Span::default(); lengths.len()],
             entries: Vec::new(),
+            sets_to_check: lengths.len().max(1),
         };
-        store.pack(lengths.iter().copied());
+        store.pack(lengths);
         store
     }
 
@@ -489,6 +495,23 @@ impl ListStore {
         let start = self.spans[i].start as usize;
         self.entries[start..start + entries.len()].copy_from_slice(entries);
         self.spans[i].len = list_length(entries.len());
+        self.sets_to_check -= 1;
+        if self.sets_to_check == 0 {
+            self.check_size();
+        }
+    }
+
+    /// Packs the lists again if the array holds more than `1 + RESERVE`
+    /// times the slots a packing would give it.
+    #[cold]
+    #[inline(never)]
+    fn check_size(&mut self) {
+        self.sets_to_check = self.spans.len().max(1);
+        let lengths = || self.spans.iter().map(|span| span.len as usize);
+        if self.entries.capacity() as f64 > (1.0 + RESERVE) * packed_slots(lengths()) as f64 {
+            let lengths: Vec<usize> = lengths().collect();
+            self.pack(&lengths);
+        }
     }
 
     /// Gives grain `i`'s list room for `needed` entries (and [`SPARE`]
@@ -499,15 +522,9 @@ impl ListStore {
         let room = needed + SPARE;
         let end = self.entries.len();
         if end + room > self.entries.capacity() {
-            let spans = &self.spans;
-            let lengths = (0..spans.len()).map(|k| {
-                if k == i {
-                    needed
-                } else {
-                    spans[k].len as usize
-                }
-            });
-            return self.pack(lengths.collect::<Vec<_>>().into_iter());
+            let mut lengths: Vec<usize> = self.spans.iter().map(|s| s.len as usize).collect();
+            lengths[i] = needed;
+            return self.pack(&lengths);
         }
         let span = self.spans[i];
         let start = span.start as usize;
@@ -523,16 +540,15 @@ impl ListStore {
 
     /// Packs the lists in grain order into a new array, each with room for
     /// its entry of `lengths` (at least its length) and [`SPARE`] more.
-    fn pack(&mut self, lengths: impl ExactSizeIterator<Item = usize>) {
-        let rooms: Vec<usize> = lengths.map(|l| l + SPARE).collect();
-        let packed: usize = rooms.iter().sum();
-        let capacity = packed + (RESERVE * packed as f64).ceil() as usize;
+    fn pack(&mut self, lengths: &[usize]) {
+        let capacity = packed_slots(lengths.iter().copied());
         assert!(
             capacity <= u32::MAX as usize,
             "neighbour lists of {capacity} slots"
         );
         let mut entries = Vec::with_capacity(capacity);
-        for (span, room) in self.spans.iter_mut().zip(rooms) {
+        for (span, &length) in self.spans.iter_mut().zip(lengths) {
+            let room = length + SPARE;
             let start = span.start as usize;
             let old = &self.entries[start..start + span.len as usize];
             let at = entries.len();
@@ -555,6 +571,13 @@ impl ListStore {
         (self.spans.len() * size_of::<Span>() + self.entries.capacity() * size_of::<u32>()) as f64
             / n
     }
+}
+
+/// The slots of an array packed with lists of `lengths`: each with
+/// [`SPARE`] free slots, and [`RESERVE`] free slots at the end.
+fn packed_slots(lengths: impl Iterator<Item = usize>) -> usize {
+    let packed: usize = lengths.map(|l| l + SPARE).sum();
+    packed + (RESERVE * packed as f64).ceil() as usize
 }
 
 /// A list length or room as stored. A list holds only the centres within
@@ -600,6 +623,77 @@ mod tests {
         let mut v = lists.store.list(i).to_vec();
         v.sort_unstable();
         v
+    }
+
+    #[test]
+    fn packed_lists_keep_their_entries_in_order_and_their_memory_bounded() {
+        // Random pushes, removals and whole lists set, against plain
+        // vectors: every list keeps exactly its entries in order through
+        // the moves and packings, and the array never holds more slots
+        // than the largest packing of the lists so far. Then the lists
+        // shrink, and the array with them.
+        let n = 200;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut want: Vec<Vec<u32>> = (0..n)
+            .map(|_| {
+                (0..rng.random_range(0..12))
+                    .map(|_| rng.random_range(0..n as u32))
+                    .collect()
+            })
+            .collect();
+        let mut store = ListStore::with_lengths(&want.iter().map(Vec::len).collect::<Vec<_>>());
+        for (i, w) in want.iter().enumerate() {
+            store.set(i, w);
+        }
+        let mut most = 0;
+        for step in 0..60_000 {
+            let i = rng.random_range(0..n);
+            let shrinking = step >= 30_000;
+            match if shrinking { 2 } else { rng.random_range(0..3) } {
+                0 if want[i].len() < 40 => {
+                    let e = rng.random_range(0..n as u32);
+                    store.push(i, e);
+                    want[i].push(e);
+                }
+                1 => {
+                    let j = rng.random_range(0..n);
+                    store.remove(i, j);
+                    // The last entry takes the place of each one taken.
+                    let mut slot = 0;
+                    while slot < want[i].len() {
+                        if want[i][slot] as usize == j {
+                            want[i].swap_remove(slot);
+                        } else {
+                            slot += 1;
+                        }
+                    }
+                }
+                _ => {
+                    let len = rng.random_range(0..if shrinking { 6 } else { 30 });
+                    want[i] = (0..len).map(|_| rng.random_range(0..n as u32)).collect();
+                    store.set(i, &want[i]);
+                }
+            }
+            most = most.max(packed_slots(want.iter().map(Vec::len)));
+            assert!(
+                store.entries.capacity() <= most,
+                "step {step}: {} slots, the largest packing {most}",
+                store.entries.capacity()
+            );
+            if step % 1000 == 0 {
+                for (k, w) in want.iter().enumerate() {
+                    assert_eq!(store.list(k), &w[..], "list {k} after {step} steps");
+                }
+            }
+        }
+        // The shrunk lists, checked every n sets, hold at most 1 + RESERVE
+        // times a packing (and the lengths have moved little since).
+        let packed = packed_slots(want.iter().map(Vec::len)) as f64;
+        let slots = store.entries.capacity() as f64;
+        assert!(
+            slots <= 1.05 * (1.0 + RESERVE) * packed && slots < 0.5 * most as f64,
+            "{slots} slots for lists packed into {packed} (at most {most})"
+        );
     }
 
     #[test]
