@@ -396,41 +396,45 @@ impl NeighborLists {
     }
 }
 
-/// Free slots a list gets past its length wherever it is placed, so that
-/// a list that gains a neighbour seldom has to move.
+/// Free slots per list, on average, when the lists are packed: room to
+/// gain neighbours in place.
 const SPARE: usize = 2;
-/// Free slots kept at the end of the array when the lists are packed, as
-/// a fraction of the packed slots: room for lists that outgrow their place.
-const RESERVE: f64 = 0.125;
+/// The lists are packed again when their array holds more than
+/// `1 + SHRINK` times the slots a packing would give it (they have shrunk).
+const SHRINK: f64 = 0.125;
+/// Most lists around one that has outgrown its room whose slots are shared
+/// out again; when these are not enough, all lists are packed again.
+const WINDOW: usize = 64;
 
 /// Where one grain's list lives in [`ListStore::entries`].
 #[derive(Debug, Clone, Copy, Default)]
 struct Span {
-    /// First slot.
+    /// First slot; the list may fill the slots up to the next list's start.
     start: u32,
     /// Entries in the list.
-    len: u16,
-    /// Slots the list may fill in place.
-    room: u16,
+    len: u32,
 }
 
-/// Lists of `u32` entries, one per grain, packed in one array.
+/// Lists of `u32` entries, one per grain, packed in grain order in one
+/// array, each followed by a few free slots.
 ///
-/// A list that outgrows its room moves to the free end of the array (its
-/// old slots stay unused); when the free end is used up, all lists are
-/// packed again in grain order, each with [`SPARE`] free slots, and the
-/// array gets [`RESERVE`] free slots at its end. So that lists that have
-/// shrunk (a melting lattice) give their room back, the lists are also
-/// packed again when, checked once every `n` lists set, the array holds
-/// more than `1 + RESERVE` times the slots a packing would give it. The
-/// memory thus follows the lists' mean length. A list keeps the order of
-/// its entries through every move.
+/// When a list outgrows its room, the free slots of a few lists around it
+/// are shared out again among them, moving their entries (a packed memory
+/// array, in the manner of Bender and Hu, ACM TODS 32, 2007): the lists
+/// around hold about [`SPARE`] free slots each, so this moves a few lists.
+/// Only if [`WINDOW`] lists around do not have room, and when the lists
+/// have shrunk (checked once every `n` lists set), are all lists packed
+/// again, each with [`SPARE`] free slots. The memory thus follows the
+/// lists' mean length. A list keeps the order of its entries through every
+/// move.
 #[derive(Debug, Clone, Default)]
 struct ListStore {
+    /// Per grain, and one more whose start is the end of the array.
     spans: Vec<Span>,
-    /// The lists; `len()` is where the free end begins, `capacity()` the
-    /// slots held.
+    /// The lists and their free slots.
     entries: Vec<u32>,
+    /// The entries of the lists being moved.
+    scratch: Vec<u32>,
     /// Lists to set before the size is checked.
     sets_to_check: usize,
 }
@@ -439,8 +443,9 @@ impl ListStore {
     /// Empty lists, packed with room for the given lengths.
     fn with_lengths(lengths: &[usize]) -> Self {
         let mut store = ListStore {
-            spans: vec![Span::default(); lengths.len()],
+            spans: vec![Span::default(); lengths.len() + 1],
             entries: Vec::new(),
+            scratch: Vec::new(),
             sets_to_check: lengths.len().max(1),
         };
         store.pack(lengths);
@@ -455,15 +460,21 @@ impl ListStore {
         &self.entries[start..start + span.len as usize]
     }
 
+    /// Slots grain `i`'s list may fill in place.
+    #[inline]
+    fn room(&self, i: usize) -> usize {
+        (self.spans[i + 1].start - self.spans[i].start) as usize
+    }
+
     /// Appends an entry to grain `i`'s list.
     #[inline]
     fn push(&mut self, i: usize, entry: u32) {
         let mut span = self.spans[i];
-        if span.len == span.room {
+        if span.start + span.len == self.spans[i + 1].start {
             self.make_room(i, span.len as usize + 1);
             span = self.spans[i];
         }
-        self.entries[span.start as usize + span.len as usize] = entry;
+        self.entries[(span.start + span.len) as usize] = entry;
         self.spans[i].len += 1;
     }
 
@@ -482,60 +493,88 @@ impl ListStore {
                 slot += 1;
             }
         }
-        self.spans[k].len = count as u16;
+        self.spans[k].len = count as u32;
     }
 
     /// Makes `entries` grain `i`'s list.
     #[inline]
     fn set(&mut self, i: usize, entries: &[u32]) {
-        if entries.len() > self.spans[i].room as usize {
+        if entries.len() > self.room(i) {
             self.spans[i].len = 0;
             self.make_room(i, entries.len());
         }
         let start = self.spans[i].start as usize;
         self.entries[start..start + entries.len()].copy_from_slice(entries);
-        self.spans[i].len = list_length(entries.len());
+        self.spans[i].len = entries.len() as u32;
         self.sets_to_check -= 1;
         if self.sets_to_check == 0 {
             self.check_size();
         }
     }
 
-    /// Packs the lists again if the array holds more than `1 + RESERVE`
+    /// Packs the lists again if their array holds more than `1 + SHRINK`
     /// times the slots a packing would give it.
     #[cold]
     #[inline(never)]
     fn check_size(&mut self) {
-        self.sets_to_check = self.spans.len().max(1);
-        let lengths = || self.spans.iter().map(|span| span.len as usize);
-        if self.entries.capacity() as f64 > (1.0 + RESERVE) * packed_slots(lengths()) as f64 {
+        let n = self.spans.len() - 1;
+        self.sets_to_check = n.max(1);
+        let lengths = || self.spans[..n].iter().map(|span| span.len as usize);
+        if self.entries.len() as f64 > (1.0 + SHRINK) * packed_slots(lengths()) as f64 {
             let lengths: Vec<usize> = lengths().collect();
             self.pack(&lengths);
         }
     }
 
-    /// Gives grain `i`'s list room for `needed` entries (and [`SPARE`]
-    /// more): at the free end, or by packing all lists again.
+    /// Gives grain `i`'s list room for `needed` entries: shares out the
+    /// slots of the fewest lists around it that hold all their entries and
+    /// one free slot per list more, or packs all lists again.
     #[cold]
     #[inline(never)]
     fn make_room(&mut self, i: usize, needed: usize) {
-        let room = needed + SPARE;
-        let end = self.entries.len();
-        if end + room > self.entries.capacity() {
-            let mut lengths: Vec<usize> = self.spans.iter().map(|s| s.len as usize).collect();
-            lengths[i] = needed;
-            return self.pack(&lengths);
+        let n = self.spans.len() - 1;
+        // The window of lists a..b, and the entries they are to hold.
+        let (mut a, mut b) = (i, i + 1);
+        let mut held = needed;
+        loop {
+            let slots = (self.spans[b].start - self.spans[a].start) as usize;
+            if slots >= held + (b - a) {
+                break;
+            }
+            if b - a >= WINDOW || (a == 0 && b == n) {
+                let mut lengths: Vec<usize> =
+                    self.spans[..n].iter().map(|s| s.len as usize).collect();
+                lengths[i] = needed;
+                return self.pack(&lengths);
+            }
+            // Grow on the side nearer to i, where there is one.
+            if b < n && (a == 0 || b - i <= i - a) {
+                held += self.spans[b].len as usize;
+                b += 1;
+            } else {
+                a -= 1;
+                held += self.spans[a].len as usize;
+            }
         }
-        let span = self.spans[i];
-        let start = span.start as usize;
-        self.entries
-            .extend_from_within(start..start + span.len as usize);
-        self.entries.resize(end + room, 0);
-        self.spans[i] = Span {
-            start: end as u32,
-            len: span.len,
-            room: list_length(room),
-        };
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.clear();
+        for k in a..b {
+            scratch.extend_from_slice(self.list(k));
+        }
+        let (count, end) = (b - a, self.spans[b].start as usize);
+        let free = end - self.spans[a].start as usize - held;
+        let mut at = self.spans[a].start as usize;
+        let mut from = 0;
+        for (j, k) in (a..b).enumerate() {
+            let len = self.spans[k].len as usize;
+            self.entries[at..at + len].copy_from_slice(&scratch[from..from + len]);
+            self.spans[k].start = at as u32;
+            let wanted = if k == i { needed } else { len };
+            at += wanted + free / count + usize::from(j < free % count);
+            from += len;
+        }
+        debug_assert_eq!(at, end);
+        self.scratch = scratch;
     }
 
     /// Packs the lists in grain order into a new array, each with room for
@@ -546,20 +585,20 @@ impl ListStore {
             capacity <= u32::MAX as usize,
             "neighbour lists of {capacity} slots"
         );
-        let mut entries = Vec::with_capacity(capacity);
-        for (span, &length) in self.spans.iter_mut().zip(lengths) {
-            let room = length + SPARE;
+        let mut entries = vec![0; capacity];
+        let mut at = 0;
+        for (k, &length) in lengths.iter().enumerate() {
+            let span = self.spans[k];
             let start = span.start as usize;
-            let old = &self.entries[start..start + span.len as usize];
-            let at = entries.len();
-            entries.extend_from_slice(old);
-            entries.resize(at + room, 0);
-            *span = Span {
-                start: at as u32,
-                len: span.len,
-                room: list_length(room),
-            };
+            let len = span.len as usize;
+            entries[at..at + len].copy_from_slice(&self.entries[start..start + len]);
+            self.spans[k].start = at as u32;
+            at += length + SPARE;
         }
+        self.spans[lengths.len()] = Span {
+            start: at as u32,
+            len: 0,
+        };
         self.entries = entries;
     }
 
@@ -567,24 +606,16 @@ impl ListStore {
     /// the array.
     fn bytes_per_grain(&self) -> f64 {
         use std::mem::size_of;
-        let n = self.spans.len().max(1) as f64;
-        (self.spans.len() * size_of::<Span>() + self.entries.capacity() * size_of::<u32>()) as f64
-            / n
+        let n = (self.spans.len() - 1).max(1) as f64;
+        let slots = self.entries.capacity() + self.scratch.capacity();
+        (self.spans.len() * size_of::<Span>() + slots * size_of::<u32>()) as f64 / n
     }
 }
 
-/// The slots of an array packed with lists of `lengths`: each with
-/// [`SPARE`] free slots, and [`RESERVE`] free slots at the end.
+/// The slots of an array packed with lists of `lengths`, each with
+/// [`SPARE`] free slots.
 fn packed_slots(lengths: impl Iterator<Item = usize>) -> usize {
-    let packed: usize = lengths.map(|l| l + SPARE).sum();
-    packed + (RESERVE * packed as f64).ceil() as usize
-}
-
-/// A list length or room as stored. A list holds only the centres within
-/// reach of one centre, each another grain's or another image's, which
-/// the geometry of nearly equal spheres bounds far below `u16::MAX`.
-fn list_length(len: usize) -> u16 {
-    u16::try_from(len).expect("a neighbour list longer than the geometry allows")
+    lengths.map(|l| l + SPARE).sum()
 }
 
 #[cfg(test)]
@@ -686,12 +717,12 @@ mod tests {
                 }
             }
         }
-        // The shrunk lists, checked every n sets, hold at most 1 + RESERVE
+        // The shrunk lists, checked every n sets, hold at most 1 + SHRINK
         // times a packing (and the lengths have moved little since).
         let packed = packed_slots(want.iter().map(Vec::len)) as f64;
         let slots = store.entries.capacity() as f64;
         assert!(
-            slots <= 1.05 * (1.0 + RESERVE) * packed && slots < 0.5 * most as f64,
+            slots <= 1.05 * (1.0 + SHRINK) * packed && slots < 0.5 * most as f64,
             "{slots} slots for lists packed into {packed} (at most {most})"
         );
     }

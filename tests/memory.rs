@@ -31,3 +31,22 @@ fn neighbour_lists_of_a_dense_gas_take_under_300_bytes_per_grain() {
     eprintln!("dense periodic: {bytes:.1} bytes per grain");
     assert!(bytes < 300.0, "dense periodic: {bytes} bytes per grain");
 }
+
+#[test]
+fn neighbour_lists_stay_under_300_bytes_per_grain_during_a_run() {
+    // The lists change as the grains move: a list that outgrows its room
+    // takes room from the lists around it. Run elastic hard spheres until
+    // every list has been rebuilt five times on average, at the packing
+    // fractions of the scaling bench, and look at the memory now and then.
+    for eta in [0.45, 0.26] {
+        let n = 10_000;
+        let mut sim = edgran::perf::hard_sphere_box(n, eta).unwrap();
+        let mut most: f64 = 0.0;
+        while sim.counters().list_rebuilds < 5 * n as u64 {
+            edgran::perf::advance(&mut sim, 10_000, &mut edgran::events::NoOutput).unwrap();
+            most = most.max(sim.bytes_per_grain());
+        }
+        eprintln!("eta = {eta}: at most {most:.1} bytes per grain during the run");
+        assert!(most < 300.0, "eta = {eta}: {most} bytes per grain");
+    }
+}
