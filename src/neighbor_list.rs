@@ -433,8 +433,6 @@ struct ListStore {
     spans: Vec<Span>,
     /// The lists and their free slots.
     entries: Vec<u32>,
-    /// The entries of the lists being moved.
-    scratch: Vec<u32>,
     /// Lists to set before the size is checked.
     sets_to_check: usize,
 }
@@ -445,7 +443,6 @@ impl ListStore {
         let mut store = ListStore {
             spans: vec![Span::default(); lengths.len() + 1],
             entries: Vec::new(),
-            scratch: Vec::new(),
             sets_to_check: lengths.len().max(1),
         };
         store.pack(lengths);
@@ -556,25 +553,43 @@ impl ListStore {
                 held += self.spans[a].len as usize;
             }
         }
-        let mut scratch = std::mem::take(&mut self.scratch);
-        scratch.clear();
-        for k in a..b {
-            scratch.extend_from_slice(self.list(k));
-        }
+        // The new starts, the window's free slots shared out evenly.
         let (count, end) = (b - a, self.spans[b].start as usize);
         let free = end - self.spans[a].start as usize - held;
+        let mut starts = [0u32; WINDOW];
         let mut at = self.spans[a].start as usize;
-        let mut from = 0;
         for (j, k) in (a..b).enumerate() {
-            let len = self.spans[k].len as usize;
-            self.entries[at..at + len].copy_from_slice(&scratch[from..from + len]);
-            self.spans[k].start = at as u32;
-            let wanted = if k == i { needed } else { len };
+            starts[j] = at as u32;
+            let wanted = if k == i {
+                needed
+            } else {
+                self.spans[k].len as usize
+            };
             at += wanted + free / count + usize::from(j < free % count);
-            from += len;
         }
         debug_assert_eq!(at, end);
-        self.scratch = scratch;
+        // In place: the lists that move down in ascending order, then
+        // those that move up in descending order, so that no list is
+        // overwritten before it has moved (the lists keep their order).
+        for k in a..b {
+            if starts[k - a] < self.spans[k].start {
+                self.move_list(k, starts[k - a]);
+            }
+        }
+        for k in (a..b).rev() {
+            if starts[k - a] > self.spans[k].start {
+                self.move_list(k, starts[k - a]);
+            }
+        }
+    }
+
+    /// Moves grain `k`'s list to start at slot `start`.
+    fn move_list(&mut self, k: usize, start: u32) {
+        let span = self.spans[k];
+        let from = span.start as usize;
+        self.entries
+            .copy_within(from..from + span.len as usize, start as usize);
+        self.spans[k].start = start;
     }
 
     /// Packs the lists in grain order into a new array, each with room for
@@ -607,8 +622,8 @@ impl ListStore {
     fn bytes_per_grain(&self) -> f64 {
         use std::mem::size_of;
         let n = (self.spans.len() - 1).max(1) as f64;
-        let slots = self.entries.capacity() + self.scratch.capacity();
-        (self.spans.len() * size_of::<Span>() + slots * size_of::<u32>()) as f64 / n
+        (self.spans.len() * size_of::<Span>() + self.entries.capacity() * size_of::<u32>()) as f64
+            / n
     }
 }
 
