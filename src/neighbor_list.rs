@@ -12,6 +12,10 @@
 //! neighbours when a sphere moves, skipping the cells of its 27 that lie
 //! out of range.
 //!
+//! The lists are packed one after another in one array, each with a little
+//! room to grow, so that their memory follows the mean
+//! list length, not the longest list.
+//!
 //! It stores no trajectories and schedules nothing: the engine moves a
 //! grain's sphere to where the grain is (`rebuild`) before the grain can
 //! leave it, and tests pairs only within the lists.
@@ -34,8 +38,6 @@ pub fn skin_factor(eta: f64) -> f64 {
 /// Bits of a list entry that hold the grain index; the rest hold the image.
 const INDEX_BITS: u32 = 27;
 const INDEX_MASK: u32 = (1 << INDEX_BITS) - 1;
-/// Spare list slots added per grain when a list overflows.
-const GROWTH: usize = 2;
 /// Margin, in cell sides, by which the search for neighbours shrinks its
 /// distances to cells: far above the round-off of positions and cell
 /// bounds, far below a cell.
@@ -90,21 +92,23 @@ pub struct NeighborLists {
     /// Centres closer than this are neighbours: `sigma_max + s`, m.
     range: f64,
     centres: Vec<Vector3<f64>>,
-    counts: Vec<u32>,
-    /// Slots per grain in `entries`.
-    stride: usize,
-    entries: Vec<u32>,
+    /// Every grain's list.
+    store: ListStore,
     /// The cell grid of the centres.
     grid: CellGrid,
     /// The displacement of each image code, m.
     shifts: [Vector3<f64>; 27],
     /// Scratch space of `rebuild`.
     found: Vec<u32>,
-    /// Per grain, the last rebuild (`epoch`) that found it in the old list
-    /// (`epoch`) or in both lists (`epoch + 1`).
-    mark: Vec<u32>,
-    epoch: u32,
+    /// Per grain, during a rebuild: [`OLD`] in the old list, [`KEPT`] in
+    /// both lists; else 0 (each rebuild clears the marks it set).
+    mark: Vec<u8>,
 }
+
+/// [`NeighborLists::mark`] of a grain in the rebuilt grain's old list.
+const OLD: u8 = 1;
+/// [`NeighborLists::mark`] of a grain in its old and its new list.
+const KEPT: u8 = 2;
 
 impl NeighborLists {
     /// Lists for grains of largest contact distance `sigma_max` whose
@@ -137,32 +141,27 @@ impl NeighborLists {
             skin,
             range,
             centres: centres.to_vec(),
-            counts: vec![0; n],
-            stride: 0,
-            entries: Vec::new(),
+            store: ListStore::default(),
             grid,
             shifts,
             found: Vec::new(),
             mark: vec![0; n],
-            epoch: 1,
         };
         // The criterion is symmetric and so is the cell walk: listing only
         // each grain's own neighbours gives symmetric lists. A first pass
         // sizes them.
         let mut found = Vec::new();
-        let mut most = 0;
+        let mut lengths = Vec::with_capacity(n);
         for i in 0..n {
             found.clear();
             lists.find(i, &mut found);
-            most = most.max(found.len());
+            lengths.push(found.len());
         }
-        lists.widen(most + GROWTH);
+        lists.store = ListStore::with_lengths(&lengths);
         for i in 0..n {
             found.clear();
             lists.find(i, &mut found);
-            for &e in &found {
-                lists.push(i, e);
-            }
+            lists.store.set(i, &found);
         }
         lists
     }
@@ -196,28 +195,13 @@ impl NeighborLists {
         self.shifts[code]
     }
 
-    /// Grain `i`'s list entries, copied (for tests).
-    #[cfg(test)]
-    fn entries_of_for_test(&self, i: usize) -> Vec<u32> {
-        let start = i * self.stride;
-        self.entries[start..start + self.counts[i] as usize].to_vec()
-    }
-
-    /// List slots per grain.
-    pub fn stride(&self) -> usize {
-        self.stride
-    }
-
     /// The neighbours of grain `i`.
     #[inline]
     pub fn of(&self, i: usize) -> impl Iterator<Item = Neighbor> + '_ {
-        let start = i * self.stride;
-        self.entries[start..start + self.counts[i] as usize]
-            .iter()
-            .map(|&e| Neighbor {
-                grain: (e & INDEX_MASK) as usize,
-                image_code: (e >> INDEX_BITS) as usize,
-            })
+        self.store.list(i).iter().map(|&e| Neighbor {
+            grain: (e & INDEX_MASK) as usize,
+            image_code: (e >> INDEX_BITS) as usize,
+        })
     }
 
     /// Moves grain `i`'s sphere to `centre` (inside the box) and lists its
@@ -232,16 +216,8 @@ impl NeighborLists {
             return self.rebuild_all(i, centre);
         }
         // Mark the old neighbours.
-        if self.epoch >= u32::MAX - 2 {
-            self.mark.fill(0);
-            self.epoch = 1;
-        }
-        let old = self.epoch;
-        let kept = old + 1;
-        self.epoch += 2;
-        let start = i * self.stride;
-        for slot in start..start + self.counts[i] as usize {
-            self.mark[(self.entries[slot] & INDEX_MASK) as usize] = old;
+        for &e in self.store.list(i) {
+            self.mark[(e & INDEX_MASK) as usize] = OLD;
         }
         self.move_centre(i, centre);
         let mut found = std::mem::take(&mut self.found);
@@ -250,33 +226,25 @@ impl NeighborLists {
         // The new neighbours not listed before gain grain i...
         for &e in &found {
             let k = (e & INDEX_MASK) as usize;
-            if self.mark[k] == old {
-                self.mark[k] = kept;
+            if self.mark[k] == OLD {
+                self.mark[k] = KEPT;
             } else {
                 let back = (26 - (e >> INDEX_BITS)) << INDEX_BITS;
-                self.push(k, i as u32 | back);
+                self.store.push(k, i as u32 | back);
             }
         }
-        // ...and the old ones no longer found lose it.
-        let start = i * self.stride;
-        for slot in start..start + self.counts[i] as usize {
-            let k = (self.entries[slot] & INDEX_MASK) as usize;
-            if self.mark[k] == old {
-                self.remove_from(k, i);
+        // ...and the old ones no longer found lose it. (The pushes may
+        // have moved grain i's list, the removals do not.)
+        let old = self.store.spans[i];
+        for slot in old.start as usize..old.start as usize + old.len as usize {
+            let k = (self.store.entries[slot] & INDEX_MASK) as usize;
+            if self.mark[k] == OLD {
+                self.store.remove(k, i);
             }
+            self.mark[k] = 0;
         }
-        self.set_list(i, &found);
+        self.store.set(i, &found);
         self.found = found;
-    }
-
-    /// Makes `entries` grain `i`'s list.
-    fn set_list(&mut self, i: usize, entries: &[u32]) {
-        if entries.len() > self.stride {
-            self.widen(entries.len() + GROWTH);
-        }
-        let start = i * self.stride;
-        self.entries[start..start + entries.len()].copy_from_slice(entries);
-        self.counts[i] = entries.len() as u32;
     }
 
     /// Moves grain `i`'s sphere's centre, and its cell.
@@ -292,21 +260,20 @@ impl NeighborLists {
     /// [`NeighborLists::rebuild`] taking grain `i` out of all its old
     /// neighbours' lists and putting it into all its new ones.
     fn rebuild_all(&mut self, i: usize, centre: Vector3<f64>) {
-        let start = i * self.stride;
-        for slot in start..start + self.counts[i] as usize {
-            let k = (self.entries[slot] & INDEX_MASK) as usize;
-            self.remove_from(k, i);
+        for slot in 0..self.store.list(i).len() {
+            let k = (self.store.list(i)[slot] & INDEX_MASK) as usize;
+            self.store.remove(k, i);
         }
-        self.counts[i] = 0;
+        self.store.set(i, &[]);
         self.move_centre(i, centre);
         let mut found = std::mem::take(&mut self.found);
         found.clear();
         self.find(i, &mut found);
         for &e in &found {
-            self.push(i, e);
+            self.store.push(i, e);
             let k = (e & INDEX_MASK) as usize;
             let back = (26 - (e >> INDEX_BITS)) << INDEX_BITS;
-            self.push(k, i as u32 | back);
+            self.store.push(k, i as u32 | back);
         }
         self.found = found;
     }
@@ -396,8 +363,7 @@ impl NeighborLists {
     pub fn check(&self, i: usize) -> Option<String> {
         let mut found = Vec::new();
         self.find(i, &mut found);
-        let start = i * self.stride;
-        let mut listed = self.entries[start..start + self.counts[i] as usize].to_vec();
+        let mut listed = self.store.list(i).to_vec();
         found.sort_unstable();
         listed.sort_unstable();
         if found != listed {
@@ -410,28 +376,111 @@ impl NeighborLists {
         for nb in self.of(i) {
             let back = i as u32 | ((26 - nb.image_code) as u32) << INDEX_BITS;
             let k = nb.grain;
-            let theirs = &self.entries[k * self.stride..k * self.stride + self.counts[k] as usize];
-            if !theirs.contains(&back) {
+            if !self.store.list(k).contains(&back) {
                 return Some(format!("grain {i} lists {k}, which does not list it back"));
             }
         }
         None
     }
 
-    /// Appends an entry to grain `i`'s list, widening every list when it
-    /// is full.
-    fn push(&mut self, i: usize, entry: u32) {
-        if self.counts[i] as usize == self.stride {
-            self.widen(self.stride + GROWTH);
-        }
-        self.entries[i * self.stride + self.counts[i] as usize] = entry;
-        self.counts[i] += 1;
+    /// Bytes held per grain: centre, mark, the lists (their places and
+    /// every slot of their array, used or not) and the grid's lists (its
+    /// cell heads shared out over the grains).
+    pub fn bytes_per_grain(&self) -> f64 {
+        use std::mem::size_of;
+        let n = self.centres.len().max(1) as f64;
+        let per_grain = size_of::<Vector3<f64>>() + size_of::<u8>() + 3 * size_of::<u32>();
+        per_grain as f64
+            + self.store.bytes_per_grain()
+            + (self.grid.len() * size_of::<u32>()) as f64 / n
+    }
+}
+
+/// Free slots per list, on average, when the lists are packed: room to
+/// gain neighbours in place.
+const SPARE: usize = 2;
+/// The lists are packed again when their array holds more than
+/// `1 + SHRINK` times the slots a packing would give it (they have shrunk).
+const SHRINK: f64 = 0.125;
+/// Most lists around one that has outgrown its room whose slots are shared
+/// out again; when these are not enough, all lists are packed again.
+const WINDOW: usize = 64;
+
+/// Where one grain's list lives in [`ListStore::entries`].
+#[derive(Debug, Clone, Copy, Default)]
+struct Span {
+    /// First slot; the list may fill the slots up to the next list's start.
+    start: u32,
+    /// Entries in the list.
+    len: u32,
+}
+
+/// Lists of `u32` entries, one per grain, packed in grain order in one
+/// array, each followed by a few free slots.
+///
+/// When a list outgrows its room, the free slots of a few lists around it
+/// are shared out again among them, moving their entries (a packed memory
+/// array, in the manner of Bender and Hu, ACM TODS 32, 2007): the lists
+/// around hold about [`SPARE`] free slots each, so this moves a few lists.
+/// Only if [`WINDOW`] lists around do not have room, and when the lists
+/// have shrunk (checked once every `n` lists set), are all lists packed
+/// again, each with [`SPARE`] free slots. The memory thus follows the
+/// lists' mean length. A list keeps the order of its entries through every
+/// move.
+#[derive(Debug, Clone, Default)]
+struct ListStore {
+    /// Per grain, and one more whose start is the end of the array.
+    spans: Vec<Span>,
+    /// The lists and their free slots.
+    entries: Vec<u32>,
+    /// Lists to set before the size is checked.
+    sets_to_check: usize,
+}
+
+impl ListStore {
+    /// Empty lists, packed with room for the given lengths.
+    fn with_lengths(lengths: &[usize]) -> Self {
+        let mut store = ListStore {
+            spans: vec![Span::default(); lengths.len() + 1],
+            entries: Vec::new(),
+            sets_to_check: lengths.len().max(1),
+        };
+        store.pack(lengths);
+        store
     }
 
-    /// Takes every entry of grain `j` out of grain `k`'s list.
-    fn remove_from(&mut self, k: usize, j: usize) {
-        let start = k * self.stride;
-        let mut count = self.counts[k] as usize;
+    /// Grain `i`'s list.
+    #[inline]
+    fn list(&self, i: usize) -> &[u32] {
+        let span = self.spans[i];
+        let start = span.start as usize;
+        &self.entries[start..start + span.len as usize]
+    }
+
+    /// Slots grain `i`'s list may fill in place.
+    #[inline]
+    fn room(&self, i: usize) -> usize {
+        (self.spans[i + 1].start - self.spans[i].start) as usize
+    }
+
+    /// Appends an entry to grain `i`'s list.
+    #[inline]
+    fn push(&mut self, i: usize, entry: u32) {
+        let mut span = self.spans[i];
+        if span.start + span.len == self.spans[i + 1].start {
+            self.make_room(i, span.len as usize + 1);
+            span = self.spans[i];
+        }
+        self.entries[(span.start + span.len) as usize] = entry;
+        self.spans[i].len += 1;
+    }
+
+    /// Takes every entry of grain `j` out of grain `k`'s list (the last
+    /// entry takes the place of each one taken).
+    fn remove(&mut self, k: usize, j: usize) {
+        let span = self.spans[k];
+        let start = span.start as usize;
+        let mut count = span.len as usize;
         let mut slot = 0;
         while slot < count {
             if (self.entries[start + slot] & INDEX_MASK) as usize == j {
@@ -441,32 +490,147 @@ impl NeighborLists {
                 slot += 1;
             }
         }
-        self.counts[k] = count as u32;
+        self.spans[k].len = count as u32;
     }
 
-    /// Gives every list `stride` slots.
-    fn widen(&mut self, stride: usize) {
-        let n = self.counts.len();
-        let mut entries = vec![0; n * stride];
-        for i in 0..n {
-            let count = self.counts[i] as usize;
-            let old = i * self.stride;
-            entries[i * stride..i * stride + count]
-                .copy_from_slice(&self.entries[old..old + count]);
+    /// Makes `entries` grain `i`'s list.
+    #[inline]
+    fn set(&mut self, i: usize, entries: &[u32]) {
+        if entries.len() > self.room(i) {
+            self.spans[i].len = 0;
+            self.make_room(i, entries.len());
         }
-        self.entries = entries;
-        self.stride = stride;
+        let start = self.spans[i].start as usize;
+        self.entries[start..start + entries.len()].copy_from_slice(entries);
+        self.spans[i].len = entries.len() as u32;
+        self.sets_to_check -= 1;
+        if self.sets_to_check == 0 {
+            self.check_size();
+        }
     }
 
-    /// Bytes held per grain: centre, count, mark, list slots and the
-    /// grid's lists (its cell heads shared out over the grains).
-    pub fn bytes_per_grain(&self) -> f64 {
-        use std::mem::size_of;
-        let n = self.counts.len().max(1) as f64;
-        let per_grain =
-            size_of::<Vector3<f64>>() + size_of::<u32>() * (2 + self.stride) + 3 * size_of::<u32>();
-        per_grain as f64 + (self.grid.len() * size_of::<u32>()) as f64 / n
+    /// Packs the lists again if their array holds more than `1 + SHRINK`
+    /// times the slots a packing would give it.
+    #[cold]
+    #[inline(never)]
+    fn check_size(&mut self) {
+        let n = self.spans.len() - 1;
+        self.sets_to_check = n.max(1);
+        let lengths = || self.spans[..n].iter().map(|span| span.len as usize);
+        if self.entries.len() as f64 > (1.0 + SHRINK) * packed_slots(lengths()) as f64 {
+            let lengths: Vec<usize> = lengths().collect();
+            self.pack(&lengths);
+        }
     }
+
+    /// Gives grain `i`'s list room for `needed` entries: shares out the
+    /// slots of the fewest lists around it that hold all their entries and
+    /// one free slot per list more, or packs all lists again.
+    #[cold]
+    #[inline(never)]
+    fn make_room(&mut self, i: usize, needed: usize) {
+        let n = self.spans.len() - 1;
+        // The window of lists a..b, and the entries they are to hold.
+        let (mut a, mut b) = (i, i + 1);
+        let mut held = needed;
+        loop {
+            let slots = (self.spans[b].start - self.spans[a].start) as usize;
+            if slots >= held + (b - a) {
+                break;
+            }
+            if b - a >= WINDOW || (a == 0 && b == n) {
+                let mut lengths: Vec<usize> =
+                    self.spans[..n].iter().map(|s| s.len as usize).collect();
+                lengths[i] = needed;
+                return self.pack(&lengths);
+            }
+            // Grow on the side nearer to i, where there is one.
+            if b < n && (a == 0 || b - i <= i - a) {
+                held += self.spans[b].len as usize;
+                b += 1;
+            } else {
+                a -= 1;
+                held += self.spans[a].len as usize;
+            }
+        }
+        // The new starts, the window's free slots shared out evenly.
+        let (count, end) = (b - a, self.spans[b].start as usize);
+        let free = end - self.spans[a].start as usize - held;
+        let mut starts = [0u32; WINDOW];
+        let mut at = self.spans[a].start as usize;
+        for (j, k) in (a..b).enumerate() {
+            starts[j] = at as u32;
+            let wanted = if k == i {
+                needed
+            } else {
+                self.spans[k].len as usize
+            };
+            at += wanted + free / count + usize::from(j < free % count);
+        }
+        debug_assert_eq!(at, end);
+        // In place: the lists that move down in ascending order, then
+        // those that move up in descending order, so that no list is
+        // overwritten before it has moved (the lists keep their order).
+        for k in a..b {
+            if starts[k - a] < self.spans[k].start {
+                self.move_list(k, starts[k - a]);
+            }
+        }
+        for k in (a..b).rev() {
+            if starts[k - a] > self.spans[k].start {
+                self.move_list(k, starts[k - a]);
+            }
+        }
+    }
+
+    /// Moves grain `k`'s list to start at slot `start`.
+    fn move_list(&mut self, k: usize, start: u32) {
+        let span = self.spans[k];
+        let from = span.start as usize;
+        self.entries
+            .copy_within(from..from + span.len as usize, start as usize);
+        self.spans[k].start = start;
+    }
+
+    /// Packs the lists in grain order into a new array, each with room for
+    /// its entry of `lengths` (at least its length) and [`SPARE`] more.
+    fn pack(&mut self, lengths: &[usize]) {
+        let capacity = packed_slots(lengths.iter().copied());
+        assert!(
+            capacity <= u32::MAX as usize,
+            "neighbour lists of {capacity} slots"
+        );
+        let mut entries = vec![0; capacity];
+        let mut at = 0;
+        for (k, &length) in lengths.iter().enumerate() {
+            let span = self.spans[k];
+            let start = span.start as usize;
+            let len = span.len as usize;
+            entries[at..at + len].copy_from_slice(&self.entries[start..start + len]);
+            self.spans[k].start = at as u32;
+            at += length + SPARE;
+        }
+        self.spans[lengths.len()] = Span {
+            start: at as u32,
+            len: 0,
+        };
+        self.entries = entries;
+    }
+
+    /// Bytes held per grain: the places of the lists and every slot of
+    /// the array.
+    fn bytes_per_grain(&self) -> f64 {
+        use std::mem::size_of;
+        let n = (self.spans.len() - 1).max(1) as f64;
+        (self.spans.len() * size_of::<Span>() + self.entries.capacity() * size_of::<u32>()) as f64
+            / n
+    }
+}
+
+/// The slots of an array packed with lists of `lengths`, each with
+/// [`SPARE`] free slots.
+fn packed_slots(lengths: impl Iterator<Item = usize>) -> usize {
+    lengths.map(|l| l + SPARE).sum()
 }
 
 #[cfg(test)]
@@ -502,9 +666,80 @@ mod tests {
     }
 
     fn sorted(lists: &NeighborLists, i: usize) -> Vec<u32> {
-        let mut v = lists.entries_of_for_test(i);
+        let mut v = lists.store.list(i).to_vec();
         v.sort_unstable();
         v
+    }
+
+    #[test]
+    fn packed_lists_keep_their_entries_in_order_and_their_memory_bounded() {
+        // Random pushes, removals and whole lists set, against plain
+        // vectors: every list keeps exactly its entries in order through
+        // the moves and packings, and the array never holds more slots
+        // than the largest packing of the lists so far. Then the lists
+        // shrink, and the array with them.
+        let n = 200;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut want: Vec<Vec<u32>> = (0..n)
+            .map(|_| {
+                (0..rng.random_range(0..12))
+                    .map(|_| rng.random_range(0..n as u32))
+                    .collect()
+            })
+            .collect();
+        let mut store = ListStore::with_lengths(&want.iter().map(Vec::len).collect::<Vec<_>>());
+        for (i, w) in want.iter().enumerate() {
+            store.set(i, w);
+        }
+        let mut most = 0;
+        for step in 0..60_000 {
+            let i = rng.random_range(0..n);
+            let shrinking = step >= 30_000;
+            match if shrinking { 2 } else { rng.random_range(0..3) } {
+                0 if want[i].len() < 40 => {
+                    let e = rng.random_range(0..n as u32);
+                    store.push(i, e);
+                    want[i].push(e);
+                }
+                1 => {
+                    let j = rng.random_range(0..n);
+                    store.remove(i, j);
+                    // The last entry takes the place of each one taken.
+                    let mut slot = 0;
+                    while slot < want[i].len() {
+                        if want[i][slot] as usize == j {
+                            want[i].swap_remove(slot);
+                        } else {
+                            slot += 1;
+                        }
+                    }
+                }
+                _ => {
+                    let len = rng.random_range(0..if shrinking { 6 } else { 30 });
+                    want[i] = (0..len).map(|_| rng.random_range(0..n as u32)).collect();
+                    store.set(i, &want[i]);
+                }
+            }
+            most = most.max(packed_slots(want.iter().map(Vec::len)));
+            assert!(
+                store.entries.capacity() <= most,
+                "step {step}: {} slots, the largest packing {most}",
+                store.entries.capacity()
+            );
+            if step % 1000 == 0 {
+                for (k, w) in want.iter().enumerate() {
+                    assert_eq!(store.list(k), &w[..], "list {k} after {step} steps");
+                }
+            }
+        }
+        // The shrunk lists, checked every n sets, hold at most 1 + SHRINK
+        // times a packing (and the lengths have moved little since).
+        let packed = packed_slots(want.iter().map(Vec::len)) as f64;
+        let slots = store.entries.capacity() as f64;
+        assert!(
+            slots <= 1.05 * (1.0 + SHRINK) * packed && slots < 0.5 * most as f64,
+            "{slots} slots for lists packed into {packed} (at most {most})"
+        );
     }
 
     #[test]
