@@ -281,11 +281,7 @@ fn quadratic_nonnegative_set(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
 /// Real roots `r1 <= r2` of `c0 + c1 T + c2 T^2` (`c2 != 0`), computed
 /// without cancellation.
 fn quadratic_roots(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
-    let disc = c1 * c1 - 4.0 * c2 * c0;
-    if disc < 0.0 {
-        return None;
-    }
-    let q = -0.5 * (c1 + c1.signum() * disc.sqrt());
+    let q = quadratic_q(c0, c1, c2)?;
     let (a, b) = if q == 0.0 {
         (0.0, 0.0)
     } else {
@@ -301,11 +297,19 @@ fn quadratic_roots(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
 /// ordering.
 #[inline]
 fn quadratic_near_root(c0: f64, c1: f64, c2: f64) -> Option<f64> {
+    Some(c0 / quadratic_q(c0, c1, c2)?)
+}
+
+/// `q = -(c1 + sign(c1) sqrt(c1^2 - 4 c2 c0)) / 2`, whose quotients `q /
+/// c2` and `c0 / q` are the roots of `c0 + c1 T + c2 T^2` without
+/// cancellation; `None` when the roots are not real.
+#[inline]
+fn quadratic_q(c0: f64, c1: f64, c2: f64) -> Option<f64> {
     let disc = c1 * c1 - 4.0 * c2 * c0;
     if disc < 0.0 {
         return None;
     }
-    Some(c0 / (-0.5 * (c1 + c1.signum() * disc.sqrt())))
+    Some(-0.5 * (c1 + c1.signum() * disc.sqrt()))
 }
 
 /// Earliest crossing of `f(T) = f0 + f1 T + f2 T^2` through zero in
