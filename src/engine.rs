@@ -35,6 +35,8 @@ use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::PI;
 
+mod lone;
+
 /// What a grain waits for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Pending {
@@ -190,6 +192,19 @@ impl PlateCache {
             None => (self.time, Pending::Plate(self.status)),
         })
     }
+}
+
+/// What a plate contact did, for the event stream.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PlateContact {
+    /// `Bottom`, `Settle` or `Top`.
+    kind: EventKind,
+    /// Normal approach speed just before, m/s.
+    normal_speed: f64,
+    /// Normal momentum received, N s.
+    impulse: f64,
+    /// Charge delivered to the plate, C.
+    charge_delivered: f64,
 }
 
 /// The pair tests of one prediction of grain `i`: its state is evaluated
@@ -716,6 +731,9 @@ pub struct Simulation {
     /// The tables are larger than the caches: a collision prefetches what
     /// it will read (see [`PREFETCH_FROM_GRAINS`]).
     prefetch: bool,
+    /// A lone grain between plates: its plate contacts take the loop of
+    /// `lone.rs`.
+    lone: bool,
 }
 
 impl Simulation {
@@ -859,7 +877,9 @@ impl Simulation {
             audit_countdown: 0,
             box_length,
             prefetch: n >= PREFETCH_FROM_GRAINS,
+            lone: false,
         };
+        sim.lone = sim.is_lone_flier_run();
         for i in 0..n {
             if !sim.grains[i].is_flying() {
                 sim.grains[i].resting_neighbors = sim.count_resting_neighbors(i);
@@ -957,10 +977,20 @@ impl Simulation {
         handler: &mut dyn EventHandler,
         monitor: &mut dyn RunMonitor,
     ) -> Result<RunEnd> {
+        const TICK_EVERY: u32 = 4096;
         let mut ticks = 0u32;
-        while self.step(handler)? {
-            ticks += 1;
-            if ticks == 4096 {
+        loop {
+            // A lone grain's plate contacts go back to back (lone.rs);
+            // every other calendar entry through `step`.
+            let contacts = self.lone_plate_contacts(handler, TICK_EVERY - ticks)?;
+            if contacts > 0 {
+                ticks += contacts;
+            } else if self.step(handler)? {
+                ticks += 1;
+            } else {
+                break;
+            }
+            if ticks == TICK_EVERY {
                 ticks = 0;
                 if !monitor.tick(self.now, &self.counters) {
                     return Ok(RunEnd::Interrupted);
@@ -1096,7 +1126,8 @@ impl Simulation {
     /// Sets a new velocity and charge of flier `i` at the current time.
     fn relaunch(&mut self, i: usize, r: Vector3<f64>, v: Vector3<f64>, charge: f64) {
         let phase = self.params.field.sin_cos_at(self.now);
-        self.relaunch_at_phase(i, r, v, charge, phase);
+        let electric = self.electric_term(i, charge);
+        self.relaunch_at_phase(i, r, v, charge, electric, phase);
     }
 
     /// The electric term `q E0 / m` of grain `i`'s flight with charge
@@ -1112,17 +1143,36 @@ impl Simulation {
         }
     }
 
-    /// [`Simulation::relaunch`] with the field phase of now already known.
+    /// [`Simulation::electric_term`] of a contact charge `charge_at(E)`,
+    /// linear in the field, taken at a phase of sine `sin_phase`: that of
+    /// the charge at the field's crest (`E0`; DC, whose sine is 1: its
+    /// value) times the sine. One product from the sine instead of three
+    /// (field, charge, term): the next plate search waits for this term,
+    /// not for the charge (the same value to round-off).
+    #[inline(always)]
+    fn electric_term_at_phase(
+        &self,
+        i: usize,
+        charge_at: impl Fn(f64) -> f64,
+        sin_phase: f64,
+    ) -> f64 {
+        let crest = self.params.field.value_at_phase(1.0);
+        self.electric_term(i, charge_at(crest)) * sin_phase
+    }
+
+    /// [`Simulation::relaunch`] with the field phase of now and the
+    /// flight's electric term already known.
+    #[inline]
     fn relaunch_at_phase(
         &mut self,
         i: usize,
         r: Vector3<f64>,
         v: Vector3<f64>,
         charge: f64,
+        electric: f64,
         (sin0, cos0): (f64, f64),
     ) {
         let t = self.now;
-        let electric = self.electric_term(i, charge);
         let g = &mut self.grains[i];
         g.charge = charge;
         g.phase = Phase::Flying;
@@ -1413,40 +1463,116 @@ impl Simulation {
     }
 
     fn bottom_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
+        let state = self.plate_hit_state(i, self.grains[i].radius);
+        let contact = self.bottom_contact(i, state);
+        let wants_records = handler.wants_records();
+        self.report_contact(i, &contact, handler, wants_records)?;
+        self.after_bottom_contact(i, contact.kind == EventKind::Settle)
+    }
+
+    fn top_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
+        let state = self.plate_hit_state(i, self.params.gap - self.grains[i].radius);
+        let contact = self.top_contact(i, state);
+        let wants_records = handler.wants_records();
+        self.report_contact(i, &contact, handler, wants_records)?;
+        self.predict(i)?;
+        self.after_event(&[i])
+    }
+
+    /// Flier `i` touches the bottom plate now in the state `(r, v, phase)`
+    /// of [`Simulation::plate_hit_state`]: it takes the contact charge,
+    /// then settles or rebounds (MODEL.md, "Plate hits").
+    #[inline(always)]
+    fn bottom_contact(
+        &mut self,
+        i: usize,
+        (r, mut v, phase): (Vector3<f64>, Vector3<f64>, (f64, f64)),
+    ) -> PlateContact {
         let t = self.now;
         let g = &self.grains[i];
         let (radius, mass, charge_before) = (g.radius, g.mass, g.charge);
-        let (r, mut v, phase) = self.plate_hit_state(i, radius);
         let vn = v.z.abs();
         let chi = self.screening_factor(i);
+        let charging = self.params.charging;
         let e = self.params.field.value_at_phase(phase.0);
-        let q = self.params.charging.bottom_charge(radius, e, chi);
+        let q = charging.bottom_charge(radius, e, chi);
         let rebound = self.params.plate_restitution * vn;
-        let lifts = self
-            .params
-            .charging
-            .lifts(radius, mass, self.params.gravity, chi, e);
+        let lifts = charging.lifts(radius, mass, self.params.gravity, chi, e);
         let settles = rebound < self.params.settle_speed && !lifts;
-        let kind = if settles {
+        let (kind, kept) = if settles {
             let gr = &mut self.grains[i];
             gr.charge = q;
             gr.phase = Phase::Resting;
             gr.flight = Flight::at_rest(t, r);
             gr.version = gr.version.wrapping_add(1);
-            EventKind::Settle
+            (EventKind::Settle, 0.0)
         } else {
             (v.x, v.y) = self.rebound_tangential(v.x, v.y, rebound);
             v.z = rebound;
-            self.relaunch_at_phase(i, r, v, q, phase);
-            EventKind::Bottom
+            let electric =
+                self.electric_term_at_phase(i, |e| charging.bottom_charge(radius, e, chi), phase.0);
+            self.relaunch_at_phase(i, r, v, q, electric, phase);
+            (EventKind::Bottom, rebound)
         };
-        self.counters.events[kind.index()] += 1;
-        let kept = if settles { 0.0 } else { rebound };
-        if handler.wants_records() {
-            let mut rec = self.record(i, kind, None, vn, mass * (vn + kept));
-            rec.charge_delivered = charge_before - q;
+        PlateContact {
+            kind,
+            normal_speed: vn,
+            impulse: mass * (vn + kept),
+            charge_delivered: charge_before - q,
+        }
+    }
+
+    /// Flier `i` touches the top plate now in the state `(r, v, phase)` of
+    /// [`Simulation::plate_hit_state`]: it takes the contact charge and
+    /// rebounds (MODEL.md, "Plate hits").
+    #[inline(always)]
+    fn top_contact(
+        &mut self,
+        i: usize,
+        (r, mut v, phase): (Vector3<f64>, Vector3<f64>, (f64, f64)),
+    ) -> PlateContact {
+        let g = &self.grains[i];
+        let (radius, mass, charge_before) = (g.radius, g.mass, g.charge);
+        let vn = v.z.abs();
+        let charging = self.params.charging;
+        let e = self.params.field.value_at_phase(phase.0);
+        let q = charging.top_charge(radius, e);
+        let rebound = self.params.plate_restitution * vn;
+        (v.x, v.y) = self.rebound_tangential(v.x, v.y, rebound);
+        v.z = -rebound;
+        let electric = self.electric_term_at_phase(i, |e| charging.top_charge(radius, e), phase.0);
+        self.relaunch_at_phase(i, r, v, q, electric, phase);
+        PlateContact {
+            kind: EventKind::Top,
+            normal_speed: vn,
+            impulse: mass * (vn + rebound),
+            charge_delivered: charge_before - q,
+        }
+    }
+
+    /// Counts a plate contact of grain `i` and, when the handler wants
+    /// records (`wants_records`, asked once by the caller), reports it.
+    #[inline(always)]
+    fn report_contact(
+        &mut self,
+        i: usize,
+        contact: &PlateContact,
+        handler: &mut dyn EventHandler,
+        wants_records: bool,
+    ) -> Result<()> {
+        self.counters.events[contact.kind.index()] += 1;
+        if wants_records {
+            let mut rec = self.record(i, contact.kind, None, contact.normal_speed, contact.impulse);
+            rec.charge_delivered = contact.charge_delivered;
             handler.on_event(&rec)?;
         }
+        Ok(())
+    }
+
+    /// What follows a contact of grain `i` with the bottom plate: a grain
+    /// that `settles` joins the resting ones (and the fliers that may now
+    /// hit it are told); its next event is predicted.
+    fn after_bottom_contact(&mut self, i: usize, settles: bool) -> Result<()> {
         if settles {
             self.update_resting_neighbors(i, true)?;
         }
@@ -1454,27 +1580,6 @@ impl Simulation {
         if settles {
             self.notify_fliers(i)?;
         }
-        self.after_event(&[i])
-    }
-
-    fn top_hit(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
-        let g = &self.grains[i];
-        let (radius, mass, charge_before) = (g.radius, g.mass, g.charge);
-        let (r, mut v, phase) = self.plate_hit_state(i, self.params.gap - radius);
-        let vn = v.z.abs();
-        let e = self.params.field.value_at_phase(phase.0);
-        let q = self.params.charging.top_charge(radius, e);
-        let rebound = self.params.plate_restitution * vn;
-        (v.x, v.y) = self.rebound_tangential(v.x, v.y, rebound);
-        v.z = -rebound;
-        self.relaunch_at_phase(i, r, v, q, phase);
-        self.counters.events[EventKind::Top.index()] += 1;
-        if handler.wants_records() {
-            let mut rec = self.record(i, EventKind::Top, None, vn, mass * (vn + rebound));
-            rec.charge_delivered = charge_before - q;
-            handler.on_event(&rec)?;
-        }
-        self.predict(i)?;
         self.after_event(&[i])
     }
 
@@ -1893,6 +1998,18 @@ impl Simulation {
         self.predict(i)
     }
 
+    /// The next event of flier `i` on its own, before any pair is looked
+    /// at: its plate hit (or zone crossing) if it comes by the horizon,
+    /// else a recheck there.
+    #[inline(always)]
+    fn next_own_event(&mut self, i: usize) -> (Pending, f64) {
+        let horizon = self.horizon();
+        match self.plate_event(i, horizon) {
+            Some((t, what)) if t <= horizon => (what, t),
+            _ => (Pending::Recheck, horizon),
+        }
+    }
+
     /// Predicts the next event of grain `i`. After a cell exit
     /// (`entered = Some((axis, step))`) only the newly neighbouring layer of
     /// cells is scanned, the best pair found before being still valid;
@@ -1914,15 +2031,7 @@ impl Simulation {
                 _ => self.set_pending(i, Pending::Idle, f64::INFINITY),
             };
         }
-        let horizon = self.horizon();
-        let mut best_time = horizon;
-        let mut best = Pending::Recheck;
-        if let Some((t, what)) = self.plate_event(i, horizon) {
-            if t <= best_time {
-                best_time = t;
-                best = what;
-            }
-        }
+        let (mut best, mut best_time) = self.next_own_event(i);
         if let Some(lists) = &self.lists {
             let exit = time_of_exit_grain_sphere(
                 &self.grains[i].flight,

@@ -155,12 +155,13 @@ impl Drift {
     #[inline]
     fn new(piece: &Piece) -> Self {
         let (motion, level) = (piece.motion, piece.level);
-        // The drift of h = sign (z - level), turned back to z - level (a
-        // change of sign is exact).
-        let drift = piece.h_motion.drift();
+        // The drift of z - level: that of h = sign (z - level) turned
+        // back (a change of sign is exact), from constants of its own so
+        // that it need not wait for the sign's products.
+        let drift = AcMotion::about_level(motion, level, 1.0).drift();
         Drift {
-            d0: piece.sign * drift.offset,
-            d1: piece.sign * drift.slope,
+            d0: drift.offset,
+            d1: drift.slope,
             g: motion.gravity,
             band: drift.height_amplitude * (1.0 + 1e-9) + 1e-15 * (level.abs() + motion.z0.abs()),
             velocity_band: drift.velocity_amplitude * (1.0 + 1e-9) + 1e-15 * motion.vz0.abs(),
@@ -309,7 +310,9 @@ fn quadratic_q(c0: f64, c1: f64, c2: f64) -> Option<f64> {
     if disc < 0.0 {
         return None;
     }
-    Some(-0.5 * (c1 + c1.signum() * disc.sqrt()))
+    // (`copysign`, not a product with `signum`: the same value, without
+    // a multiplication on the way to the root.)
+    Some(-0.5 * (c1 + disc.sqrt().copysign(c1)))
 }
 
 /// Earliest crossing of `f(T) = f0 + f1 T + f2 T^2` through zero in
@@ -501,13 +504,7 @@ impl<'a> Piece<'a> {
         };
         Piece {
             motion,
-            h_motion: AcMotion::new(&VerticalMotion {
-                z0: sign * (motion.z0 - level),
-                vz0: sign * motion.vz0,
-                gravity: sign * motion.gravity,
-                electric: sign * motion.electric,
-                ..*motion
-            }),
+            h_motion: AcMotion::about_level(motion, level, sign),
             level,
             sign,
             t0,
@@ -545,7 +542,13 @@ impl<'a> Piece<'a> {
         let t = (self.t0 + t) - self.t0;
         let (t_last, sin_last, cos_last) = self.last_phase.get();
         let step = self.motion.omega * (t - t_last);
-        let (sin_step, cos_step) = if step.abs() <= 1e-3 {
+        let (sin_step, cos_step) = if step.abs() <= 1e-4 {
+            // After a polish (steps of a few 1e-5 rad): truncation below
+            // 1e-22 in sin and 5e-18 in cos (a twentieth of an ulp of a
+            // cosine near 1), two dependent operations fewer than below.
+            let s2 = step * step;
+            (step - (step * (1.0 / 6.0)) * s2, 1.0 - 0.5 * s2)
+        } else if step.abs() <= 1e-3 {
             // Truncation below 1e-21 of the terms kept.
             let s2 = step * step;
             (

@@ -202,6 +202,26 @@ impl AcMotion {
         }
     }
 
+    /// The constants of `h = sign (z - level)` for an AC `motion` and
+    /// `sign = +1` or `-1`: the level and the sign folded in (exact but
+    /// for the rounding of `z0 - level`), the sign into the reciprocal
+    /// `sign / w^2` so that the electric term, which arrives last, is one
+    /// product from `b / w^2`.
+    #[inline]
+    pub fn about_level(motion: &VerticalMotion, level: f64, sign: f64) -> Self {
+        let w = motion.omega;
+        let b_w2 = motion.electric * (sign * (1.0 / (w * w)));
+        AcMotion {
+            z0: sign * (motion.z0 - level),
+            vz0: sign * motion.vz0,
+            gravity: sign * motion.gravity,
+            omega: w,
+            s: b_w2 * motion.sin0,
+            c: b_w2 * motion.cos0,
+            b_w2,
+        }
+    }
+
     /// The drift parabola and the oscillation's amplitudes, from the
     /// constants above (no further division).
     #[inline]

@@ -1,0 +1,96 @@
+//! The event loop of a lone grain between the plates (one grain, so
+//! nothing to meet): its plate contacts run back to back, the next one
+//! kept at hand instead of in the calendar.
+//!
+//! Owns no state of its own: it is [`Simulation::step`] for a flier whose
+//! every event is a plate contact, and it applies each contact and
+//! predicts the next with the same functions as `step` (the same
+//! operations, so the same events, records and counters). It may not
+//! change what an event does: anything but a rebound (a settle, a
+//! lift-off, a recheck, a field change, the end of the run, the audit) is
+//! left to `step`, with the calendar as `step` would have left it.
+
+use super::{Pending, Simulation};
+use crate::calendar::event_time;
+use crate::error::Result;
+use crate::events::{EventHandler, EventKind};
+use crate::predict::PlateStatus;
+
+/// The lone grain.
+const I: usize = 0;
+
+impl Simulation {
+    /// Whether the run may take the lone grain's loop: one grain between
+    /// plates, without image-force zones (whose crossings are events of
+    /// their own).
+    pub(super) fn is_lone_flier_run(&self) -> bool {
+        self.grains.len() == 1 && self.params.has_plates() && self.image_zones.is_none()
+    }
+
+    /// Processes at most `budget` plate contacts of the lone grain back to
+    /// back, from the calendar's entry on, and returns how many: 0 when
+    /// that entry is anything but a plate contact the loop can take (then
+    /// [`Simulation::step`] takes it). The contact after the last one
+    /// processed goes back into the calendar.
+    pub(super) fn lone_plate_contacts(
+        &mut self,
+        handler: &mut dyn EventHandler,
+        budget: u32,
+    ) -> Result<u32> {
+        if !self.lone || self.audit {
+            return Ok(0);
+        }
+        let (Pending::Plate(mut plate), Some(time)) = (self.pending[I], self.calendar.time_of(I))
+        else {
+            return Ok(0);
+        };
+        let mut time = time.into_inner();
+        // (Asked once: a handler's answer does not change during a run.)
+        let wants_records = handler.wants_records();
+        let mut done = 0;
+        while done < budget {
+            // What `step` checks first: a field change comes before the
+            // contact, nothing happens after the end, and an entry in the
+            // past is an error it reports.
+            let change_first = self.next_change <= self.end && time >= self.next_change;
+            if plate == PlateStatus::Neither
+                || change_first
+                || !(time <= self.end)
+                || time < self.now
+            {
+                break;
+            }
+            self.now = time;
+            self.counters.calendar_pops += 1;
+            done += 1;
+            let contact = if plate == PlateStatus::Bottom {
+                let state = self.plate_hit_state(I, self.grains[I].radius);
+                self.bottom_contact(I, state)
+            } else {
+                let state = self.plate_hit_state(I, self.params.gap - self.grains[I].radius);
+                self.top_contact(I, state)
+            };
+            self.report_contact(I, &contact, handler, wants_records)?;
+            if contact.kind == EventKind::Settle {
+                // Resting now: `step`'s way on (it replaces the entry).
+                self.after_bottom_contact(I, true)?;
+                return Ok(done);
+            }
+            // `predict` for a lone flier: its own next event, scheduled.
+            self.counters.predictions += 1;
+            match self.next_own_event(I) {
+                (Pending::Plate(next), t) => {
+                    self.counters.calendar_updates += 1;
+                    (plate, time) = (next, t);
+                }
+                (what, t) => {
+                    self.set_pending(I, what, t)?;
+                    return Ok(done);
+                }
+            }
+        }
+        self.pending[I] = Pending::Plate(plate);
+        self.calendar.schedule(I, event_time(time, I)?);
+        Ok(done)
+    }
+}
