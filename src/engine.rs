@@ -1908,7 +1908,9 @@ impl Simulation {
 
     /// The next plate hit of flier `i` (absolute time), or with image-force
     /// zones its next zone exit, cached per trajectory version: cell exits
-    /// and rechecks do not repeat the search.
+    /// and rechecks do not repeat the search. (Inline: the lone grain's
+    /// loop then keeps the hit it finds in registers.)
+    #[inline]
     fn plate_event(&mut self, i: usize, horizon: f64) -> Option<(f64, Pending)> {
         if !self.params.has_plates() {
             return None;
