@@ -189,7 +189,10 @@ pub struct SinCosTerms {
 /// `sin x = 2 s c`, `1 - cos x = 2 s^2`, `x - sin x = 2 ((x/2 - s) + s (1 - c))`.
 /// Beyond, [`sin_cos`] reduces the argument and the complements (at least
 /// 0.36) are plain differences.
-#[inline]
+///
+/// Always inline: a search's sample waits for these terms, which a call
+/// would return through memory.
+#[inline(always)]
 pub fn sin_cos_terms(x: f64) -> SinCosTerms {
     let ax = x.abs();
     if ax <= std::f64::consts::FRAC_PI_4 {
