@@ -51,13 +51,11 @@ impl Simulation {
         while done < budget {
             // What `step` checks first: a field change comes before the
             // contact, nothing happens after the end, and an entry in the
-            // past is an error it reports.
+            // past is an error it reports. (A NaN time is not within the
+            // run: the calendar refuses it below.)
             let change_first = self.next_change <= self.end && time >= self.next_change;
-            if plate == PlateStatus::Neither
-                || change_first
-                || !(time <= self.end)
-                || time < self.now
-            {
+            let within_run = time <= self.end;
+            if plate == PlateStatus::Neither || change_first || !within_run || time < self.now {
                 break;
             }
             self.now = time;
