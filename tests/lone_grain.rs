@@ -89,21 +89,14 @@ fn dc_shuttle_and_drop_are_the_same_both_ways() {
 
 #[test]
 fn field_changes_interrupt_the_loop_the_same_both_ways() {
-    // The letter's grain with its field stepped up, then its frequency
-    // changed, twice while it flies.
+    // The letter's cell with its field stepped up, then its frequency
+    // changed, twice while the grain flies.
     let scratch = Scratch::new("lone-grain-schedule");
     let path = scratch.path("schedule.toml");
-    std::fs::write(
-        &path,
-        r#"
-[cell]
-gap = 1.5e-3
-size = [7e-3, 7e-3]
-
-[field]
-amplitude = 3.0854e5
-frequency = 40.0
-
+    let letter = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/letter-single-grain.toml");
+    let mut text = std::fs::read_to_string(letter).expect("shipped scene");
+    text.push_str(
+        "
 [[field.schedule]]
 start = 0.3
 amplitude = 4.0e5
@@ -112,24 +105,10 @@ amplitude = 4.0e5
 start = 0.6
 amplitude = 3.5e5
 frequency = 55.0
-
-[grains]
-count = 1
-radius = 17.5e-6
-density = 8960.0
-init = "rest"
-
-[contact]
-plate_restitution = 0.9
-settle_speed = 1e-3
-
-[run]
-duration = 1.0
-seed = 3
-"#,
-    )
-    .expect("scene written");
-    let scene = scene::load(&path, &[]).expect("scene loads");
+",
+    );
+    std::fs::write(&path, text).expect("scene written");
+    let scene = scene::load(&path, &["run.duration=1.0".to_string()]).expect("scene loads");
     let kinds = assert_same(&scene);
     assert!(count(&kinds, EventKind::Top) > 100);
 }
