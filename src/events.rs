@@ -86,7 +86,9 @@ pub trait EventHandler {
     fn on_event(&mut self, event: &EventRecord) -> crate::error::Result<()>;
 
     /// False when the handler ignores every record, so that the engine
-    /// need not build them (the event itself happens all the same).
+    /// need not build them (the event itself happens all the same). The
+    /// answer may not change during a run: the engine may ask once for
+    /// many events.
     #[inline]
     fn wants_records(&self) -> bool {
         true
