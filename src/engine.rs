@@ -22,9 +22,9 @@ use crate::neighbor_list::{NeighborLists, IMAGES};
 use crate::neighbors::RestingGrid;
 use crate::params::Parameters;
 use crate::predict::{
-    time_of_exit_grain_cell, time_of_exit_grain_sphere, time_of_impact_grain_grain,
-    time_of_impact_grain_grain_linear, time_of_impact_grain_plates, PairStatus, PlateStatus,
-    RelativeMotion,
+    time_of_exit_grain_cell, time_of_exit_grain_sphere, time_of_exit_grain_sphere_straight,
+    time_of_impact_grain_grain, time_of_impact_grain_grain_linear, time_of_impact_grain_plates,
+    PairStatus, PlateStatus, RelativeMotion,
 };
 use crate::prefetch::prefetch_read;
 use crate::scene::{ChargeExchange, GrainInit, Scene};
@@ -210,21 +210,6 @@ struct PairScan {
     /// Grain `i` flies free of any force (no gravity, no charge): a
     /// neighbour in the same case moves on a straight line relative to it.
     force_free: bool,
-    /// Every grain flies free of any force (no gravity, no field, no
-    /// plates: the hard-sphere gas), so no neighbour needs checking.
-    all_force_free: bool,
-    /// The second-earliest collision found (hard-sphere list scans only).
-    runner_up: RunnerUp,
-}
-
-/// Position and velocity at `t` of a flight with no vertical force: the
-/// straight line `Flight::state_at` reduces to when gravity and the
-/// electric term are zero (`z0 + vz0 T - 0 = z0 + vz0 T` exactly), without
-/// evaluating the terms that vanish.
-#[inline(always)]
-fn force_free_state(flight: &Flight, t: f64) -> (Vector3<f64>, Vector3<f64>) {
-    let dt = t - flight.t0;
-    (flight.r0 + flight.v0 * dt, flight.v0)
 }
 
 impl PairScan {
@@ -248,8 +233,6 @@ impl PairScan {
             tests: 0,
             undecided: None,
             force_free: sim.grains[i].is_flying() && electric == 0.0 && gravity == 0.0,
-            all_force_free: false,
-            runner_up: RunnerUp::NONE,
         }
     }
 
@@ -257,7 +240,7 @@ impl PairScan {
     #[inline(always)]
     fn straight(sim: &Simulation, i: usize) -> Self {
         let g = &sim.grains[i];
-        let (r, v) = force_free_state(&g.flight, sim.now);
+        let (r, v) = g.flight.straight_state_at(sim.now);
         let horizon = sim.horizon();
         PairScan {
             i,
@@ -273,8 +256,6 @@ impl PairScan {
             tests: 0,
             undecided: None,
             force_free: true,
-            all_force_free: true,
-            runner_up: RunnerUp::NONE,
         }
     }
 
@@ -336,13 +317,10 @@ impl PairScan {
             return;
         }
         // Grain i flies free of any force, and so do most of its
-        // neighbours (all of them in a hard-sphere gas): the pair moves on
-        // a straight line, and this loop is `test` for that case alone,
-        // with the same numbers.
+        // neighbours: the pair moves on a straight line, and this loop is
+        // `test` for that case alone, with the same numbers. (A
+        // hard-sphere gas, where all do, scans in `StraightScan`.)
         let span = self.horizon - self.now;
-        if self.all_force_free {
-            return self.listed_straight(sim, lists, span, best_time, pair);
-        }
         for nb in lists.of(self.i) {
             let k = nb.grain;
             let gk = &sim.grains[k];
@@ -352,7 +330,7 @@ impl PairScan {
                 continue;
             }
             self.tests += 1;
-            let (rk, vk) = force_free_state(&gk.flight, self.now);
+            let (rk, vk) = gk.flight.straight_state_at(self.now);
             let hit = time_of_impact_grain_grain_linear(
                 rk + shift - self.r,
                 vk - self.v,
@@ -369,74 +347,6 @@ impl PairScan {
                 );
             }
         }
-    }
-
-    /// The list loop of a hard-sphere gas: every pair flies on a straight
-    /// line, so nothing of a neighbour but its flight and radius is read
-    /// (the numbers of `test`): the first cache line of its record. The
-    /// versions of the best pair and the runner-up are read after the
-    /// loop (no version changes during a scan), not at every impact
-    /// found, which would touch the record's second line.
-    #[inline(always)]
-    fn listed_straight(
-        &mut self,
-        sim: &Simulation,
-        lists: &NeighborLists,
-        span: f64,
-        best_time: &mut f64,
-        pair: &mut PairCandidate,
-    ) {
-        // Every pair held at the end was found here (the versions are
-        // read after the loop).
-        debug_assert_eq!(*pair, PairCandidate::NONE);
-        let (now, r, v, radius) = (self.now, self.r, self.v, self.radius);
-        let grains = &sim.grains[..];
-        let mut tests = 0;
-        let mut second = RunnerUp {
-            time: self.horizon,
-            entry: RunnerUp::HORIZON,
-            version: 0,
-        };
-        // The best pair's index and image code (`pair` holds its image).
-        let image = pair.image.map(|c| (c + 1) as usize);
-        let (mut best_grain, mut best_code) = (
-            pair.partner as usize,
-            image[0] + 3 * image[1] + 9 * image[2],
-        );
-        for nb in lists.of(self.i) {
-            tests += 1;
-            let gk = &grains[nb.grain];
-            let (rk, vk) = force_free_state(&gk.flight, now);
-            let hit = time_of_impact_grain_grain_linear(
-                rk + lists.shift(nb.image_code) - r,
-                vk - v,
-                radius + gk.radius,
-                span,
-            );
-            if hit.status != PairStatus::Impact {
-                continue;
-            }
-            let t = now + hit.time;
-            if t < pair.time {
-                if pair.time < second.time {
-                    second = RunnerUp::collision(pair.time, best_grain, best_code, 0);
-                }
-                best_code = nb.image_code;
-                best_grain = nb.grain;
-                pair.offer(t, nb.grain, 0, IMAGES[nb.image_code], best_time);
-            } else if t < second.time {
-                second = RunnerUp::collision(t, nb.grain, nb.image_code, 0);
-            }
-        }
-        // The versions (0 above) of the pairs found.
-        if pair.time < f64::INFINITY {
-            pair.version = grains[best_grain].version;
-        }
-        if let Some((k, _)) = second.partner() {
-            second.version = grains[k].version;
-        }
-        self.tests += tests;
-        self.runner_up = second;
     }
 
     /// Tests grain `k`, in the periodic image `image` (displaced by
@@ -466,7 +376,7 @@ impl PairScan {
             } else if self.force_free {
                 // Both force-free: the vertical terms of `state_at`
                 // vanish, and skipping them gives the same numbers.
-                force_free_state(&gk.flight, self.now)
+                gk.flight.straight_state_at(self.now)
             } else {
                 gk.flight.state_at(&sim.drive, self.now)
             };
@@ -531,6 +441,88 @@ impl PairScan {
                 self.undecided = Some(t);
             }
             _ => {}
+        }
+    }
+}
+
+/// The list scan of one prediction in a hard-sphere gas (no gravity, no
+/// field, no plates: every pair flies on a straight line): the earliest
+/// and second-earliest collisions of grain `i` with its listed
+/// neighbours, from the numbers of `PairScan::test`. Nothing of a
+/// neighbour but its flight and radius is read in the loop, the first
+/// cache line of its record; the versions of the two partners found are
+/// read after it (no version changes during a scan).
+struct StraightScan {
+    /// The earliest collision ([`PairCandidate::NONE`] when none).
+    pair: PairCandidate,
+    /// The second-earliest, or the horizon.
+    runner_up: RunnerUp,
+    /// Pair tests made.
+    tests: u64,
+}
+
+impl StraightScan {
+    /// Scans grain `i`'s list from `now` to `horizon`. Never inlined, so
+    /// that profiles show the pair tests as one stage.
+    #[inline(never)]
+    fn run(grains: &[Grain], lists: &NeighborLists, i: usize, now: f64, horizon: f64) -> Self {
+        let g = &grains[i];
+        let (r, v) = g.flight.straight_state_at(now);
+        let (radius, span) = (g.radius, horizon - now);
+        // The earliest and second-earliest collisions found, their
+        // partners packed with their image codes as in `RunnerUp`.
+        let mut first = RunnerUp {
+            time: f64::INFINITY,
+            entry: RunnerUp::HORIZON,
+            version: 0,
+        };
+        let mut second = RunnerUp {
+            time: horizon,
+            entry: RunnerUp::HORIZON,
+            version: 0,
+        };
+        let mut tests = 0;
+        for nb in lists.of(i) {
+            tests += 1;
+            let gk = &grains[nb.grain];
+            let (rk, vk) = gk.flight.straight_state_at(now);
+            let hit = time_of_impact_grain_grain_linear(
+                rk + lists.shift(nb.image_code) - r,
+                vk - v,
+                radius + gk.radius,
+                span,
+            );
+            if hit.status != PairStatus::Impact {
+                continue;
+            }
+            let t = now + hit.time;
+            if t < first.time {
+                if first.time < second.time {
+                    second = first;
+                }
+                first = RunnerUp::collision(t, nb.grain, nb.image_code, 0);
+            } else if t < second.time {
+                second = RunnerUp::collision(t, nb.grain, nb.image_code, 0);
+            }
+        }
+        // The versions (0 above) of the partners found.
+        let pair = match first.partner() {
+            Some((k, image)) => PairCandidate {
+                time: first.time,
+                partner: k as u32,
+                version: grains[k].version,
+                image,
+                scanned_until: PairCandidate::NONE.scanned_until,
+            },
+            None => PairCandidate::NONE,
+        };
+        if let Some((k, _)) = second.partner() {
+            second.version = grains[k].version;
+        }
+        StraightScan {
+            pair,
+            runner_up: second,
+            tests,
         }
     }
 }
@@ -1770,9 +1762,8 @@ impl Simulation {
         self.counters.runner_ups += 1;
         self.runner_up[i].entry = RunnerUp::SPENT;
         let lists = self.lists.as_ref().expect("runner-ups come with lists");
-        let exit = time_of_exit_grain_sphere(
+        let exit = time_of_exit_grain_sphere_straight(
             &self.grains[i].flight,
-            &self.drive,
             self.now,
             lists.centre(i),
             lists.reach(),
@@ -1914,6 +1905,9 @@ impl Simulation {
                 _ => self.set_pending(i, Pending::Idle, f64::INFINITY),
             };
         }
+        if self.lists.is_some() && self.all_force_free() {
+            return self.predict_straight(i);
+        }
         let horizon = self.horizon();
         let mut best_time = horizon;
         let mut best = Pending::Recheck;
@@ -1941,8 +1935,9 @@ impl Simulation {
             let mut scan = PairScan::new(self, i);
             scan.listed(self, lists, &mut best_time, &mut pair);
             self.counters.pair_tests += scan.tests;
+            // Only a hard-sphere scan keeps a runner-up.
             if let Some(slot) = self.runner_up.get_mut(i) {
-                *slot = scan.runner_up;
+                *slot = RunnerUp::NONE;
             }
             return self.schedule_best(i, best, best_time, &pair, scan.undecided);
         }
@@ -2009,6 +2004,45 @@ impl Simulation {
         };
         self.pair_best[i] = pair;
         self.schedule_best(i, best, best_time, &pair, scan.undecided)
+    }
+
+    /// [`Simulation::predict_scanning`] of flier `i` in a hard-sphere gas
+    /// with the lists: the same event from the same numbers, without the
+    /// steps that cannot apply there (plates, fields, curved pairs,
+    /// undecided searches, telling the partner).
+    fn predict_straight(&mut self, i: usize) -> Result<()> {
+        self.counters.full_scans += 1;
+        let lists = self
+            .lists
+            .as_ref()
+            .expect("straight predictions come with lists");
+        let (now, horizon) = (self.now, self.horizon());
+        let exit = time_of_exit_grain_sphere_straight(
+            &self.grains[i].flight,
+            now,
+            lists.centre(i),
+            lists.reach(),
+            horizon,
+        );
+        let scan = StraightScan::run(&self.grains, lists, i, now, horizon);
+        self.counters.pair_tests += scan.tests;
+        self.runner_up[i] = scan.runner_up;
+        let pair = scan.pair;
+        // A collision at the skin exit's instant comes first (as in
+        // `schedule_best`); no event before the horizon: a recheck then.
+        let (what, time) = if pair.time <= exit.min(horizon) && pair.time < f64::INFINITY {
+            let what = Pending::Collision {
+                partner: pair.partner,
+                version: pair.version,
+                image: pair.image,
+            };
+            (what, pair.time)
+        } else if exit < horizon {
+            (Pending::SkinExit, exit)
+        } else {
+            (Pending::Recheck, horizon)
+        };
+        self.set_pending(i, what, time)
     }
 
     /// Schedules grain `i`'s next event: the best single-grain event

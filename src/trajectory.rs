@@ -321,6 +321,17 @@ impl Flight {
         }
     }
 
+    /// Position and velocity at absolute time `t` of a flight with no
+    /// vertical force (no gravity, no electric term): the straight line
+    /// that [`Flight::state_at`] reduces to then (`z0 + vz0 T - 0 =
+    /// z0 + vz0 T` exactly, for `t >= t0`), without evaluating the terms
+    /// that vanish.
+    #[inline(always)]
+    pub fn straight_state_at(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let dt = t - self.t0;
+        (self.r0 + self.v0 * dt, self.v0)
+    }
+
     /// Position and velocity at absolute time `t` (x, y not wrapped).
     #[inline(always)]
     pub fn state_at(&self, drive: &Drive, t: f64) -> (Vector3<f64>, Vector3<f64>) {

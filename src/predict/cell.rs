@@ -96,37 +96,57 @@ pub fn time_of_exit_grain_sphere(
     reach: f64,
     horizon: f64,
 ) -> f64 {
-    let (r, v) = flight.state_at(drive, now);
-    let d = r - centre;
     let accel = flight.vertical(drive).max_acceleration();
-    let s = if accel == 0.0 {
-        let vv = v.norm_squared();
-        let c = d.norm_squared() - reach * reach;
-        if c >= 0.0 {
-            0.0
-        } else if vv == 0.0 {
-            f64::INFINITY
-        } else {
-            // The larger root of vv s^2 + 2 b s + c (c < 0), without
-            // cancellation.
-            let b = d.dot(&v);
-            let q = (b * b - vv * c).sqrt();
-            if b <= 0.0 {
-                (q - b) / vv
-            } else {
-                -c / (b + q)
-            }
-        }
+    if accel == 0.0 {
+        return time_of_exit_grain_sphere_straight(flight, now, centre, reach, horizon);
+    }
+    let (r, v) = flight.state_at(drive, now);
+    let room = reach - (r - centre).norm();
+    let s = if room <= 0.0 {
+        0.0
     } else {
-        let room = reach - d.norm();
-        if room <= 0.0 {
-            0.0
+        let speed = v.norm();
+        2.0 * room / (speed + (speed * speed + 2.0 * accel * room).sqrt())
+    };
+    exit_before(now + s, horizon)
+}
+
+/// [`time_of_exit_grain_sphere`] for a flight with no vertical force (no
+/// gravity, no electric term: a hard-sphere gas): the root of
+/// `|d + v s| = reach`, from the same numbers.
+#[inline]
+pub fn time_of_exit_grain_sphere_straight(
+    flight: &Flight,
+    now: f64,
+    centre: Vector3<f64>,
+    reach: f64,
+    horizon: f64,
+) -> f64 {
+    let (r, v) = flight.straight_state_at(now);
+    let d = r - centre;
+    let vv = v.norm_squared();
+    let c = d.norm_squared() - reach * reach;
+    let s = if c >= 0.0 {
+        0.0
+    } else if vv == 0.0 {
+        f64::INFINITY
+    } else {
+        // The larger root of vv s^2 + 2 b s + c (c < 0), without
+        // cancellation.
+        let b = d.dot(&v);
+        let q = (b * b - vv * c).sqrt();
+        if b <= 0.0 {
+            (q - b) / vv
         } else {
-            let speed = v.norm();
-            2.0 * room / (speed + (speed * speed + 2.0 * accel * room).sqrt())
+            -c / (b + q)
         }
     };
-    let t = now + s;
+    exit_before(now + s, horizon)
+}
+
+/// An exit at `t`, or infinity when it is not before `horizon`.
+#[inline(always)]
+fn exit_before(t: f64, horizon: f64) -> f64 {
     if t < horizon {
         t
     } else {

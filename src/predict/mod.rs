@@ -9,7 +9,10 @@ mod cell;
 mod pair;
 mod plate;
 
-pub use cell::{time_of_exit_grain_cell, time_of_exit_grain_sphere, CellExit};
+pub use cell::{
+    time_of_exit_grain_cell, time_of_exit_grain_sphere, time_of_exit_grain_sphere_straight,
+    CellExit,
+};
 pub use pair::{
     time_of_impact_grain_grain, time_of_impact_grain_grain_linear, PairImpact, PairStatus,
     RelativeMotion,
