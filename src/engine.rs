@@ -939,6 +939,10 @@ impl Simulation {
         let g = &self.grains[i];
         match g.phase {
             Phase::Resting => (g.flight.r0, Vector3::zeros()),
+            // No vertical force (a hard-sphere gas): the same numbers.
+            Phase::Flying if g.flight.electric == 0.0 && self.drive.gravity == 0.0 => {
+                g.flight.straight_state_at(t)
+            }
             Phase::Flying => g.flight.state_at(&self.drive, t),
         }
     }
@@ -1597,11 +1601,13 @@ impl Simulation {
             }
         }
         self.counters.events[EventKind::Collision.index()] += 1;
-        let sigma = gi.radius + gj.radius;
-        for (k, partner) in [(i, j), (j, i)] {
-            let mut rec = self.record(k, EventKind::Collision, Some(partner), vn, impulse);
-            rec.contact_distance = sigma;
-            handler.on_event(&rec)?;
+        if handler.wants_records() {
+            let sigma = gi.radius + gj.radius;
+            for (k, partner) in [(i, j), (j, i)] {
+                let mut rec = self.record(k, EventKind::Collision, Some(partner), vn, impulse);
+                rec.contact_distance = sigma;
+                handler.on_event(&rec)?;
+            }
         }
         self.predict(i)?;
         if self.grains[j].is_flying() {
