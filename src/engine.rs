@@ -481,9 +481,9 @@ impl StraightScan {
             entry: RunnerUp::HORIZON,
             version: 0,
         };
-        let mut tests = 0;
-        for nb in lists.of(i) {
-            tests += 1;
+        let list = lists.of(i);
+        let tests = list.len() as u64;
+        for nb in list {
             let gk = &grains[nb.grain];
             let (rk, vk) = gk.flight.straight_state_at(now);
             let hit = time_of_impact_grain_grain_linear(

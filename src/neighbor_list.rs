@@ -97,7 +97,9 @@ pub struct NeighborLists {
     /// The cell grid of the centres.
     grid: CellGrid,
     /// The displacement of each image code, m.
-    shifts: [Vector3<f64>; 27],
+    /// 32 slots, the last five unused: an entry's code (its top five
+    /// bits) indexes them with no bounds check in the pair tests.
+    shifts: [Vector3<f64>; 32],
     /// Scratch space of `rebuild`.
     found: Vec<u32>,
     /// Per grain, during a rebuild: [`OLD`] in the old list, [`KEPT`] in
@@ -128,8 +130,8 @@ impl NeighborLists {
             let cell = grid.cell_at(r);
             grid.insert(i, cell);
         }
-        let mut shifts = [Vector3::zeros(); 27];
-        for (code, s) in shifts.iter_mut().enumerate() {
+        let mut shifts = [Vector3::zeros(); 32];
+        for (code, s) in shifts.iter_mut().take(27).enumerate() {
             let image = IMAGES[code];
             *s = Vector3::new(
                 image[0] as f64 * length.x,
@@ -197,7 +199,7 @@ impl NeighborLists {
 
     /// The neighbours of grain `i`.
     #[inline]
-    pub fn of(&self, i: usize) -> impl Iterator<Item = Neighbor> + '_ {
+    pub fn of(&self, i: usize) -> impl ExactSizeIterator<Item = Neighbor> + '_ {
         self.store.list(i).iter().map(|&e| Neighbor {
             grain: (e & INDEX_MASK) as usize,
             image_code: (e >> INDEX_BITS) as usize,

@@ -99,6 +99,10 @@ impl TournamentTree {
     }
 
     /// Replays the matches above grain `g`'s leaf after it changed.
+    ///
+    /// Node 0 (not a node of the tree) holds [`Winner::NONE`] for good:
+    /// the rival of the root, it never wins, so the loop ends at the root
+    /// without a test of its own.
     #[inline]
     fn replay(&mut self, g: usize) {
         let mut best = self.leaf(g);
@@ -106,17 +110,23 @@ impl TournamentTree {
         if rival.before(&best) {
             best = rival;
         }
+        // Leaf `g < m` (it was read above): its parent, and every node
+        // above it, is below `m`, and so is each one's rival (`m` is even).
         let mut k = (self.m + g) >> 1;
-        loop {
-            if self.nodes[k].same(&best) {
+        assert!(k < self.m && self.m <= self.nodes.len());
+        while k > 0 {
+            debug_assert!(k < self.m && (k ^ 1) < self.m);
+            // SAFETY: `k` and `k ^ 1` are below `m <= nodes.len()` (above);
+            // `k` only halves. The bounds checks, one per node, are a
+            // fifth of an update's instructions.
+            let node = unsafe { self.nodes.get_unchecked_mut(k) };
+            if node.same(&best) {
                 // This match has the same winner: so has every one above.
                 return;
             }
-            self.nodes[k] = best;
-            if k == 1 {
-                return;
-            }
-            let rival = self.nodes[k ^ 1];
+            *node = best;
+            // SAFETY: as above.
+            let rival = unsafe { *self.nodes.get_unchecked(k ^ 1) };
             if rival.before(&best) {
                 best = rival;
             }
