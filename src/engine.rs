@@ -2032,7 +2032,9 @@ impl Simulation {
         );
         let scan = StraightScan::run(&self.grains, lists, i, now, horizon);
         self.counters.pair_tests += scan.tests;
-        self.runner_up[i] = scan.runner_up;
+        if let Some(slot) = self.runner_up.get_mut(i) {
+            *slot = scan.runner_up;
+        }
         let pair = scan.pair;
         // A collision at the skin exit's instant comes first (as in
         // `schedule_best`); no event before the horizon: a recheck then.
