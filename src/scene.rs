@@ -289,9 +289,11 @@ pub enum ScreeningKernelKind {
     /// Weight 1 within the neighbour reach, 0 beyond (MODEL.md).
     #[default]
     Step,
-    /// Weight `(2 a_j / d)^3` (`(sigma / d)^3` for equal radii) out to
-    /// `kernel_range` contact distances: the field of a charged grain of
-    /// radius `a_j` and its image is a vertical dipole of moment `~ a_j^3 E`.
+    /// Weight `(2 a_j / max(d, d_c))^3` (`(sigma / d)^3` for equal radii)
+    /// out to `kernel_range` contact distances, `d_c = 2 sqrt(a_i a_j)` the
+    /// planar distance of two touching resting spheres (the clamp only
+    /// absorbs round-off): the field of a charged grain of radius `a_j` and
+    /// its image is a vertical dipole of moment `~ a_j^3 E`.
     Dipole,
 }
 
