@@ -14,6 +14,7 @@ use crate::calendar::{event_time, Calendar};
 use crate::cells::{CellGrid, NeighborCell};
 
 use crate::charge::{Screening, ScreeningKernel};
+use crate::cohesion::Breakaway;
 use crate::error::{Error, Result};
 use crate::events::{EventHandler, EventKind, EventRecord};
 use crate::grain::{Grain, Phase};
@@ -1374,10 +1375,23 @@ impl Simulation {
     /// would settle at once, and below `contact.dislodge_speed` its
     /// contacts hold it (cohesion), so it stays, and the impact is the
     /// fixed-sphere reflection of MODEL.md.
-    fn dislodge_speed(&self, vt: Vector3<f64>) -> Option<f64> {
+    /// With `contact.dislodge_cohesion` the grain must also pay for its
+    /// bonds to its touching resting neighbours, and leaves slower
+    /// (docs/model-extensions.md section 6).
+    fn dislodge_speed(&self, target: usize, vt: Vector3<f64>) -> Option<f64> {
         let rebound = self.params.plate_restitution * (-vt.z).max(0.0);
         let least = self.params.settle_speed.max(self.params.dislodge_speed);
-        (rebound > 0.0 && rebound >= least).then_some(rebound)
+        let Some(cohesion) = self.params.cohesion else {
+            return (rebound > 0.0 && rebound >= least).then_some(rebound);
+        };
+        let mut bonds = 0;
+        self.for_each_resting_neighbor(target, |_, d2, sigma| {
+            bonds += u32::from(cohesion.bonded(d2, sigma))
+        });
+        match cohesion.breakaway(rebound, least, bonds) {
+            Breakaway::Leaves(speed) => Some(speed),
+            Breakaway::Held => None,
+        }
     }
 
     /// Position (at height `level`), velocity and field phase `(sin, cos)`
@@ -1537,10 +1551,10 @@ impl Simulation {
         let mut dislodged = None;
         let rebound = match (gi.phase, gj.phase) {
             (Phase::Flying, Phase::Resting) if self.params.dislodge => {
-                self.dislodge_speed(free.1).map(|s| (j, s))
+                self.dislodge_speed(j, free.1).map(|s| (j, s))
             }
             (Phase::Resting, Phase::Flying) if self.params.dislodge => {
-                self.dislodge_speed(free.0).map(|s| (i, s))
+                self.dislodge_speed(i, free.0).map(|s| (i, s))
             }
             _ => None,
         };

@@ -40,6 +40,7 @@ pub mod calendar;
 pub mod cells;
 pub mod charge;
 pub mod cli;
+pub mod cohesion;
 pub mod constants;
 pub mod engine;
 pub mod error;

@@ -7,6 +7,7 @@
 
 use crate::calendar::CalendarKind;
 use crate::charge::ChargingLaw;
+use crate::cohesion::Cohesion;
 use crate::field::Field;
 use crate::roots::RootTolerance;
 use crate::scene::{ChargeExchange, Scene, Walls};
@@ -41,6 +42,9 @@ pub struct Parameters {
     pub dislodge: bool,
     /// Least rebound speed of a dislodged grain, m/s.
     pub dislodge_speed: f64,
+    /// Cohesive bonds of a resting grain to its touching resting
+    /// neighbours (`contact.dislodge_cohesion`; `None`: off).
+    pub cohesion: Option<Cohesion>,
     /// Least separation speed after a grain-grain collision, m/s (0: off).
     pub min_separation_speed: f64,
     /// Grain restitution `e_g`.
@@ -80,6 +84,10 @@ impl Parameters {
             plate_tangential_restitution: scene.contact.plate_tangential_restitution,
             dislodge: scene.contact.dislodge,
             dislodge_speed: scene.contact.dislodge_speed,
+            cohesion: (scene.contact.dislodge_cohesion > 0.0).then_some(Cohesion {
+                bond_speed: scene.contact.dislodge_cohesion,
+                reach: scene.screening.reach,
+            }),
             min_separation_speed: scene.contact.min_separation_speed,
             grain_restitution: scene.contact.grain_restitution,
             settle_speed: scene.contact.settle_speed,

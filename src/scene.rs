@@ -228,6 +228,14 @@ pub struct ContactConfig {
     /// would (default 0: the settle speed is the only threshold).
     #[serde(default)]
     pub dislodge_speed: f64,
+    /// With `dislodge`: the bond speed `u_c`, m/s, whose kinetic energy
+    /// breaks one cohesive contact with a touching resting neighbour; a
+    /// grain with `B` such neighbours leaves only if its rebound speed is
+    /// at least `sqrt(max(settle_speed, dislodge_speed)^2 + B u_c^2)`,
+    /// and leaves with `B u_c^2` taken off its squared speed (default 0:
+    /// off; docs/model-extensions.md section 6).
+    #[serde(default)]
+    pub dislodge_cohesion: f64,
     /// Least speed at which two grains separate after a collision, m/s
     /// (default 0: off). A regularisation of sustained contacts, which a
     /// hard-sphere event model cannot rest (docs/model-extensions.md).
@@ -247,6 +255,7 @@ impl Default for ContactConfig {
             plate_tangential_restitution: 1.0,
             dislodge: false,
             dislodge_speed: 0.0,
+            dislodge_cohesion: 0.0,
             min_separation_speed: 0.0,
         }
     }
@@ -790,7 +799,7 @@ impl Scene {
     }
 
     /// Every floating-point key with its value, in file order.
-    fn float_keys(&self) -> [(&'static str, f64); 23] {
+    fn float_keys(&self) -> [(&'static str, f64); 24] {
         [
             ("cell.gap", self.cell.gap),
             ("cell.size[0]", self.cell.size[0]),
@@ -812,6 +821,7 @@ impl Scene {
                 self.contact.plate_tangential_restitution,
             ),
             ("contact.dislodge_speed", self.contact.dislodge_speed),
+            ("contact.dislodge_cohesion", self.contact.dislodge_cohesion),
             (
                 "contact.min_separation_speed",
                 self.contact.min_separation_speed,
@@ -1015,6 +1025,19 @@ impl Scene {
             c.plate_tangential_restitution,
         )?;
         non_negative("contact.dislodge_speed", c.dislodge_speed)?;
+        non_negative("contact.dislodge_cohesion", c.dislodge_cohesion)?;
+        if c.dislodge_cohesion > 0.0 && !c.dislodge {
+            return Err(Error::scene(
+                "contact.dislodge_cohesion",
+                "acts on impacts that dislodge resting grains: it needs contact.dislodge = true",
+            ));
+        }
+        if c.dislodge_cohesion > 0.0 && !self.screening.enabled {
+            return Err(Error::scene(
+                "contact.dislodge_cohesion",
+                "counts the touching resting neighbours that screening keeps: it needs screening.enabled = true",
+            ));
+        }
         non_negative("contact.min_separation_speed", c.min_separation_speed)?;
         if self.cell.walls == Walls::Plates && c.plate_restitution < 1.0 && c.settle_speed == 0.0 {
             return Err(Error::scene(

@@ -569,3 +569,157 @@ fn the_run_summary_counts_dislodged_grains() {
         assert_eq!(json["dislodged"], want, "u = {factor} u*");
     }
 }
+
+/// A flier dropped from rest at height `h` above contact onto a resting
+/// grain directly below, which has resting neighbours at the planar
+/// offsets `bonds` (no field).
+fn head_on_bonded(name: &str, h: f64, bonds: &[(f64, f64)], extra: &str) -> Vec<EventRecord> {
+    let c = 1e-3;
+    let mut rows = vec![resting(c, c, RHO)];
+    rows.extend(bonds.iter().map(|&(x, y)| resting(c + x, c + y, RHO)));
+    rows.push(Row {
+        r: [c, c, 3.0 * A + h],
+        v: [0.0; 3],
+        rho: RHO,
+        radius: A,
+    });
+    run(name, &rows, extra)
+}
+
+#[test]
+fn cohesive_bonds_raise_the_dislodging_speed_by_the_bond_energy() {
+    // Head-on impact at u: the plate returns the target at
+    // v = e_w (1 + e_g) u / 2. Each touching resting neighbour (planar
+    // distance below sigma (1 + reach)) costs the energy m u_c^2 / 2, so
+    // the target leaves iff v^2 - B u_c^2 >= v_s^2, at the speed
+    // sqrt(v^2 - B u_c^2): u*(B) = 2 sqrt(v_s^2 + B u_c^2) / (e_w (1 + e_g)).
+    let (ew, eg, vs, uc) = (0.5, 0.8, 5e-3, 0.02);
+    let sigma = 2.0 * A;
+    let at = |d: f64, deg: f64| {
+        let r = deg.to_radians();
+        (d * r.cos(), d * r.sin())
+    };
+    // One bond; then three bonds (at 1.02 and 1.05 sigma: placed at
+    // exactly sigma at an oblique angle, round-off would make the pair
+    // overlap), with a
+    // fourth neighbour at 1.2 sigma that is out of reach 0.1 and must
+    // not count, under the dipole kernel, whose range (3 sigma) it lies
+    // in: bonds are contacts, not screening.
+    let cases: [(u32, Vec<(f64, f64)>, &str); 2] = [
+        (1, vec![at(sigma, 0.0)], ""),
+        (
+            3,
+            vec![
+                at(1.02 * sigma, 0.0),
+                at(1.05 * sigma, 120.0),
+                at(1.02 * sigma, 240.0),
+                at(1.2 * sigma, 180.0),
+            ],
+            "kernel = \"dipole\"\n",
+        ),
+    ];
+    for (bonds, offsets, kernel) in cases {
+        let b = f64::from(bonds);
+        let u_star = 2.0 * (vs * vs + b * uc * uc).sqrt() / (ew * (1.0 + eg));
+        let extra = format!(
+            "[contact]\nplate_restitution = {ew:?}\ngrain_restitution = {eg:?}\n\
+             settle_speed = {vs:?}\nmin_separation_speed = {vs:?}\ndislodge = true\ndislodge_cohesion = {uc:?}\n\
+             [screening]\nenabled = true\n{kernel}[run]\nduration = {:?}\n",
+            1.2 * u_star / G
+        );
+        for (factor, leaves) in [(1.05, true), (0.95, false)] {
+            let u = factor * u_star;
+            let name = format!("bonds{bonds}-{factor}");
+            let events = head_on_bonded(&name, u * u / (2.0 * G), &offsets, &extra);
+            let flier = offsets.len() + 1;
+            let impact = events
+                .iter()
+                .find(|e| e.kind == EventKind::Collision && e.grain == flier)
+                .expect("the flier hits the target");
+            assert_eq!(
+                impact.partner,
+                Some(0),
+                "{name}: the first hit is the target"
+            );
+            assert!((impact.normal_speed - u).abs() <= 1e-6 * u);
+            let hit = events
+                .iter()
+                .find(|e| e.kind == EventKind::Collision && e.grain == 0)
+                .unwrap();
+            if leaves {
+                let v = ew * (1.0 + eg) * u / 2.0;
+                let want = (v * v - b * uc * uc).sqrt();
+                assert!(
+                    (hit.velocity.z - want).abs() <= 1e-6 * want,
+                    "{name}: target leaves at {} m/s, expected {want}",
+                    hit.velocity.z
+                );
+            } else {
+                assert_eq!(hit.velocity.z, 0.0, "{name}: the bonds hold the target");
+                assert!((impact.velocity.z - eg * u).abs() <= 1e-6 * u);
+            }
+        }
+    }
+}
+
+#[test]
+fn zero_cohesion_gives_the_same_events_as_the_omitted_key() {
+    // A hundred grains at 1.05 E1 with dislodging impacts: writing
+    // dislodge_cohesion = 0 must change nothing, event for event.
+    let rows: Vec<Row> = (0..100)
+        .map(|k| {
+            let x = 0.1e-3 + 0.19e-3 * (k % 10) as f64;
+            let y = 0.1e-3 + 0.19e-3 * (k / 10) as f64;
+            resting(x, y, RHO)
+        })
+        .collect();
+    let head = format!(
+        "[field]\namplitude = {:?}\nfrequency = 40.0\n[screening]\nenabled = true\n\
+         [contact]\nplate_restitution = 0.5\nplate_roughness = 0.1\ngrain_restitution = 0.8\n\
+         settle_speed = 5e-3\nmin_separation_speed = 5e-3\ndislodge = true\n",
+        1.05 * e1()
+    );
+    let tail = "[run]\nduration = 1.0\nseed = 3\n";
+    let omitted = run("cohesion-omitted", &rows, &format!("{head}{tail}"));
+    let zero = run(
+        "cohesion-zero",
+        &rows,
+        &format!("{head}dislodge_cohesion = 0.0\n{tail}"),
+    );
+    assert!(omitted.len() > 1000);
+    assert_same_events(&omitted, &zero);
+    // And a head-on impact that dislodges its target (1.05 u* of
+    // impact_dislodges_a_resting_grain_above_the_threshold_speed), with a
+    // bonded neighbour that a cohesion of 0 must ignore.
+    let u = 1.05 * 2.0 * 5e-3 / (0.5 * 1.8);
+    let contact = "[contact]\nplate_restitution = 0.5\ngrain_restitution = 0.8\n\
+                   settle_speed = 5e-3\nmin_separation_speed = 5e-3\ndislodge = true\n";
+    let drop = |name: &str, key: &str| {
+        head_on_bonded(
+            name,
+            u * u / (2.0 * G),
+            &[(2.0 * A, 0.0)],
+            &format!("{contact}{key}[screening]\nenabled = true\n[run]\nduration = 0.005\n"),
+        )
+    };
+    let omitted = drop("cohesion-drop-omitted", "");
+    let zero = drop("cohesion-drop-zero", "dislodge_cohesion = 0.0\n");
+    let hit = omitted
+        .iter()
+        .find(|e| e.kind == EventKind::Collision && e.grain == 0)
+        .expect("the target is hit");
+    assert!(hit.velocity.z > 0.0, "and dislodged");
+    assert_same_events(&omitted, &zero);
+}
+
+/// The two event streams agree to the bit.
+fn assert_same_events(a: &[EventRecord], b: &[EventRecord]) {
+    assert_eq!(a.len(), b.len());
+    for (a, b) in a.iter().zip(b) {
+        assert_eq!(a.kind, b.kind);
+        assert_eq!(a.time.to_bits(), b.time.to_bits());
+        assert_eq!(a.position, b.position);
+        assert_eq!(a.velocity, b.velocity);
+        assert_eq!(a.charge.to_bits(), b.charge.to_bits());
+    }
+}
