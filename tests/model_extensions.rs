@@ -601,23 +601,17 @@ fn cohesive_bonds_raise_the_dislodging_speed_by_the_bond_energy() {
     };
     // One bond; then three bonds (at 1.02 and 1.05 sigma: placed at
     // exactly sigma at an oblique angle, round-off would make the pair
-    // overlap), with a
-    // fourth neighbour at 1.2 sigma that is out of reach 0.1 and must
-    // not count, under the dipole kernel, whose range (3 sigma) it lies
-    // in: bonds are contacts, not screening.
-    let cases: [(u32, Vec<(f64, f64)>, &str); 2] = [
-        (1, vec![at(sigma, 0.0)], ""),
-        (
-            3,
-            vec![
-                at(1.02 * sigma, 0.0),
-                at(1.05 * sigma, 120.0),
-                at(1.02 * sigma, 240.0),
-                at(1.2 * sigma, 180.0),
-            ],
-            "kernel = \"dipole\"\n",
-        ),
+    // overlap), with a fourth neighbour at 1.2 sigma that is out of
+    // reach 0.1 and must not count, under the dipole kernel, whose range
+    // (3 sigma) it lies in: bonds are contacts, not screening.
+    let one = vec![at(sigma, 0.0)];
+    let three = vec![
+        at(1.02 * sigma, 0.0),
+        at(1.05 * sigma, 120.0),
+        at(1.02 * sigma, 240.0),
+        at(1.2 * sigma, 180.0),
     ];
+    let cases = [(1u32, &one, ""), (3, &three, "kernel = \"dipole\"\n")];
     for (bonds, offsets, kernel) in cases {
         let b = f64::from(bonds);
         let u_star = 2.0 * (vs * vs + b * uc * uc).sqrt() / (ew * (1.0 + eg));
@@ -630,7 +624,7 @@ fn cohesive_bonds_raise_the_dislodging_speed_by_the_bond_energy() {
         for (factor, leaves) in [(1.05, true), (0.95, false)] {
             let u = factor * u_star;
             let name = format!("bonds{bonds}-{factor}");
-            let events = head_on_bonded(&name, u * u / (2.0 * G), &offsets, &extra);
+            let events = head_on_bonded(&name, u * u / (2.0 * G), offsets, &extra);
             let flier = offsets.len() + 1;
             let impact = events
                 .iter()
