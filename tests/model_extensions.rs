@@ -273,15 +273,22 @@ fn a_grain_beside_a_seed_stays_at_1_1_e1_and_one_beside_an_equal_grain_leaves() 
 /// A flier dropped from rest at height `h` above contact onto a resting
 /// grain directly below (no field): it hits at `sqrt(2 g h)`.
 fn head_on(name: &str, h: f64, extra: &str) -> Vec<EventRecord> {
-    let rows = [
-        resting(1e-3, 1e-3, RHO),
-        Row {
-            r: [1e-3, 1e-3, 3.0 * A + h],
-            v: [0.0; 3],
-            rho: RHO,
-            radius: A,
-        },
-    ];
+    head_on_bonded(name, h, &[], extra)
+}
+
+/// A flier dropped from rest at height `h` above contact onto a resting
+/// grain directly below, which has resting neighbours at the planar
+/// offsets `bonds` (no field).
+fn head_on_bonded(name: &str, h: f64, bonds: &[(f64, f64)], extra: &str) -> Vec<EventRecord> {
+    let c = 1e-3;
+    let mut rows = vec![resting(c, c, RHO)];
+    rows.extend(bonds.iter().map(|&(x, y)| resting(c + x, c + y, RHO)));
+    rows.push(Row {
+        r: [c, c, 3.0 * A + h],
+        v: [0.0; 3],
+        rho: RHO,
+        radius: A,
+    });
     run(name, &rows, extra)
 }
 
@@ -568,22 +575,6 @@ fn the_run_summary_counts_dislodged_grains() {
             serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
         assert_eq!(json["dislodged"], want, "u = {factor} u*");
     }
-}
-
-/// A flier dropped from rest at height `h` above contact onto a resting
-/// grain directly below, which has resting neighbours at the planar
-/// offsets `bonds` (no field).
-fn head_on_bonded(name: &str, h: f64, bonds: &[(f64, f64)], extra: &str) -> Vec<EventRecord> {
-    let c = 1e-3;
-    let mut rows = vec![resting(c, c, RHO)];
-    rows.extend(bonds.iter().map(|&(x, y)| resting(c + x, c + y, RHO)));
-    rows.push(Row {
-        r: [c, c, 3.0 * A + h],
-        v: [0.0; 3],
-        rho: RHO,
-        radius: A,
-    });
-    run(name, &rows, extra)
 }
 
 #[test]
