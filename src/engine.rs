@@ -28,6 +28,7 @@ use crate::predict::{
     RelativeMotion,
 };
 use crate::prefetch::prefetch_read;
+use crate::scatter::{charge_factor_at_threshold, next_zero_of_field, ThresholdScatter};
 use crate::scene::{ChargeExchange, GrainInit, Scene};
 use crate::trajectory::{Drive, Flight};
 use nalgebra::Vector3;
@@ -591,6 +592,9 @@ pub struct Counters {
     /// Stale collisions followed by the runner-up of the grain's last
     /// scan instead of a new scan (hard-sphere gas with lists).
     pub runner_ups: u64,
+    /// Zeros of the field at which the resting grains drew new threshold
+    /// offsets (`screening.threshold_scatter`; system events).
+    pub field_zeros: u64,
 }
 
 impl Counters {
@@ -702,6 +706,9 @@ pub struct Simulation {
     resting: Option<RestingGrid>,
     /// Each grain's image-force zone, when `image_force` is on.
     image_zones: Option<ImageZones>,
+    /// Each resting grain's threshold offset of the current half-period,
+    /// when `screening.threshold_scatter` is on.
+    scatter: Option<ThresholdScatter>,
     rng: Xoshiro256PlusPlus,
     now: f64,
     end: f64,
@@ -834,9 +841,12 @@ impl Simulation {
                 g.flight.electric *= zones.factor(i);
             }
         }
+        let scatter = (params.threshold_scatter > 0.0 && resting.is_some())
+            .then(|| ThresholdScatter::new(params.threshold_scatter, n, &field));
         let mut sim = Simulation {
             resting,
             image_zones,
+            scatter,
             rng: dynamics_rng(params.seed),
             calendar: Calendar::new(params.calendar, n),
             end: params.duration,
@@ -866,6 +876,7 @@ impl Simulation {
                 sim.grains[i].resting_neighbors = sim.count_resting_neighbors(i);
             }
         }
+        sim.draw_threshold_offsets();
         for i in 0..n {
             sim.predict(i)?;
         }
@@ -984,6 +995,12 @@ impl Simulation {
             self.change_field()?;
             return Ok(true);
         }
+        if let Some(zero) = self.scatter.as_ref().map(|s| s.next_zero) {
+            if zero <= self.end && next.is_none_or(|(_, t)| t.into_inner() >= zero) {
+                self.field_zero(zero)?;
+                return Ok(true);
+            }
+        }
         let (i, t) = match next {
             Some((i, t)) if t.into_inner() <= self.end => (i, t.into_inner()),
             _ => return Ok(false),
@@ -1050,6 +1067,9 @@ impl Simulation {
         // ...then the new field's electric term and phase.
         self.params.field = change.field;
         self.drive = self.params.drive();
+        if let Some(scatter) = &mut self.scatter {
+            scatter.next_zero = next_zero_of_field(&change.field, self.now);
+        }
         let (sin0, cos0) = change.field.sin_cos_at(self.now);
         for i in 0..self.grains.len() {
             if !self.grains[i].is_flying() {
@@ -1066,6 +1086,80 @@ impl Simulation {
             self.predict(i)?;
         }
         Ok(())
+    }
+
+    /// A zero of the field with `screening.threshold_scatter` on (a system
+    /// event, not in the stream): every resting grain draws its threshold
+    /// offset for the half-period that starts, and its lift-off is
+    /// predicted anew.
+    fn field_zero(&mut self, zero: f64) -> Result<()> {
+        self.now = zero;
+        self.counters.field_zeros += 1;
+        let scatter = self
+            .scatter
+            .as_mut()
+            .expect("a zero event needs the scatter");
+        scatter.next_zero = next_zero_of_field(&self.params.field, zero);
+        self.draw_threshold_offsets();
+        let e0 = self.params.field.amplitude.abs();
+        for i in 0..self.grains.len() {
+            if self.grains[i].is_flying() {
+                continue;
+            }
+            // A grain that waits for nothing and cannot reach its new
+            // threshold keeps waiting: no calendar work.
+            if self.pending[i] == Pending::Idle {
+                let chi = self.screening_factor(i);
+                if self.liftoff_threshold(i, chi) > e0 {
+                    continue;
+                }
+            }
+            self.predict(i)?;
+        }
+        Ok(())
+    }
+
+    /// Draws the threshold offset of every resting grain, in grain order
+    /// (reproducible), when the scatter is on.
+    fn draw_threshold_offsets(&mut self) {
+        let Some(scatter) = &mut self.scatter else {
+            return;
+        };
+        for (i, g) in self.grains.iter().enumerate() {
+            if !g.is_flying() {
+                scatter.draw(i, &mut self.rng);
+            }
+        }
+    }
+
+    /// The field at which resting grain `i` with screening factor `chi`
+    /// lifts in the current half-period: `E1 / sqrt(chi)`, plus its
+    /// offset when the threshold scatters.
+    fn liftoff_threshold(&self, i: usize, chi: f64) -> f64 {
+        let g = &self.grains[i];
+        let law = &self.params.charging;
+        let mean = law.liftoff_field(g.radius, g.mass, self.params.gravity, chi);
+        match &self.scatter {
+            None => mean,
+            Some(scatter) => {
+                let e1 = law.liftoff_field(g.radius, g.mass, self.params.gravity, 1.0);
+                scatter.threshold(i, mean, e1)
+            }
+        }
+    }
+
+    /// The screening factor whose contact charge makes resting grain `i`
+    /// lift at its scattered threshold (`chi` itself without scatter).
+    fn liftoff_charge_factor(&self, i: usize, chi: f64) -> f64 {
+        if self.scatter.is_none() {
+            return chi;
+        }
+        let g = &self.grains[i];
+        let mean = self
+            .params
+            .charging
+            .liftoff_field(g.radius, g.mass, self.params.gravity, chi);
+        charge_factor_at_threshold(chi, mean, self.liftoff_threshold(i, chi))
     }
 
     /// Re-anchors grain `i` at the current time (its trajectory unchanged).
@@ -1282,6 +1376,7 @@ impl Simulation {
     fn liftoff(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let t = self.now;
         let chi = self.screening_factor(i);
+        let chi = self.liftoff_charge_factor(i, chi);
         let g = self.grains[i];
         let e = self.params.field.value(t);
         let q = self.params.charging.bottom_charge(g.radius, e, chi);
@@ -1436,10 +1531,18 @@ impl Simulation {
         let e = self.params.field.value_at_phase(phase.0);
         let q = self.params.charging.bottom_charge(radius, e, chi);
         let rebound = self.params.plate_restitution * vn;
-        let lifts = self
+        let mut lifts = self
             .params
             .charging
             .lifts(radius, mass, self.params.gravity, chi, e);
+        // With a scattered threshold, a grain slow enough to settle draws
+        // its offset and stays unless the field already exceeds it.
+        if rebound < self.params.settle_speed {
+            if let Some(scatter) = &mut self.scatter {
+                scatter.draw(i, &mut self.rng);
+                lifts = e.abs() >= self.liftoff_threshold(i, chi);
+            }
+        }
         let settles = rebound < self.params.settle_speed && !lifts;
         let kind = if settles {
             let gr = &mut self.grains[i];
@@ -1916,15 +2019,16 @@ impl Simulation {
         let now = self.now;
         if !self.grains[i].is_flying() {
             let chi = self.screening_factor(i);
-            let g = &self.grains[i];
-            let threshold =
-                self.params
-                    .charging
-                    .liftoff_field(g.radius, g.mass, self.params.gravity, chi);
+            let threshold = self.liftoff_threshold(i, chi);
             // A lift-off after the next field change is predicted again at
-            // the change.
+            // the change; with a scattered threshold, one after the next
+            // zero of the field at the zero, with the new offset.
+            let until = self
+                .scatter
+                .as_ref()
+                .map_or(self.next_change, |s| s.next_zero.min(self.next_change));
             return match self.params.field.first_time_at_least(now, threshold) {
-                Some(t) if t < self.next_change => self.set_pending(i, Pending::Liftoff, t),
+                Some(t) if t < until => self.set_pending(i, Pending::Liftoff, t),
                 _ => self.set_pending(i, Pending::Idle, f64::INFINITY),
             };
         }

@@ -60,6 +60,7 @@ pub mod predict;
 pub mod prefetch;
 pub mod reference;
 pub mod roots;
+pub mod scatter;
 pub mod scene;
 pub mod schedule;
 pub mod sweep;

@@ -63,6 +63,10 @@ pub struct Parameters {
     pub tolerance: RootTolerance,
     /// Which event calendar.
     pub calendar: CalendarKind,
+    /// Width of the scatter of the resting grains' lift-off thresholds, in
+    /// units of each grain's isolated threshold `E1`
+    /// (`screening.threshold_scatter`; 0: off).
+    pub threshold_scatter: f64,
     /// Image-force zones near the plates (`None`: off).
     pub image_force: Option<crate::image_zones::ImageForceLaw>,
 }
@@ -99,6 +103,7 @@ impl Parameters {
                 relative: scene.numerics.root_tolerance,
             },
             calendar: scene.numerics.calendar,
+            threshold_scatter: scene.screening.threshold_scatter,
             image_force: scene.image_force.law(),
         }
     }

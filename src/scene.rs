@@ -289,6 +289,11 @@ pub struct ScreeningConfig {
     /// (default 3).
     #[serde(default = "default_kernel_range")]
     pub kernel_range: f64,
+    /// Width `s / E1` of the logistic scatter of a resting grain's lift-off
+    /// threshold, drawn anew at every zero of the field (default 0: off;
+    /// docs/model-extensions.md section 7).
+    #[serde(default)]
+    pub threshold_scatter: f64,
 }
 
 /// The distance dependence of screening by one resting neighbour.
@@ -313,6 +318,7 @@ impl Default for ScreeningConfig {
             reach: default_reach(),
             kernel: ScreeningKernelKind::Step,
             kernel_range: default_kernel_range(),
+            threshold_scatter: 0.0,
         }
     }
 }
@@ -799,7 +805,7 @@ impl Scene {
     }
 
     /// Every floating-point key with its value, in file order.
-    fn float_keys(&self) -> [(&'static str, f64); 24] {
+    fn float_keys(&self) -> [(&'static str, f64); 25] {
         [
             ("cell.gap", self.cell.gap),
             ("cell.size[0]", self.cell.size[0]),
@@ -829,6 +835,10 @@ impl Scene {
             ("screening.min_factor", self.screening.min_factor),
             ("screening.reach", self.screening.reach),
             ("screening.kernel_range", self.screening.kernel_range),
+            (
+                "screening.threshold_scatter",
+                self.screening.threshold_scatter,
+            ),
             ("run.duration", self.run.duration),
             ("numerics.root_tolerance", self.numerics.root_tolerance),
         ]
@@ -1071,6 +1081,13 @@ impl Scene {
                     "must exceed 1 (it is in contact distances a_i + a_j), got {}",
                     num(s.kernel_range)
                 ),
+            ));
+        }
+        non_negative("screening.threshold_scatter", s.threshold_scatter)?;
+        if s.threshold_scatter > 0.0 && !s.enabled {
+            return Err(Error::scene(
+                "screening.threshold_scatter",
+                "scatters the thresholds of the resting grains that screening keeps: it needs screening.enabled = true",
             ));
         }
 

@@ -256,6 +256,10 @@ pub fn build_integrator(
                     scene.screening.kernel != crate::scene::ScreeningKernelKind::Step,
                 ),
                 ("image_force.enabled", scene.image_force.enabled),
+                (
+                    "screening.threshold_scatter",
+                    scene.screening.threshold_scatter > 0.0,
+                ),
             ]
             .into_iter()
             .find(|&(_, on)| on);
