@@ -21,15 +21,33 @@ fn grid_run(
     screening: &str,
     run: &str,
 ) -> Vec<EventRecord> {
+    let at: Vec<(f64, f64)> = (0..side * side)
+        .map(|k| {
+            (
+                spacing * (0.5 + (k % side) as f64),
+                spacing * (0.5 + (k / side) as f64),
+            )
+        })
+        .collect();
+    run_at(name, &at, spacing * side as f64, e0, screening, run)
+}
+
+/// Copper grains resting at the planar positions `at` in an `l x l` cell,
+/// otherwise as [`grid_run`].
+fn run_at(
+    name: &str,
+    at: &[(f64, f64)],
+    l: f64,
+    e0: f64,
+    screening: &str,
+    run: &str,
+) -> Vec<EventRecord> {
     let dir = folder("scatter", name);
     let mut csv = String::from("x,y,z,vx,vy,vz\n");
-    for k in 0..side * side {
-        let x = spacing * (0.5 + (k % side) as f64);
-        let y = spacing * (0.5 + (k / side) as f64);
+    for (x, y) in at {
         csv.push_str(&format!("{x:?},{y:?},{A:?},0,0,0\n"));
     }
     std::fs::write(dir.join("grains.csv"), csv).unwrap();
-    let l = spacing * side as f64;
     let text = format!(
         "[cell]\ngap = 1.5e-3\nsize = [{l:?}, {l:?}]\n\
          [field]\namplitude = {e0:?}\nfrequency = {F:?}\n\
@@ -187,4 +205,49 @@ fn assert_same_events(a: &[EventRecord], b: &[EventRecord]) {
         assert_eq!(a.velocity, b.velocity);
         assert_eq!(a.charge.to_bits(), b.charge.to_bits());
     }
+}
+
+#[test]
+fn a_grain_whose_neighbour_leaves_is_repredicted_with_its_offset_kept() {
+    // Two touching copper grains, S = 1 each: mean threshold
+    // E1 / sqrt(1 - 1/12) = 1.0445 E1, below E0 = 1.06 E1. With scatter
+    // 0.005 E1 the grain with the lower offset lifts first, at
+    // |E| = 1.0445 E1 + 0.005 E1 xi_a; its partner, left with S = 0, has
+    // the threshold E1 (1 + 0.005 xi_b), which |E| already exceeds
+    // (xi_b < 8.9 but for 1e-4 of draws), so it lifts at the same instant.
+    // Kept with S = 1 it would lift later, at its own scattered threshold.
+    let e1 = e1();
+    let e0 = 1.06 * e1;
+    let at = [(1e-3, 1e-3), (1e-3 + 2.0 * A, 1e-3)];
+    let events = run_at(
+        "pair",
+        &at,
+        2e-3,
+        e0,
+        "threshold_scatter = 0.005",
+        "duration = 0.0125\nseed = 11",
+    );
+    let lifts: Vec<&EventRecord> = events
+        .iter()
+        .filter(|e| e.kind == EventKind::Liftoff)
+        .take(2)
+        .collect();
+    assert_eq!(lifts.len(), 2, "both lift in the first half-period");
+    assert_ne!(lifts[0].grain, lifts[1].grain);
+    assert_eq!(lifts[0].time.to_bits(), lifts[1].time.to_bits());
+    let e = e0 * (2.0 * PI * F * lifts[0].time).sin();
+    let mean = e1 / (1.0f64 - 1.0 / 12.0).sqrt();
+    assert!(
+        e > e1 && e <= e0 * (1.0 + 1e-12),
+        "lifts at |E| = {}",
+        e / e1
+    );
+    assert!((e - mean).abs() > 1e-9 * e1, "the threshold is scattered");
+    // The second leaves above its threshold: its flight force exceeds the
+    // (kq / kF) m g of a grain lifting at its threshold.
+    let kq = 2.0 * PI.powi(3) / 3.0 * EPS0;
+    let kf = 4.0 * PI * EPS0 * (ZETA3 + 1.0 / 6.0);
+    let m = 4.0 / 3.0 * PI * A.powi(3) * RHO;
+    assert!((lifts[0].charge * e / (m * G) - kq / kf).abs() < 1e-9);
+    assert!(lifts[1].charge * e / (m * G) > kq / kf);
 }
