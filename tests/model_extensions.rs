@@ -7,7 +7,10 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 mod common;
-use common::{assert_time, e1, first_liftoff, folder as scratch, run_audited, A, G, HEAVY, RHO};
+use common::{
+    assert_same_events, assert_time, e1, first_liftoff, folder as scratch, run_audited, A, G,
+    HEAVY, RHO,
+};
 
 fn folder(name: &str) -> PathBuf {
     scratch("ext", name)
@@ -470,13 +473,7 @@ fn disabled_extensions_give_the_same_events_as_omitted_keys() {
         ),
     );
     assert!(omitted.len() > 100);
-    assert_eq!(omitted.len(), explicit.len());
-    for (a, b) in omitted.iter().zip(&explicit) {
-        assert_eq!(a.time.to_bits(), b.time.to_bits());
-        assert_eq!(a.position, b.position);
-        assert_eq!(a.velocity, b.velocity);
-        assert_eq!(a.charge.to_bits(), b.charge.to_bits());
-    }
+    assert_same_events(&omitted, &explicit);
 }
 
 #[test]
@@ -695,16 +692,4 @@ fn zero_cohesion_gives_the_same_events_as_the_omitted_key() {
         .expect("the target is hit");
     assert!(hit.velocity.z > 0.0, "and dislodged");
     assert_same_events(&omitted, &zero);
-}
-
-/// The two event streams agree to the bit.
-fn assert_same_events(a: &[EventRecord], b: &[EventRecord]) {
-    assert_eq!(a.len(), b.len());
-    for (a, b) in a.iter().zip(b) {
-        assert_eq!(a.kind, b.kind);
-        assert_eq!(a.time.to_bits(), b.time.to_bits());
-        assert_eq!(a.position, b.position);
-        assert_eq!(a.velocity, b.velocity);
-        assert_eq!(a.charge.to_bits(), b.charge.to_bits());
-    }
 }

@@ -6,7 +6,7 @@ use edgran::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 
 mod common;
-use common::{e1, folder, run_audited, A, EPS0, G, RHO, ZETA3};
+use common::{assert_same_events, e1, folder, run_audited, A, EPS0, G, RHO, ZETA3};
 
 const F: f64 = 40.0;
 
@@ -192,19 +192,6 @@ fn a_scattered_run_is_reproducible_and_depends_on_the_seed() {
             .zip(&c)
             .any(|(x, y)| x.time.to_bits() != y.time.to_bits());
     assert!(differs, "another seed draws other thresholds");
-}
-
-/// The two event streams agree to the bit.
-fn assert_same_events(a: &[EventRecord], b: &[EventRecord]) {
-    assert_eq!(a.len(), b.len());
-    for (a, b) in a.iter().zip(b) {
-        assert_eq!(a.kind, b.kind);
-        assert_eq!(a.grain, b.grain);
-        assert_eq!(a.time.to_bits(), b.time.to_bits());
-        assert_eq!(a.position, b.position);
-        assert_eq!(a.velocity, b.velocity);
-        assert_eq!(a.charge.to_bits(), b.charge.to_bits());
-    }
 }
 
 #[test]

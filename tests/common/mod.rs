@@ -140,3 +140,16 @@ pub fn run_audited(text: &str, name: &str, dir: &std::path::Path) -> Vec<EventRe
         .unwrap();
     events.0
 }
+
+/// The two event streams agree to the bit.
+pub fn assert_same_events(a: &[EventRecord], b: &[EventRecord]) {
+    assert_eq!(a.len(), b.len());
+    for (a, b) in a.iter().zip(b) {
+        assert_eq!(a.kind, b.kind);
+        assert_eq!(a.grain, b.grain);
+        assert_eq!(a.time.to_bits(), b.time.to_bits());
+        assert_eq!(a.position, b.position);
+        assert_eq!(a.velocity, b.velocity);
+        assert_eq!(a.charge.to_bits(), b.charge.to_bits());
+    }
+}
