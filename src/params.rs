@@ -7,6 +7,7 @@
 
 use crate::calendar::CalendarKind;
 use crate::charge::ChargingLaw;
+use crate::cohesion::Cohesion;
 use crate::field::Field;
 use crate::roots::RootTolerance;
 use crate::scene::{ChargeExchange, Scene, Walls};
@@ -41,6 +42,9 @@ pub struct Parameters {
     pub dislodge: bool,
     /// Least rebound speed of a dislodged grain, m/s.
     pub dislodge_speed: f64,
+    /// Cohesive bonds of a resting grain to its touching resting
+    /// neighbours (`contact.dislodge_cohesion`; `None`: off).
+    pub cohesion: Option<Cohesion>,
     /// Least separation speed after a grain-grain collision, m/s (0: off).
     pub min_separation_speed: f64,
     /// Grain restitution `e_g`.
@@ -59,6 +63,10 @@ pub struct Parameters {
     pub tolerance: RootTolerance,
     /// Which event calendar.
     pub calendar: CalendarKind,
+    /// Width of the scatter of the resting grains' lift-off thresholds, in
+    /// units of each grain's isolated threshold `E1`
+    /// (`screening.threshold_scatter`; 0: off).
+    pub threshold_scatter: f64,
     /// Image-force zones near the plates (`None`: off).
     pub image_force: Option<crate::image_zones::ImageForceLaw>,
 }
@@ -80,6 +88,10 @@ impl Parameters {
             plate_tangential_restitution: scene.contact.plate_tangential_restitution,
             dislodge: scene.contact.dislodge,
             dislodge_speed: scene.contact.dislodge_speed,
+            cohesion: (scene.contact.dislodge_cohesion > 0.0).then_some(Cohesion {
+                bond_speed: scene.contact.dislodge_cohesion,
+                reach: scene.screening.reach,
+            }),
             min_separation_speed: scene.contact.min_separation_speed,
             grain_restitution: scene.contact.grain_restitution,
             settle_speed: scene.contact.settle_speed,
@@ -91,6 +103,7 @@ impl Parameters {
                 relative: scene.numerics.root_tolerance,
             },
             calendar: scene.numerics.calendar,
+            threshold_scatter: scene.screening.threshold_scatter,
             image_force: scene.image_force.law(),
         }
     }

@@ -228,6 +228,14 @@ pub struct ContactConfig {
     /// would (default 0: the settle speed is the only threshold).
     #[serde(default)]
     pub dislodge_speed: f64,
+    /// With `dislodge`: the bond speed `u_c`, m/s, whose kinetic energy
+    /// breaks one cohesive contact with a touching resting neighbour; a
+    /// grain with `B` such neighbours leaves only if its rebound speed is
+    /// at least `sqrt(max(settle_speed, dislodge_speed)^2 + B u_c^2)`,
+    /// and leaves with `B u_c^2` taken off its squared speed (default 0:
+    /// off; docs/model-extensions.md section 6).
+    #[serde(default)]
+    pub dislodge_cohesion: f64,
     /// Least speed at which two grains separate after a collision, m/s
     /// (default 0: off). A regularisation of sustained contacts, which a
     /// hard-sphere event model cannot rest (docs/model-extensions.md).
@@ -247,6 +255,7 @@ impl Default for ContactConfig {
             plate_tangential_restitution: 1.0,
             dislodge: false,
             dislodge_speed: 0.0,
+            dislodge_cohesion: 0.0,
             min_separation_speed: 0.0,
         }
     }
@@ -280,6 +289,11 @@ pub struct ScreeningConfig {
     /// (default 3).
     #[serde(default = "default_kernel_range")]
     pub kernel_range: f64,
+    /// Width `s / E1` of the logistic scatter of a resting grain's lift-off
+    /// threshold, drawn anew at every zero of the field (default 0: off;
+    /// docs/model-extensions.md section 7).
+    #[serde(default)]
+    pub threshold_scatter: f64,
 }
 
 /// The distance dependence of screening by one resting neighbour.
@@ -306,6 +320,7 @@ impl Default for ScreeningConfig {
             reach: default_reach(),
             kernel: ScreeningKernelKind::Step,
             kernel_range: default_kernel_range(),
+            threshold_scatter: 0.0,
         }
     }
 }
@@ -792,7 +807,7 @@ impl Scene {
     }
 
     /// Every floating-point key with its value, in file order.
-    fn float_keys(&self) -> [(&'static str, f64); 23] {
+    fn float_keys(&self) -> [(&'static str, f64); 25] {
         [
             ("cell.gap", self.cell.gap),
             ("cell.size[0]", self.cell.size[0]),
@@ -814,6 +829,7 @@ impl Scene {
                 self.contact.plate_tangential_restitution,
             ),
             ("contact.dislodge_speed", self.contact.dislodge_speed),
+            ("contact.dislodge_cohesion", self.contact.dislodge_cohesion),
             (
                 "contact.min_separation_speed",
                 self.contact.min_separation_speed,
@@ -821,6 +837,10 @@ impl Scene {
             ("screening.min_factor", self.screening.min_factor),
             ("screening.reach", self.screening.reach),
             ("screening.kernel_range", self.screening.kernel_range),
+            (
+                "screening.threshold_scatter",
+                self.screening.threshold_scatter,
+            ),
             ("run.duration", self.run.duration),
             ("numerics.root_tolerance", self.numerics.root_tolerance),
         ]
@@ -1017,6 +1037,19 @@ impl Scene {
             c.plate_tangential_restitution,
         )?;
         non_negative("contact.dislodge_speed", c.dislodge_speed)?;
+        non_negative("contact.dislodge_cohesion", c.dislodge_cohesion)?;
+        if c.dislodge_cohesion > 0.0 && !c.dislodge {
+            return Err(Error::scene(
+                "contact.dislodge_cohesion",
+                "acts on impacts that dislodge resting grains: it needs contact.dislodge = true",
+            ));
+        }
+        if c.dislodge_cohesion > 0.0 && !self.screening.enabled {
+            return Err(Error::scene(
+                "contact.dislodge_cohesion",
+                "counts the touching resting neighbours that screening keeps: it needs screening.enabled = true",
+            ));
+        }
         non_negative("contact.min_separation_speed", c.min_separation_speed)?;
         if self.cell.walls == Walls::Plates && c.plate_restitution < 1.0 && c.settle_speed == 0.0 {
             return Err(Error::scene(
@@ -1050,6 +1083,13 @@ impl Scene {
                     "must exceed 1 (it is in contact distances a_i + a_j), got {}",
                     num(s.kernel_range)
                 ),
+            ));
+        }
+        non_negative("screening.threshold_scatter", s.threshold_scatter)?;
+        if s.threshold_scatter > 0.0 && !s.enabled {
+            return Err(Error::scene(
+                "screening.threshold_scatter",
+                "scatters the thresholds of the resting grains that screening keeps: it needs screening.enabled = true",
             ));
         }
 

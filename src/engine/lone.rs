@@ -22,9 +22,13 @@ const I: usize = 0;
 impl Simulation {
     /// Whether the run may take the lone grain's loop: one grain between
     /// plates, without image-force zones (whose crossings are events of
-    /// their own).
+    /// their own) and without a scattered lift-off threshold (whose zeros
+    /// of the field are system events that `step` must see in order).
     pub(super) fn is_lone_flier_run(&self) -> bool {
-        self.grains.len() == 1 && self.params.has_plates() && self.image_zones.is_none()
+        self.grains.len() == 1
+            && self.params.has_plates()
+            && self.image_zones.is_none()
+            && self.params.threshold_scatter == 0.0
     }
 
     /// Processes at most `budget` plate contacts of the lone grain back to
