@@ -1162,16 +1162,20 @@ impl Simulation {
     /// lifts in the current half-period: `E1 / sqrt(chi)`, plus its
     /// offset when the threshold scatters.
     fn liftoff_threshold(&self, i: usize, chi: f64) -> f64 {
-        let g = &self.grains[i];
-        let law = &self.params.charging;
-        let mean = law.liftoff_field(g.radius, g.mass, self.params.gravity, chi);
+        let mean = self.mean_liftoff_field(i, chi);
         match &self.scatter {
             None => mean,
-            Some(scatter) => {
-                let e1 = law.liftoff_field(g.radius, g.mass, self.params.gravity, 1.0);
-                scatter.threshold(i, mean, e1)
-            }
+            Some(scatter) => scatter.threshold(i, mean, self.mean_liftoff_field(i, 1.0)),
         }
+    }
+
+    /// The field `E1 / sqrt(chi)` at which resting grain `i` with
+    /// screening factor `chi` lifts without scatter.
+    fn mean_liftoff_field(&self, i: usize, chi: f64) -> f64 {
+        let g = &self.grains[i];
+        self.params
+            .charging
+            .liftoff_field(g.radius, g.mass, self.params.gravity, chi)
     }
 
     /// The screening factor whose contact charge makes resting grain `i`
@@ -1180,12 +1184,8 @@ impl Simulation {
         if self.scatter.is_none() {
             return chi;
         }
-        let g = &self.grains[i];
-        let mean = self
-            .params
-            .charging
-            .liftoff_field(g.radius, g.mass, self.params.gravity, chi);
-        charge_factor_at_threshold(chi, mean, self.liftoff_threshold(i, chi))
+        let threshold = self.liftoff_threshold(i, chi);
+        charge_factor_at_threshold(chi, self.mean_liftoff_field(i, chi), threshold)
     }
 
     /// Re-anchors grain `i` at the current time (its trajectory unchanged).
