@@ -3,7 +3,7 @@ its size at the first: the measured escape to the gas, the capture from it
 and the net change of size (the sign of a cluster's growth against its
 size is the signature of ripening: small clusters shrink, large ones grow).
 
-usage: python3 scripts/cluster_fate_by_size.py EARLY.csv LATE.csv FREQUENCY_HZ [REACH]
+usage: python3 scripts/cluster_fate_by_size.py EARLY.csv LATE.csv FREQUENCY_HZ [REACH] [INTERVAL_S]
 
 Both files are snapshots of the same run (same grains, same order). Resting
 grains are those at z = a with zero velocity; clusters join grains whose
@@ -17,6 +17,10 @@ its heir is the late cluster holding most of its grains (none if all left),
 exchange` the heir's gain from the gas (credited to its main ancestor only)
 minus the cluster's loss to the gas (mergers excluded). Per late cluster, `gained` counts its
 grains that flew in the early state.
+
+The interval between the states comes from their `# time` lines. A run
+continued from a state starts its clock at 0 again, so for a pair of states
+from two runs give the interval (s) as INTERVAL_S.
 """
 import sys, collections
 
@@ -100,7 +104,11 @@ r2, box2 = read(late)
 box = box or box2
 if box is None:
     raise SystemExit('no "# box" line in either file')
-half_periods = 2 * freq * (time_of(late) - time_of(early))
+interval = float(sys.argv[5]) if len(sys.argv) > 5 else time_of(late) - time_of(early)
+if not interval > 0:
+    raise SystemExit(f'{late} is not later than {early} by their "# time" lines '
+                     f'({interval} s; a continued run restarts its clock): give INTERVAL_S')
+half_periods = 2 * freq * interval
 l1, m1, p1 = clusters(r1, box, reach_fraction)
 l2, m2, p2 = clusters(r2, box, reach_fraction)
 bins = [(2, 4), (5, 9), (10, 19), (20, 39), (40, 79), (80, 159), (160, 100000)]

@@ -481,7 +481,7 @@ fn pictures_and_plots_are_written() {
     let fit = fit_coarsening(&series, 2.0, 10.0);
     for name in ["coarsening.png", "coarsening.svg"] {
         let p = dir.path(name);
-        write_coarsening_plot(&p, &series, &fit, [2.0, 10.0]).expect("plot");
+        write_coarsening_plot(&p, &series, &fit, [2.0, 10.0], "t (s)").expect("plot");
         assert!(if name.ends_with("png") {
             is_png(&p)
         } else {
@@ -567,6 +567,64 @@ fn the_commands_print_tables_and_fits() {
     assert!(text.contains("<R>(t) ~ t^(0.5000 +- 0.0000)"), "{text}");
     assert!(text.contains("(14 points, t in [2.0, 15.0] s)"), "{text}");
     assert!(is_svg(&plot));
+
+    // A quench at t = 40 s: N = 300 / (t - 40), <R> = 1e-4 (t - 40)^(1/2).
+    // Counted from the run's start the laws are not power laws; counted
+    // from the quench (--t0 40) they are, exactly.
+    let quench = dir.path("quench.csv");
+    let mut csv = String::from(
+        "t,clusters,mean_radius
+",
+    );
+    for k in 0..=60 {
+        let t = 40.0 + 10.0 * k as f64;
+        let (n, r) = if k == 0 {
+            (0.0, 0.0)
+        } else {
+            (300.0 / (t - 40.0), 1e-4 * (t - 40.0).sqrt())
+        };
+        csv.push_str(&format!("{t},{n},{r}\n"));
+    }
+    std::fs::write(&quench, csv).unwrap();
+    let fit_text = |extra: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
+            .args(["coarsening", quench.to_str().unwrap(), "--from", "100"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let from_quench = fit_text(&["--t0", "40", "-o", dir.path("quench.png").to_str().unwrap()]);
+    assert!(
+        from_quench.contains("N(t)   ~ t^(-1.0000 +- 0.0000)"),
+        "{from_quench}"
+    );
+    assert!(
+        from_quench.contains("<R>(t) ~ t^(0.5000 +- 0.0000)"),
+        "{from_quench}"
+    );
+    assert!(
+        from_quench.contains("(55 points, t in [60.0, 600.0] s)"),
+        "{from_quench}"
+    );
+    assert!(
+        from_quench.contains("t counted from 40.0 s"),
+        "{from_quench}"
+    );
+    assert!(is_png(&dir.path("quench.png")));
+    let start = fit_text(&[]);
+    assert!(!start.contains("t^(-1.0000"), "{start}");
+    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
+        .args(["coarsening", quench.to_str().unwrap(), "--t0", "nan"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--t0"));
 }
 
 /// Two states of six grains: a pair cluster loses a grain to the gas (its

@@ -355,3 +355,89 @@ fn shipped_scenes_pass_the_audit() {
         ok(out);
     }
 }
+
+/// `--snapshots`: at each requested time a state CSV that loads as an init
+/// file, a frame of the extended-XYZ trajectory and top views whose caption
+/// gives the amplitude in force then (here a schedule lowers it from the
+/// letter's 1.5 E1 to 1.2 E1 at 0.05 s).
+#[test]
+fn snapshots_write_states_frames_and_pictures_with_the_field_in_force() {
+    let tmp = Scratch::new("snapshots");
+    let text = std::fs::read_to_string(scene("letter-single-grain.toml")).expect("scene");
+    let e1 = e1_copper();
+    let path = tmp.path("scheduled.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "{text}\n[[field.schedule]]\nstart = 0.05\namplitude = {}\n",
+            1.2 * e1
+        ),
+    )
+    .expect("scene written");
+    let dir = tmp.path("snap");
+    ok(edgran(&[
+        "run".as_ref(),
+        path.as_os_str(),
+        "--duration".as_ref(),
+        "0.1".as_ref(),
+        "--set".as_ref(),
+        "run.snapshots=[0.02, 0.08]".as_ref(),
+        "--snapshots".as_ref(),
+        dir.as_os_str(),
+    ]));
+    let caption = |t: &str| {
+        let svg = std::fs::read_to_string(dir.join(format!("top-t{t}.svg"))).expect("svg");
+        assert!(dir.join(format!("top-t{t}.png")).is_file(), "png at {t}");
+        svg
+    };
+    let before = format!("E0 = {:.3} E1", letter_amplitude() / e1);
+    assert_eq!(before, "E0 = 1.500 E1");
+    assert!(caption("0.02").contains(&before), "caption at 0.02 s");
+    assert!(
+        caption("0.08").contains("E0 = 1.200 E1"),
+        "caption at 0.08 s"
+    );
+    let xyz = std::fs::read_to_string(dir.join("trajectory.xyz")).expect("xyz");
+    assert_eq!(xyz.matches("Lattice=").count(), 2, "two frames:\n{xyz}");
+    // The state loads as an init file and the run continues from it.
+    let state = dir.join("state-t0.08.csv");
+    let text = std::fs::read_to_string(&state).expect("state");
+    assert!(text.contains("# time = 0.08"), "{text}");
+    ok(edgran(&[
+        "run".as_ref(),
+        scene("letter-single-grain.toml").as_os_str(),
+        "--duration".as_ref(),
+        "0.01".as_ref(),
+        "--set".as_ref(),
+        "grains.init=file".as_ref(),
+        "--set".as_ref(),
+        format!("grains.file={}", state.display()).as_ref(),
+    ]));
+    // `edgran clusters --picture` draws the same top view from the file.
+    let redrawn = tmp.path("redrawn.svg");
+    ok(edgran(&[
+        "clusters".as_ref(),
+        state.as_os_str(),
+        "--picture".as_ref(),
+        redrawn.as_os_str(),
+        "--amplitude".as_ref(),
+        format!("{}", 1.2 * e1).as_ref(),
+        "--e1".as_ref(),
+        format!("{e1}").as_ref(),
+    ]));
+    let svg = std::fs::read_to_string(&redrawn).expect("redrawn svg");
+    assert!(
+        svg.contains("E0 = 1.200 E1") && svg.contains("t = 0.080 s"),
+        "{svg}"
+    );
+    fails_with(
+        edgran(&[
+            "clusters".as_ref(),
+            state.as_os_str(),
+            "--picture".as_ref(),
+            redrawn.as_os_str(),
+            "--e1=0".as_ref(),
+        ]),
+        &["--e1", "positive"],
+    );
+}

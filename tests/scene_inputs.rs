@@ -497,3 +497,28 @@ fn large_scene_places_quickly() {
     assert_eq!(g.len(), 100_000);
     assert!(start.elapsed().as_secs() < 60, "took {:?}", start.elapsed());
 }
+
+/// Every scene shipped in `data/scenes` loads and places its grains: its
+/// relative init-file paths resolve and its grains lie in the cell without
+/// overlapping.
+#[test]
+fn shipped_scenes_load_and_place() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data")
+        .join("scenes");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("data/scenes")
+        .map(|e| e.expect("directory entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10, "too few shipped scenes: {files:?}");
+    let mut problems = Vec::new();
+    for path in &files {
+        match scene::load(path, &[]).and_then(|s| s.initial_grains().map(|g| (s, g))) {
+            Ok((scene, grains)) => problems.extend(check_grains(path, &scene, &grains)),
+            Err(e) => problems.push(format!("{}: {e}", path.display())),
+        }
+    }
+    assert!(problems.is_empty(), "\n{}", problems.join("\n"));
+}

@@ -20,6 +20,18 @@ pub struct CoarseningSeries {
     pub mean_radius: Vec<f64>,
 }
 
+impl CoarseningSeries {
+    /// The same series with time counted from `origin` (`t - origin`),
+    /// e.g. from a quench: power laws of coarsening hold in the time since
+    /// the field was changed, not since the run began.
+    pub fn counted_from(&self, origin: f64) -> CoarseningSeries {
+        CoarseningSeries {
+            t: self.t.iter().map(|t| t - origin).collect(),
+            ..self.clone()
+        }
+    }
+}
+
 /// A fit `y = A t^b`, from least squares on `log y = a + b log t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PowerLawFit {

@@ -1,10 +1,10 @@
 //! `edgran clusters STATE.csv [--since EARLY.csv]`: the cluster table of a
 //! state file, and the grains exchanged between clusters and gas since an
-//! earlier state of the same run.
+//! earlier state of the same run; `--picture` draws its top view.
 
 use crate::analysis::{cluster_turnover, state_clusters, summarize};
 use crate::error::{Error, Result};
-use crate::output::{read_state_csv, GrainState, State};
+use crate::output::{read_state_csv, write_top_view, GrainState, PictureOptions, State};
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::PathBuf;
@@ -29,6 +29,19 @@ pub struct ClustersArgs {
     /// print how many grains moved between clusters and gas since then.
     #[arg(long, value_name = "EARLY.csv")]
     pub since: Option<PathBuf>,
+    /// Also draw the state's top view (`.png` or `.svg`) like a snapshot's:
+    /// resting grains filled, fliers open, time and field in the caption.
+    #[arg(long, value_name = "PICTURE")]
+    pub picture: Option<PathBuf>,
+    /// With `--picture`: the amplitude `E0` (V/m) for the caption (the
+    /// amplitude in force at the state's time); without it the caption
+    /// gives the file's instantaneous field `E(t)`.
+    #[arg(long, value_name = "E0", requires = "picture")]
+    pub amplitude: Option<f64>,
+    /// With `--picture`: the lift-off field `E1` (V/m), to give the field in
+    /// units of `E1`.
+    #[arg(long, value_name = "E1", requires = "picture")]
+    pub e1: Option<f64>,
 }
 
 /// `LX,LY`: two positive finite numbers.
@@ -94,6 +107,22 @@ pub fn run(args: ClustersArgs) -> Result<()> {
         )));
     }
     let state = load_state(&args.state, args.cell)?;
+    for (key, value) in [("--amplitude", args.amplitude), ("--e1", args.e1)] {
+        if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
+            return Err(Error::Output(format!(
+                "{key} must be a positive field in V/m, got {}",
+                value.unwrap_or_default()
+            )));
+        }
+    }
+    if let Some(path) = &args.picture {
+        let options = PictureOptions {
+            amplitude: args.amplitude,
+            e1: args.e1,
+            ..PictureOptions::default()
+        };
+        write_top_view(&state, path, &options)?;
+    }
     let text = clusters_report(
         &state,
         &args.state.display().to_string(),

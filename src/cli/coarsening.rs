@@ -19,6 +19,11 @@ pub struct CoarseningArgs {
     /// End of the fit window, s (default: the last row).
     #[arg(long, value_name = "T2")]
     pub to: Option<f64>,
+    /// Count time from `T0` (s), e.g. the instant of a quench: the fits and
+    /// the plot use `t - T0`, and rows at or before `T0` are left out. The
+    /// window (`--from`, `--to`) stays in the series' own time.
+    #[arg(long, value_name = "T0")]
+    pub t0: Option<f64>,
     /// Draw both series on log-log axes with the fits (`.png` or `.svg`).
     #[arg(short = 'o', long = "output", value_name = "PLOT")]
     pub output: Option<PathBuf>,
@@ -50,7 +55,10 @@ fn fit_line(out: &mut String, name: &str, fit: Option<&PowerLawFit>) {
 }
 
 /// The text `edgran coarsening` prints for `fit`.
-pub fn coarsening_report(origin: &str, window: [f64; 2], fit: &CoarseningFit) -> String {
+///
+/// `t0` is the time origin of the fits (`t - t0`), shown in the
+/// header when it is not zero; `window` is in the series' own time.
+pub fn coarsening_report(origin: &str, window: [f64; 2], t0: f64, fit: &CoarseningFit) -> String {
     let mut out = String::new();
     let bound = |t: f64| {
         if t.is_finite() {
@@ -65,6 +73,12 @@ pub fn coarsening_report(origin: &str, window: [f64; 2], fit: &CoarseningFit) ->
         bound(window[0]),
         bound(window[1])
     );
+    if t0 != 0.0 {
+        let _ = writeln!(
+            out,
+            "# t counted from {t0:?} s: the fits are in t - {t0:?} s (their spans below too)"
+        );
+    }
     fit_line(&mut out, "N(t)  ", fit.clusters.as_ref());
     fit_line(&mut out, "<R>(t)", fit.mean_radius.as_ref());
     out.push_str(
@@ -83,15 +97,27 @@ pub fn run(args: CoarseningArgs) -> Result<()> {
             "the fit window [--from, --to] is empty: [{from}, {to}]"
         )));
     }
-    let fit = fit_coarsening(&series, from, to);
-    let text = coarsening_report(&args.series.display().to_string(), [from, to], &fit);
+    let t0 = args.t0.unwrap_or(0.0);
+    if !t0.is_finite() {
+        return Err(Error::Output(format!(
+            "--t0 must be a finite time, s: {t0}"
+        )));
+    }
+    let series = series.counted_from(t0);
+    let fit = fit_coarsening(&series, from - t0, to - t0);
+    let text = coarsening_report(&args.series.display().to_string(), [from, to], t0, &fit);
     let mut stdout = std::io::stdout().lock();
     stdout
         .write_all(text.as_bytes())
         .and_then(|()| stdout.flush())
         .map_err(|e| Error::Output(format!("standard output: {e}")))?;
     if let Some(path) = &args.output {
-        write_coarsening_plot(path, &series, &fit, [from, to])?;
+        let time_axis = if t0 == 0.0 {
+            "t (s)".to_string()
+        } else {
+            format!("t - {t0:?} s (s)")
+        };
+        write_coarsening_plot(path, &series, &fit, [from - t0, to - t0], &time_axis)?;
     }
     Ok(())
 }

@@ -186,7 +186,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             .unwrap_or_else(|| PathBuf::from("snapshots"));
         Some(SnapshotWriter::new(
             &dir,
-            scene.field.amplitude,
+            scene.field_schedule(),
             isolated_liftoff_field(&scene),
         )?)
     };

@@ -134,6 +134,7 @@ fn panel<DB: DrawingBackend>(
     points: &[(f64, f64)],
     window: [f64; 2],
     fit: Option<&PowerLawFit>,
+    time_axis: &str,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (tmin, tmax) = points
         .iter()
@@ -145,7 +146,7 @@ fn panel<DB: DrawingBackend>(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.1), b.max(p.1))
         });
-    let mut chart = log_log_chart(area, title, (tmin, tmax), (ymin, ymax), ("t (s)", y_name))?;
+    let mut chart = log_log_chart(area, title, (tmin, tmax), (ymin, ymax), (time_axis, y_name))?;
     let inside = |t: f64| t >= window[0] && t <= window[1];
     chart
         .draw_series(
@@ -191,6 +192,7 @@ fn draw<DB: DrawingBackend>(
     series: &CoarseningSeries,
     fit: &CoarseningFit,
     window: [f64; 2],
+    time_axis: &str,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
     let usable = |y: &[f64]| -> Vec<(f64, f64)> {
@@ -213,6 +215,7 @@ fn draw<DB: DrawingBackend>(
         &usable(&series.clusters),
         window,
         fit.clusters.as_ref(),
+        time_axis,
     )?;
     panel(
         &panels[1],
@@ -221,19 +224,22 @@ fn draw<DB: DrawingBackend>(
         &usable(&series.mean_radius),
         window,
         fit.mean_radius.as_ref(),
+        time_axis,
     )?;
     Ok(())
 }
 
 /// Writes the log-log plot of `N(t)` and `<R>(t)` with their fits to
 /// `path` (PNG or SVG by the extension). `window = [from, to]` is the fit
-/// window (points inside it are filled). Rows with `t <= 0`, `N = 0` or
+/// window (points inside it are filled); `time_axis` labels the time axis
+/// (e.g. `t (s)`). Rows with `t <= 0`, `N = 0` or
 /// `<R> = 0` are not drawn; with no row left, this is an error.
 pub fn write_coarsening_plot(
     path: &Path,
     series: &CoarseningSeries,
     fit: &CoarseningFit,
     window: [f64; 2],
+    time_axis: &str,
 ) -> Result<()> {
     ImageFormat::from_path(path)?;
     let any = (0..series.t.len()).any(|k| {
@@ -253,14 +259,14 @@ pub fn write_coarsening_plot(
             path.display()
         )));
     }
-    struct Coarsening<'a>(&'a CoarseningSeries, &'a CoarseningFit, [f64; 2]);
+    struct Coarsening<'a>(&'a CoarseningSeries, &'a CoarseningFit, [f64; 2], &'a str);
     impl Drawing for Coarsening<'_> {
         fn draw<DB: DrawingBackend>(
             &self,
             root: &DrawingArea<DB, Shift>,
         ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-            draw(root, self.0, self.1, self.2)
+            draw(root, self.0, self.1, self.2, self.3)
         }
     }
-    write_drawing(path, SIZE, &Coarsening(series, fit, window))
+    write_drawing(path, SIZE, &Coarsening(series, fit, window, time_axis))
 }

@@ -7,26 +7,31 @@
 use super::{append_xyz_frame, write_top_view, PictureOptions, State};
 use crate::engine::Simulation;
 use crate::error::{Error, Result};
+use crate::schedule::FieldSchedule;
 use std::path::{Path, PathBuf};
 
 /// Writes snapshots into one folder: `state-t<time>.csv`,
 /// `top-t<time>.png`, `top-t<time>.svg` and `trajectory.xyz`.
 pub struct SnapshotWriter {
     dir: PathBuf,
+    /// The field of the run: each picture's caption shows the amplitude in
+    /// force at its time (a scheduled run changes it).
+    field: FieldSchedule,
     options: PictureOptions,
 }
 
 impl SnapshotWriter {
-    /// Creates the folder. `amplitude` and `e1` label the pictures.
-    pub fn new(dir: &Path, amplitude: f64, e1: Option<f64>) -> Result<Self> {
+    /// Creates the folder. The amplitude of `field` at each snapshot's time
+    /// and `e1` label the pictures.
+    pub fn new(dir: &Path, field: FieldSchedule, e1: Option<f64>) -> Result<Self> {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {
             path: dir.to_path_buf(),
             source: e,
         })?;
         Ok(SnapshotWriter {
             dir: dir.to_path_buf(),
+            field,
             options: PictureOptions {
-                amplitude: Some(amplitude),
                 e1,
                 ..PictureOptions::default()
             },
@@ -44,11 +49,15 @@ impl SnapshotWriter {
         let stem = Self::stem(state.time);
         state.write_csv_file(&self.dir.join(format!("state-{stem}.csv")))?;
         append_xyz_frame(&self.dir.join("trajectory.xyz"), &state)?;
+        let options = PictureOptions {
+            amplitude: Some(self.field.field_at(state.time).amplitude),
+            ..self.options.clone()
+        };
         for ext in ["png", "svg"] {
             write_top_view(
                 &state,
                 &self.dir.join(format!("top-{stem}.{ext}")),
-                &self.options,
+                &options,
             )?;
         }
         Ok(())
