@@ -441,6 +441,20 @@ fn coarsening_series_by_column_name_skipping_empty_rows() {
     assert!(e.to_string().contains("mean_radius"), "{e}");
 }
 
+/// Runs `edgran` with `args`, asserts success and returns its stdout.
+fn edgran_stdout(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
+        .args(args)
+        .output()
+        .expect("edgran runs");
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8")
+}
+
 fn is_png(path: &Path) -> bool {
     let bytes = std::fs::read(path).expect("png");
     bytes.len() > 1000 && bytes.starts_with(b"\x89PNG\r\n\x1a\n")
@@ -496,16 +510,7 @@ fn the_commands_print_tables_and_fits() {
     let state = sample_state();
     let path = dir.path("state.csv");
     state.write_csv_file(&path).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
-        .args(["clusters", path.to_str().unwrap()])
-        .output()
-        .expect("edgran clusters");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = edgran_stdout(&["clusters", path.to_str().unwrap()]);
     let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
     assert_eq!(rows[0], "id,size,radius,x,y");
     assert_eq!(rows.len(), 2, "{text}");
@@ -544,25 +549,16 @@ fn the_commands_print_tables_and_fits() {
     }
     std::fs::write(&series, csv).unwrap();
     let plot = dir.path("fit.svg");
-    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
-        .args([
-            "coarsening",
-            series.to_str().unwrap(),
-            "--from",
-            "2",
-            "--to",
-            "15",
-            "-o",
-            plot.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = edgran_stdout(&[
+        "coarsening",
+        series.to_str().unwrap(),
+        "--from",
+        "2",
+        "--to",
+        "15",
+        "-o",
+        plot.to_str().unwrap(),
+    ]);
     assert!(text.contains("N(t)   ~ t^(-1.0000 +- 0.0000)"), "{text}");
     assert!(text.contains("<R>(t) ~ t^(0.5000 +- 0.0000)"), "{text}");
     assert!(text.contains("(14 points, t in [2.0, 15.0] s)"), "{text}");
@@ -572,10 +568,7 @@ fn the_commands_print_tables_and_fits() {
     // Counted from the run's start the laws are not power laws; counted
     // from the quench (--t0 40) they are, exactly.
     let quench = dir.path("quench.csv");
-    let mut csv = String::from(
-        "t,clusters,mean_radius
-",
-    );
+    let mut csv = String::from("t,clusters,mean_radius\n");
     for k in 0..=60 {
         let t = 40.0 + 10.0 * k as f64;
         let (n, r) = if k == 0 {
@@ -586,18 +579,13 @@ fn the_commands_print_tables_and_fits() {
         csv.push_str(&format!("{t},{n},{r}\n"));
     }
     std::fs::write(&quench, csv).unwrap();
+    let quench_arg = quench.to_str().unwrap();
     let fit_text = |extra: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
-            .args(["coarsening", quench.to_str().unwrap(), "--from", "100"])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).unwrap()
+        let args: Vec<&str> = ["coarsening", quench_arg, "--from", "100"]
+            .into_iter()
+            .chain(extra.iter().copied())
+            .collect();
+        edgran_stdout(&args)
     };
     let from_quench = fit_text(&["--t0", "40", "-o", dir.path("quench.png").to_str().unwrap()]);
     assert!(
