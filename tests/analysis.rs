@@ -21,7 +21,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::Scratch;
+use common::{edgran, fails_with, ok, Scratch};
 
 const A: f64 = 17.5e-6;
 const BOX: [f64; 2] = [7e-3, 7e-3];
@@ -443,16 +443,7 @@ fn coarsening_series_by_column_name_skipping_empty_rows() {
 
 /// Runs `edgran` with `args`, asserts success and returns its stdout.
 fn edgran_stdout(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
-        .args(args)
-        .output()
-        .expect("edgran runs");
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("utf-8")
+    String::from_utf8(ok(edgran(args))).expect("utf-8")
 }
 
 fn is_png(path: &Path) -> bool {
@@ -607,12 +598,10 @@ fn the_commands_print_tables_and_fits() {
     assert!(is_png(&dir.path("quench.png")));
     let start = fit_text(&[]);
     assert!(!start.contains("t^(-1.0000"), "{start}");
-    let out = Command::new(env!("CARGO_BIN_EXE_edgran"))
-        .args(["coarsening", quench.to_str().unwrap(), "--t0", "nan"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--t0"));
+    fails_with(
+        edgran(&["coarsening", quench_arg, "--t0", "nan"]),
+        &["--t0"],
+    );
 }
 
 /// Two states of six grains: a pair cluster loses a grain to the gas (its

@@ -14,10 +14,15 @@ fn inputs(folder: &str) -> PathBuf {
         .join(folder)
 }
 
-/// The `.toml` files of a folder, sorted.
+/// The `.toml` files of a folder of `tests/inputs`, sorted.
 fn scenes(folder: &str) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(inputs(folder))
-        .expect("inputs folder")
+    toml_files(&inputs(folder))
+}
+
+/// The `.toml` files of `dir`, sorted.
+fn toml_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.expect("directory entry").path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
@@ -506,12 +511,7 @@ fn shipped_scenes_load_and_place() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("data")
         .join("scenes");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("data/scenes")
-        .map(|e| e.expect("directory entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
+    let files = toml_files(&dir);
     assert!(files.len() >= 10, "too few shipped scenes: {files:?}");
     let mut problems = Vec::new();
     for path in &files {
