@@ -1,4 +1,4 @@
-//! Contact charging and lift-off forces (MODEL.md, "Charging at a plate",
+//! Contact charging and lift-off forces (docs/model.md, "Charging at a plate",
 //! "Lift-off", "Screening in clusters").
 //!
 //! Owns the formulas that turn a field, a radius and a screening factor into
@@ -18,7 +18,7 @@ pub struct ChargingLaw {
     pub screening: Option<Screening>,
 }
 
-/// Screening parameters (MODEL.md, "Screening in clusters").
+/// Screening parameters (docs/model.md, "Screening in clusters").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Screening {
     /// `chi_min`.
@@ -36,7 +36,7 @@ pub struct Screening {
 /// distance (docs/model-extensions.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ScreeningKernel {
-    /// MODEL.md: weight 1 within `sigma (1 + reach)`, 0 beyond; the
+    /// docs/model.md: weight 1 within `sigma (1 + reach)`, 0 beyond; the
     /// engine keeps the count of such neighbours per resting grain.
     Step,
     /// Weight `(2 a_j / max(d, d_c))^3` for `d < range * sigma`, 0
@@ -106,7 +106,7 @@ impl Screening {
 }
 
 impl ChargingLaw {
-    /// The law of MODEL.md with screening as configured.
+    /// The law of docs/model.md with screening as configured.
     pub fn new(screening: &ScreeningConfig) -> Self {
         ChargingLaw {
             kq: charge_coefficient(),

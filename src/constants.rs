@@ -1,4 +1,4 @@
-//! Physical constants of the model (MODEL.md, "Constants").
+//! Physical constants of the model (docs/model.md, "Constants").
 //!
 //! Owns the numbers every other module takes its physics from; it computes
 //! nothing that depends on a scene.

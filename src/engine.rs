@@ -4,7 +4,7 @@
 //! Owns the grains, their pending events, the calendar and the cell grid
 //! or the neighbour lists (in a box periodic on all sides, of near-equal
 //! grains).
-//! What an event does to a grain is the physics of MODEL.md, applied here;
+//! What an event does to a grain is the physics of docs/model.md, applied here;
 //! when events happen is asked of `predict`; output goes to an
 //! [`EventHandler`]. Each grain has one pending event; a collision pending
 //! on a grain records its partner's version, and is stale once the partner's
@@ -1594,7 +1594,7 @@ impl Simulation {
     /// normal part with restitution `e_w`. Below the settle speed the grain
     /// would settle at once, and below `contact.dislodge_speed` its
     /// contacts hold it (cohesion), so it stays, and the impact is the
-    /// fixed-sphere reflection of MODEL.md.
+    /// fixed-sphere reflection of docs/model.md.
     /// With `contact.dislodge_cohesion` the grain must also pay for its
     /// bonds to its touching resting neighbours, and leaves slower
     /// (docs/model-extensions.md section 6).
@@ -1665,7 +1665,7 @@ impl Simulation {
 
     /// Flier `i` touches the bottom plate now in the state `(r, v, phase)`
     /// of [`Simulation::plate_hit_state`]: it takes the contact charge,
-    /// then settles or rebounds (MODEL.md, "Plate hits").
+    /// then settles or rebounds (docs/model.md, "Plate hits").
     #[inline(always)]
     fn bottom_contact(
         &mut self,
@@ -1726,7 +1726,7 @@ impl Simulation {
 
     /// Flier `i` touches the top plate now in the state `(r, v, phase)` of
     /// [`Simulation::plate_hit_state`]: it takes the contact charge and
-    /// rebounds (MODEL.md, "Plate hits").
+    /// rebounds (docs/model.md, "Plate hits").
     #[inline(always)]
     fn top_contact(
         &mut self,

@@ -6,7 +6,7 @@
 
 use nalgebra::Vector3;
 
-/// The kinds of event in the stream (MODEL.md, "Events").
+/// The kinds of event in the stream (docs/model.md, "Events").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum EventKind {
     /// A resting grain leaves the bottom plate.

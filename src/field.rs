@@ -1,4 +1,4 @@
-//! The applied field `E(t) = E0 sin(2 pi f t + phi)` (MODEL.md, "Field").
+//! The applied field `E(t) = E0 sin(2 pi f t + phi)` (docs/model.md, "Field").
 //!
 //! Owns the field's time dependence and its phase arithmetic. It knows
 //! nothing about grains.

@@ -219,7 +219,7 @@ impl Thresholds {
     }
 }
 
-/// The model's thresholds for the scene's main species (MODEL.md,
+/// The model's thresholds for the scene's main species (docs/model.md,
 /// "Lift-off" and "Screening in clusters"), V/m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModelThresholds {

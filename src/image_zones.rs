@@ -6,7 +6,7 @@
 //! images: the force that is `kF a^2 E^2` at contact becomes `q E` only a
 //! few radii away. This module models that as a force factor constant
 //! within horizontal slabs near each plate: inside a slab a flier moves on
-//! the closed form of MODEL.md with its electric term `q E0 / m` scaled by
+//! the closed form of docs/model.md with its electric term `q E0 / m` scaled by
 //! the slab's factor, and leaving a slab is an event (not a row of the
 //! event stream) found by the certified plate-hit search, the slab's two
 //! faces taking the place of the two plates.
@@ -29,7 +29,7 @@ use std::f64::consts::PI;
 #[serde(deny_unknown_fields)]
 pub struct ImageForceConfig {
     /// Image-force zones on or off (default off: the flight force is `q E`
-    /// everywhere, MODEL.md).
+    /// everywhere, docs/model.md).
     #[serde(default)]
     pub enabled: bool,
     /// Tops of the slabs, as the gap between grain and plate in grain
@@ -398,7 +398,7 @@ fn lifting_start(motion: &VerticalMotion, contact: f64, radius: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// MODEL.md: "force factor about 0.83 at contact, 0.94 at one radius,
+    /// docs/model.md: "force factor about 0.83 at contact, 0.94 at one radius,
     /// 0.99 at five"; the truncated series gives 0.86 at contact (the exact
     /// value is kF / kq = 0.832, which the first slab uses).
     #[test]

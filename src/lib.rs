@@ -1,6 +1,6 @@
 //! edgran: an exact, event-driven simulator of electrostatically driven
 //! granular media (Aranson et al., PRL 84, 3306, 2000), following the model
-//! of `MODEL.md`.
+//! of `docs/model.md`.
 //!
 //! Conducting grains between capacitor plates driven by `E0 sin(2 pi f t)`
 //! charge at the plates, lift off, fly on analytic trajectories, deliver

@@ -1,4 +1,4 @@
-//! Resting neighbours on the bottom plate (MODEL.md, "Screening in
+//! Resting neighbours on the bottom plate (docs/model.md, "Screening in
 //! clusters").
 //!
 //! Owns a planar grid of the grains resting on the bottom plate, so that

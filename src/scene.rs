@@ -282,7 +282,7 @@ pub struct ScreeningConfig {
     #[serde(default = "default_reach")]
     pub reach: f64,
     /// How a resting neighbour's screening depends on its distance:
-    /// `"step"` (default, MODEL.md) or `"dipole"` (docs/model-extensions.md).
+    /// `"step"` (default, docs/model.md) or `"dipole"` (docs/model-extensions.md).
     #[serde(default)]
     pub kernel: ScreeningKernelKind,
     /// Cutoff of the dipole kernel, in contact distances `a_i + a_j`
@@ -300,7 +300,7 @@ pub struct ScreeningConfig {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum ScreeningKernelKind {
-    /// Weight 1 within the neighbour reach, 0 beyond (MODEL.md).
+    /// Weight 1 within the neighbour reach, 0 beyond (docs/model.md).
     #[default]
     Step,
     /// Weight `(2 a_j / max(d, d_c))^3` (`(sigma / d)^3` for equal radii)

@@ -1,4 +1,4 @@
-//! Analytic flight between events (MODEL.md, "Flight").
+//! Analytic flight between events (docs/model.md, "Flight").
 //!
 //! Owns the closed-form motion of a flying grain under gravity and the field:
 //! `x, y` linear, `z(T) = z0 + vz0 T - g T^2 / 2 + b Phi(T)` with
@@ -370,7 +370,7 @@ mod tests {
 
     #[test]
     fn ac_height_matches_model_formula() {
-        // MODEL.md: z = z0 + v0 T - g T^2/2 + (b/w^2)[-sin(wt+phi) + sin(wt0+phi) + w T cos(wt0+phi)]
+        // docs/model.md: z = z0 + v0 T - g T^2/2 + (b/w^2)[-sin(wt+phi) + sin(wt0+phi) + w T cos(wt0+phi)]
         let (w, b, g, th0) = (250.0f64, 17.0, 9.81, 0.7f64);
         let m = VerticalMotion {
             z0: 1e-3,
@@ -389,7 +389,7 @@ mod tests {
             let h = 1e-7;
             let num = (m.height(dt + h) - m.height(dt - h)) / (2.0 * h);
             assert!((m.velocity(dt) - num).abs() < 1e-7);
-            // Acceleration and jerk: MODEL.md's b sin(theta) - g and its derivative.
+            // Acceleration and jerk: docs/model.md's b sin(theta) - g and its derivative.
             let k = m.kinematics(dt);
             let theta = th0 + w * dt;
             assert!((k.acceleration - (b * theta.sin() - g)).abs() < 1e-12);

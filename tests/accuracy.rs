@@ -1,5 +1,5 @@
 //! The accuracy study (issue 6, point 3): the double-double reference
-//! against the exact checks of MODEL.md, the event engine against the
+//! against the exact checks of docs/model.md, the event engine against the
 //! reference, the lift-off onset bisection against the analytic E1, and
 //! the command line's files and errors.
 
@@ -26,7 +26,7 @@ fn letter(overrides: &[&str]) -> Scene {
     scene::load(&scene_path("letter-single-grain.toml"), &o).expect("scene")
 }
 
-/// MODEL.md: `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
+/// docs/model.md: `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
 fn model_e1(s: &Scene) -> f64 {
     (s.grains.density * s.physics.gravity * s.grains.radius / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0)))
         .sqrt()

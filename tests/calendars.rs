@@ -76,7 +76,7 @@ impl Case {
             let l = (self.n as f64 * PI * a * a / self.fill).sqrt().max(4.0 * a);
             ("plates", GAP, l, 9.81)
         };
-        // E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))) (MODEL.md, "Lift-off").
+        // E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))) (docs/model.md, "Lift-off").
         let e1 = (DENSITY * 9.81 * a / (3.0 * 8.8541878128e-12 * (1.2020569031595942 + 1.0 / 6.0)))
             .sqrt();
         let (amplitude, frequency) = match self.drive {

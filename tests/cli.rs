@@ -89,7 +89,7 @@ fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).expect("summary is JSON")
 }
 
-/// The lift-off field of the letter's copper grains (MODEL.md):
+/// The lift-off field of the letter's copper grains (docs/model.md):
 /// `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
 fn e1_copper() -> f64 {
     let (eps0, zeta3): (f64, f64) = (8.8541878128e-12, 1.2020569031595942);

@@ -1,7 +1,7 @@
 //! The speed floor of `benches/hard_sphere_floor.rs` is a real simulation:
 //! from edgran's bench start (N = 4000 on an FCC lattice) it keeps the
 //! kinetic energy to round-off, lets no pair overlap (brute force over all
-//! pairs) and collides at Enskog's rate (MODEL.md:
+//! pairs) and collides at Enskog's rate (docs/model.md:
 //! `omega_E = 4 sqrt(pi) n sigma^2 g(sigma) sqrt(kT / m)`,
 //! `g = (1 - eta/2) / (1 - eta)^3`), so its speed is that of physics.
 

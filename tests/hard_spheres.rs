@@ -1,5 +1,5 @@
 //! Hard spheres in a plain 3-D periodic box (no plates, no field, no
-//! gravity) against the exact checks of MODEL.md ("Exact checks this model
+//! gravity) against the exact checks of docs/model.md ("Exact checks this model
 //! admits"):
 //!
 //! - the compressibility factor from the collision virial against
@@ -88,7 +88,7 @@ seed = {seed}
     }
 
     /// Enskog collision frequency per grain at temperature `kt` (J):
-    /// `omega_E = 4 sqrt(pi) n sigma^2 g(sigma) sqrt(kT / m)` (MODEL.md), with
+    /// `omega_E = 4 sqrt(pi) n sigma^2 g(sigma) sqrt(kT / m)` (docs/model.md), with
     /// the Carnahan-Starling contact value `g(sigma)`.
     fn enskog_frequency(&self, kt: f64, mass: f64) -> f64 {
         let sigma = 2.0 * RADIUS;
@@ -101,7 +101,7 @@ seed = {seed}
     }
 }
 
-/// Carnahan-Starling compressibility factor (MODEL.md).
+/// Carnahan-Starling compressibility factor (docs/model.md).
 fn carnahan_starling(eta: f64) -> f64 {
     (1.0 + eta + eta * eta - eta.powi(3)) / (1.0 - eta).powi(3)
 }
@@ -116,7 +116,7 @@ fn liu(eta: f64) -> f64 {
     num / (1.0 - eta).powi(3)
 }
 
-/// Carnahan-Starling pair correlation at contact, `g(sigma)` (MODEL.md).
+/// Carnahan-Starling pair correlation at contact, `g(sigma)` (docs/model.md).
 /// Consistent with the virial theorem: `Z - 1 = 4 eta g(sigma)`.
 fn contact_value(eta: f64) -> f64 {
     (1.0 - 0.5 * eta) / (1.0 - eta).powi(3)
@@ -398,7 +398,7 @@ fn elastic_collisions_conserve_energy() {
     assert!(dp < 1e-10, "momentum {p0:?} -> {p:?} kg m/s");
 }
 
-/// Haff's law (MODEL.md). Derivation of the cooling rate, for smooth
+/// Haff's law (docs/model.md). Derivation of the cooling rate, for smooth
 /// inelastic spheres of mass m with normal restitution e:
 ///
 /// - a collision with normal relative speed w loses
@@ -416,7 +416,7 @@ fn elastic_collisions_conserve_energy() {
 /// - `omega = omega_0 sqrt(T / T0)` (Enskog, `omega ~ sqrt(T)`), so
 ///   `d(T^(-1/2))/dt = (1 - e^2) omega_0 / (2 d sqrt(T0))`, i.e.
 ///   `T(t) = T0 / (1 + t / t0)^2` with `t0 = 2 d / ((1 - e^2) omega_0)`:
-///   the `t0` of MODEL.md.
+///   the `t0` of docs/model.md.
 ///
 /// The homogeneous cooling state is not exactly Maxwellian (Sonine
 /// coefficient `a2 ~ -0.015` at e = 0.9, which slows cooling by about 0.3%),

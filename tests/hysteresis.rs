@@ -1,6 +1,6 @@
 //! Hysteresis loops and the phase diagram: on a small screened scene the
 //! loop shows E1 < E2, the measured E1 lies within one step above the
-//! analytic E1 of MODEL.md, no cluster survives the model's E2; the phase
+//! analytic E1 of docs/model.md, no cluster survives the model's E2; the phase
 //! diagram is the same whatever the number of threads; bad arguments give
 //! clear errors.
 
@@ -21,7 +21,7 @@ fn input(name: &str) -> PathBuf {
 fn loop_of_a_screened_scene_has_e1_below_e2() {
     let scene = edgran::scene::load(&input("hysteresis_small.toml"), &[]).unwrap();
     let model = ModelThresholds::of_scene(&scene);
-    // MODEL.md: E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))), E2 = E1 / sqrt(chi_min).
+    // docs/model.md: E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))), E2 = E1 / sqrt(chi_min).
     let (rho, a): (f64, f64) = (8960.0, 17.5e-6);
     let e1 = (rho * 9.81 * a / (3.0 * 8.8541878128e-12 * (1.2020569031595942 + 1.0 / 6.0))).sqrt();
     assert!((model.e1 / e1 - 1.0).abs() < 1e-12);

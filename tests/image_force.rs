@@ -2,7 +2,7 @@
 //! docs/model-extensions.md, section 5): slab crossings at the instants of
 //! the piecewise closed form, a grain landing between `sqrt(kF / kq) E1`
 //! and `E1` held down by the slab, and the option costing nothing when off.
-//! Expected values are derived here from MODEL.md's flight law.
+//! Expected values are derived here from docs/model.md's flight law.
 
 use edgran::constants::{charge_coefficient, contact_force_coefficient};
 use edgran::engine::Simulation;
@@ -118,7 +118,7 @@ fn a_grain_lifting_from_rest_crosses_each_slab_at_the_closed_form_instant() {
 
 /// AC field `E0 = 1.5 E1` at 40 Hz: a grain resting at t = 0 lifts at
 /// `t_L = asin(E1 / E0) / w` with `q = kq a^2 E1`, and in the slab at the
-/// contact (factor `kF / kq`) its height is MODEL.md's closed form with the
+/// contact (factor `kF / kq`) its height is docs/model.md's closed form with the
 /// charge scaled by the factor; its first crossing of `z = 1.1 a` is found
 /// here by bisection of that closed form.
 #[test]

@@ -1,5 +1,5 @@
 //! Field schedules (`[[field.schedule]]`): a trajectory across changes is the
-//! closed form of MODEL.md ("Flight") for each segment, stitched at the
+//! closed form of docs/model.md ("Flight") for each segment, stitched at the
 //! changes with the phase run on continuously; a lift-off that only the new
 //! amplitude allows happens at the analytic instant; the same scene gives the
 //! same bytes.
@@ -17,7 +17,7 @@ const RADIUS: f64 = 35e-6;
 const DENSITY: f64 = 8960.0;
 const G: f64 = 9.81;
 
-/// E1 of MODEL.md, "Lift-off": `sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
+/// E1 of docs/model.md, "Lift-off": `sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
 fn e1() -> f64 {
     let eps0 = 8.8541878128e-12;
     let zeta3 = 1.2020569031595942;
@@ -70,7 +70,7 @@ struct Segment {
 /// Height and vertical velocity at `t` of a grain of charge-to-mass ratio
 /// `q_m` that is at `(z0, v0)` at `t = 0`, the field's phase angle being
 /// `phi` at `t = 0` and running on continuously through every change: the
-/// closed form of MODEL.md within each segment, started from the state the
+/// closed form of docs/model.md within each segment, started from the state the
 /// previous segment reaches at the change.
 fn stitched(segments: &[Segment], q_m: f64, z0: f64, v0: f64, phi: f64, t: f64) -> (f64, f64) {
     let (mut z, mut v, mut theta, mut t0) = (z0, v0, phi, 0.0);

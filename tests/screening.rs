@@ -1,4 +1,4 @@
-//! Screening of the contact charge by resting neighbours (MODEL.md,
+//! Screening of the contact charge by resting neighbours (docs/model.md,
 //! "Screening in clusters"): thresholds and who stays in a cluster.
 
 use edgran::engine::{Simulation, Unmonitored};

@@ -1,7 +1,7 @@
-//! Single-grain physics against the exact checks of MODEL.md.
+//! Single-grain physics against the exact checks of docs/model.md.
 //!
 //! Every expected value is derived here from the model's formulas (the
-//! constants of MODEL.md's table, the charging law, the flight equation),
+//! constants of docs/model.md's table, the charging law, the flight equation),
 //! never taken from the engine. Each test shows its derivation in comments.
 
 use edgran::engine::{Simulation, Unmonitored};
@@ -16,7 +16,7 @@ mod common;
 use common::Scratch;
 
 // ---------------------------------------------------------------------------
-// MODEL.md constants and the letter's grain and cell
+// docs/model.md constants and the letter's grain and cell
 // ---------------------------------------------------------------------------
 
 /// Vacuum permittivity, F/m.
@@ -60,7 +60,7 @@ fn travel() -> f64 {
     H - 2.0 * A
 }
 
-/// The field of MODEL.md: `E(t) = E0 sin(2 pi f t + phi)`, `E0` for DC.
+/// The field of docs/model.md: `E(t) = E0 sin(2 pi f t + phi)`, `E0` for DC.
 fn field(e0: f64, f: f64, phi: f64, t: f64) -> f64 {
     if f == 0.0 {
         e0
@@ -86,7 +86,7 @@ fn next_liftoff(now: f64, e0: f64, f: f64, phi: f64, e_th: f64) -> f64 {
     now + (target - theta) / w
 }
 
-/// MODEL.md's rule at the bottom plate, checked on one `bottom` or `settle`
+/// docs/model.md's rule at the bottom plate, checked on one `bottom` or `settle`
 /// record: the grain settles exactly when its rebound speed `e |vz|` is
 /// below the settle speed and the contact force is below `m g` (`|E| <
 /// E1`); otherwise it rebounds at `e |vz|`. A settled grain rests on the
@@ -297,7 +297,7 @@ fn liftoff_field_and_instant() {
     let e1_kv_per_cm = e1() / 1e5;
     assert!(
         (e1_kv_per_cm - 2.0569).abs() < 0.5e-4,
-        "E1 = {e1_kv_per_cm} kV/cm, MODEL.md says 2.0569"
+        "E1 = {e1_kv_per_cm} kV/cm, docs/model.md says 2.0569"
     );
     // The same threshold from the force balance kF a^2 E1^2 = m g.
     assert_rel(
@@ -690,7 +690,7 @@ fn first_ac_flight_and_grazing_frequency() {
     let f_c = (G * z_max / travel()).sqrt() / (2.0 * PI);
     assert!(
         (f_c - 17.18).abs() < 0.005,
-        "f_c = {f_c} Hz, MODEL.md: about 17.18 Hz"
+        "f_c = {f_c} Hz, docs/model.md: about 17.18 Hz"
     );
 
     let base = Spec {
@@ -890,7 +890,7 @@ fn drop_test_settles_after_geometric_series() {
 // 5. A 10 kHz field
 // ---------------------------------------------------------------------------
 
-/// MODEL.md's closed-form height after an event record (the grain's state
+/// docs/model.md's closed-form height after an event record (the grain's state
 /// just after it), at absolute time t:
 ///   z(t) = z0 + v0 T - g T^2 / 2
 ///          + (q E0 / (m w^2)) [-sin(w t + phi) + sin(w t0 + phi) + w T cos(w t0 + phi)]

@@ -1,7 +1,7 @@
 //! `edgran sweep` and `edgran merge` on tiny scenes: reproducibility across
 //! thread counts, shards merged into the unsharded file, the errors of bad
 //! specifications and of bad shard files, and the lift-off threshold E1 of
-//! MODEL.md seen in the gas fraction.
+//! docs/model.md seen in the gas fraction.
 
 mod common;
 use common::{edgran, fails_with, ok, Scratch};
@@ -329,7 +329,7 @@ fn a_failing_run_leaves_the_rows_before_it() {
     assert_eq!(rows.len(), 2, "runs 0 and 1 are written");
 }
 
-/// E1 of MODEL.md for a copper grain of radius a = 17.5 um.
+/// E1 of docs/model.md for a copper grain of radius a = 17.5 um.
 fn isolated_liftoff_field() -> f64 {
     let (eps0, zeta3): (f64, f64) = (8.854_187_812_8e-12, 1.202_056_903_159_594_2);
     let (rho, g, a): (f64, f64, f64) = (8960.0, 9.81, 17.5e-6);
@@ -451,7 +451,7 @@ fn the_slurm_script_gives_the_unsharded_sweep() {
     assert_eq!(std::fs::read(out.join("sweep.csv")).unwrap(), whole);
 }
 
-/// The steady current of the DC shuttle of MODEL.md ("Exact checks"): one
+/// The steady current of the DC shuttle of docs/model.md ("Exact checks"): one
 /// grain of radius `a` between plates `h` apart, restitution `e` at both,
 /// in a constant field `e0`. The grain carries `q = kq a^2 E0` up and `-q`
 /// down, so each top hit delivers `2q`; the period-2 orbit has rebound

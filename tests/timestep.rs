@@ -1,7 +1,7 @@
 //! The time-stepped reference integrator (`edgran::timestep`) against exact
 //! results and against the event-driven engine.
 //!
-//! Expected values come from MODEL.md's formulas, derived here; where the
+//! Expected values come from docs/model.md's formulas, derived here; where the
 //! event engine is the reference (the DC shuttle current) two methods are
 //! compared, not one checked against itself.
 

@@ -9,7 +9,7 @@
 //!   double-double reference of [`crate::reference`];
 //! - [`liftoff_onset`]: the amplitude at which lift-off first happens
 //!   within an observation time, found by bisection, against the analytic
-//!   `E1` of MODEL.md;
+//!   `E1` of docs/model.md;
 //! - [`gas_statistics`]: collision count and mean impact speed of a gas,
 //!   mean and standard error over seeds;
 //! - [`perturbation_growth`] and [`ks_distance`]: how a tiny change of

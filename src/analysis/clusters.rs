@@ -1,4 +1,4 @@
-//! Clusters of resting grains (MODEL.md, "Clusters").
+//! Clusters of resting grains (docs/model.md, "Clusters").
 //!
 //! Owns the neighbour relation of resting grains in the plane and the
 //! clusters it makes: two resting grains are neighbours when their centres
@@ -158,7 +158,7 @@ fn for_each_neighbor_pair(
     }
 }
 
-/// Number of neighbours of each disk (MODEL.md, "Screening in clusters"):
+/// Number of neighbours of each disk (docs/model.md, "Screening in clusters"):
 /// the other disks whose centres lie within `(a_i + a_j)(1 + reach)` in
 /// the periodic box `size = [Lx, Ly]`.
 pub fn resting_neighbor_counts(disks: &[PlaneDisk], size: [f64; 2], reach: f64) -> Vec<u32> {

@@ -7,7 +7,7 @@
 //! - `single_grain_hits`: the first plate hits of the single-grain scene
 //!   against the double-double reference of [`crate::reference`];
 //! - `e1_onset`: the lift-off onset amplitude by bisection against the
-//!   analytic `E1` of MODEL.md;
+//!   analytic `E1` of docs/model.md;
 //! - `gas`: collision count and mean impact speed of a gas against the
 //!   event engine at round-off tolerance, mean and standard error over
 //!   seeds;

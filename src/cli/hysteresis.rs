@@ -38,7 +38,7 @@ pub struct StairArgs {
     #[arg(long, value_name = "K", default_value_t = 10)]
     pub samples: usize,
     /// `--from` and `--to` are multiples of the isolated grain's lift-off
-    /// field E1 of the scene's grains (MODEL.md).
+    /// field E1 of the scene's grains (docs/model.md).
     #[arg(long)]
     pub e1_units: bool,
 }

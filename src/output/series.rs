@@ -40,7 +40,7 @@ pub struct SeriesWriter<W: Write> {
 
 impl<W: Write> SeriesWriter<W> {
     /// Writes the header. `reach` and `min_cluster` define the clusters
-    /// counted (MODEL.md, "Clusters").
+    /// counted (docs/model.md, "Clusters").
     pub fn new(mut out: W, reach: f64, min_cluster: usize) -> Result<Self> {
         writeln!(out, "{SERIES_HEADER}").map_err(|e| Error::Output(e.to_string()))?;
         Ok(SeriesWriter {

@@ -1,8 +1,8 @@
 //! A high-precision reference for one grain between the plates: the
-//! closed-form flight of MODEL.md ("Flight") evaluated in double-double
+//! closed-form flight of docs/model.md ("Flight") evaluated in double-double
 //! arithmetic ([`dd`]), with plate hits bracketed by a certified marching
 //! scan and bisected to far below one `f64` ulp, and the charge,
-//! restitution, settling and lift-off rules of MODEL.md applied at each
+//! restitution, settling and lift-off rules of docs/model.md applied at each
 //! event.
 //!
 //! Owns nothing the engine uses: it shares no code with
@@ -96,7 +96,7 @@ fn contact_force_coefficient_dd() -> Dd {
     Dd::PI * 4.0 * EPS0 * (Dd::from_f64(ZETA3) + Dd::ONE / 6.0)
 }
 
-/// The isolated lift-off field of MODEL.md,
+/// The isolated lift-off field of docs/model.md,
 /// `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`, in double-double.
 pub fn isolated_liftoff_field_dd(density: f64, gravity: f64, radius: f64) -> Dd {
     (Dd::from_f64(density) * gravity * radius
@@ -201,7 +201,7 @@ impl SingleGrainReference {
     }
 
     /// The first instant `t >= now` with `|E(t)| >= E_th`, if the field
-    /// ever gets there (MODEL.md, "Lift-off").
+    /// ever gets there (docs/model.md, "Lift-off").
     pub fn liftoff_time(&self, now: Dd) -> Option<Dd> {
         let threshold = self.liftoff_field();
         let e0 = self.amplitude.abs();
