@@ -7,15 +7,15 @@
 //! Run: `cargo bench --bench calendars`. Each calendar is filled and
 //! warmed up (2 pops per grain) outside the measurement; an iteration is
 //! 20 000 pops. The time measured is the benchmark thread's CPU time
-//! ([`edgran::perf::thread_cpu_time`]). Only the calendar's own tables
+//! ([`edgran::experiments::perf::thread_cpu_time`]). Only the calendar's own tables
 //! are in memory here, so at 10^6 grains this understates the cache
 //! misses it suffers beside the engine's grain table.
 
 use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
 };
-use edgran::calendar::{Calendar, CalendarKind, EventTime};
-use edgran::perf::thread_cpu_time;
+use edgran::engine::calendar::{Calendar, CalendarKind, EventTime};
+use edgran::experiments::perf::thread_cpu_time;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Exp1};
 use rand_xoshiro::Xoshiro256PlusPlus;

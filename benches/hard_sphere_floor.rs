@@ -3,14 +3,14 @@
 //! spheres in a periodic box ([`floor`]: no plates, fields or charges, none
 //! of edgran's engine), on the start of `many_grains`'s hard-sphere boxes
 //! (N = 4000, eta = 0.45 and 0.26, FCC lattice, seed 1, melted for
-//! [`edgran::perf::melting_events`] collisions).
+//! [`edgran::experiments::perf::melting_events`] collisions).
 //!
 //! It answers how fast the leanest correct loop runs on this machine, so
 //! that edgran's `many_grains` numbers can be read against the host: run
 //! both side by side (`cargo bench --bench hard_sphere_floor` and
 //! `cargo bench --bench many_grains`). Each measurement runs a fixed
 //! number of collisions; criterion reports collisions per second of the
-//! benchmark thread's CPU time ([`edgran::perf::thread_cpu_time`]), the
+//! benchmark thread's CPU time ([`edgran::experiments::perf::thread_cpu_time`]), the
 //! same measure as `many_grains`. Before measuring, the set-up checks on a
 //! copy that the floor is a real simulation (energy, overlaps, Enskog's
 //! collision rate; also `tests/hard_sphere_floor.rs`) and prints its
@@ -27,7 +27,7 @@ mod floor;
 
 use common::bench_events;
 use criterion::{criterion_group, criterion_main, Criterion};
-use edgran::perf::melting_events;
+use edgran::experiments::perf::melting_events;
 use floor::{check, skin_for, Floor};
 
 /// Collisions per measured iteration (as `many_grains`).

@@ -6,15 +6,15 @@
 //! Run: `cargo bench --bench many_grains`. Each measurement runs a fixed
 //! number of physical events (collisions counted once per pair, plate
 //! events) on an equilibrated system; criterion reports events per second
-//! of the benchmark thread's CPU time ([`edgran::perf::thread_cpu_time`]).
+//! of the benchmark thread's CPU time ([`edgran::experiments::perf::thread_cpu_time`]).
 
 mod common;
 
 use common::bench_events;
 use criterion::{criterion_group, criterion_main, Criterion};
 use edgran::engine::Simulation;
-use edgran::events::NoOutput;
-use edgran::perf::{advance, hard_sphere_box};
+use edgran::experiments::perf::{advance, hard_sphere_box};
+use edgran::model::events::NoOutput;
 use std::path::Path;
 
 /// Events per measured iteration.

@@ -5,7 +5,7 @@
 //! Run: `cargo bench --bench scaling`; the picture and the table:
 //! `cargo run --release --example scaling_plot`. Each system is built and
 //! its lattice melted outside the measurement
-//! ([`edgran::perf::melting_events`]); an iteration then runs 20 000
+//! ([`edgran::experiments::perf::melting_events`]); an iteration then runs 20 000
 //! physical events on it, so criterion's time per iteration is the cost of
 //! those events alone, after a warm-up. While the systems are built, the
 //! engine's operations per event and the memory per grain are printed.
@@ -15,18 +15,18 @@
 //! calendar queue, for the comparison in the same run.
 //!
 //! The time measured is the CPU time of the benchmark thread
-//! ([`edgran::perf::thread_cpu_time`]), not wall time.
+//! ([`edgran::experiments::perf::thread_cpu_time`]), not wall time.
 
 use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
 };
-use edgran::calendar::CalendarKind;
+use edgran::engine::calendar::CalendarKind;
 use edgran::engine::Simulation;
-use edgran::events::{EventHandler, NoOutput};
-use edgran::output::EventCsvWriter;
-use edgran::perf::{
+use edgran::experiments::perf::{
     advance, hard_sphere_box_with_calendar, melting_events, thread_cpu_time, CostPerEvent,
 };
+use edgran::model::events::{EventHandler, NoOutput};
+use edgran::output::EventCsvWriter;
 use std::time::Duration;
 
 /// Physical events per measured iteration.

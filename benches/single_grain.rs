@@ -6,7 +6,7 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use edgran::engine::{Simulation, Unmonitored};
-use edgran::events::NoOutput;
+use edgran::model::events::NoOutput;
 use std::path::Path;
 
 fn bench_single_grain(c: &mut Criterion) {

@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release --example cost_per_event -- N ETA [EVENTS] [--csv]`
 //! builds `N` spheres at packing fraction `ETA`, melts the lattice
-//! ([`edgran::perf::melting_events`]), then runs `EVENTS` (default 200 000)
+//! ([`edgran::experiments::perf::melting_events`]), then runs `EVENTS` (default 200 000)
 //! events and prints the engine's counters per event, the wall and thread
 //! CPU time per event and the memory per grain. With `--csv` the events are written as
 //! the event CSV to a sink (the cost of output); `--calendar KIND` picks
@@ -12,12 +12,12 @@
 //! `valgrind --tool=callgrind --toggle-collect='*measured_run*'` it gives
 //! instruction counts per stage of the measured events alone.
 
-use edgran::calendar::CalendarKind;
-use edgran::events::{EventHandler, NoOutput};
-use edgran::output::EventCsvWriter;
-use edgran::perf::{
+use edgran::engine::calendar::CalendarKind;
+use edgran::experiments::perf::{
     advance, hard_sphere_box_with_calendar, melting_events, thread_cpu_time, CostPerEvent,
 };
+use edgran::model::events::{EventHandler, NoOutput};
+use edgran::output::EventCsvWriter;
 use serde::Deserialize;
 use std::time::Instant;
 

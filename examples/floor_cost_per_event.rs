@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example floor_cost_per_event -- N ETA [EVENTS] [SKIN] [--prefetch]`
 //! starts from edgran's bench box, melts it
-//! ([`edgran::perf::melting_events`]), runs `EVENTS` collisions (default
+//! ([`edgran::experiments::perf::melting_events`]), runs `EVENTS` collisions (default
 //! 200 000) with list skin `SKIN` sigma (default [`floor::skin_for`]) and prints
 //! the operations and CPU time per collision; with `--prefetch` a
 //! collision first prefetches its particles' neighbours
@@ -17,7 +17,7 @@
 #[allow(dead_code)]
 mod floor;
 
-use edgran::perf::{melting_events, thread_cpu_time};
+use edgran::experiments::perf::{melting_events, thread_cpu_time};
 use floor::Floor;
 
 /// The measured collisions, in a function of their own for callgrind.

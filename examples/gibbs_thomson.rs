@@ -16,8 +16,8 @@
 //! centres spread over a lattice cell, so that no lattice-symmetric shape
 //! is favoured. An edge grain has fewer than six touching neighbours.
 
-use edgran::charge::{ChargingLaw, Screening};
-use edgran::scatter::logistic_cdf;
+use edgran::model::charge::{ChargingLaw, Screening};
+use edgran::model::scatter::logistic_cdf;
 use edgran::scene::{ScreeningConfig, ScreeningKernelKind};
 
 /// Radius of a copper grain of the Fig. 5 scene, m (the curve is scale-free).

@@ -3,7 +3,7 @@
 //! Prints the number of plate events.
 
 use edgran::engine::{Simulation, Unmonitored};
-use edgran::events::NoOutput;
+use edgran::model::events::NoOutput;
 use std::path::Path;
 
 fn main() {

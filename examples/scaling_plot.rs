@@ -6,8 +6,8 @@
 //! `OUT_DIR` (default `data/results/scaling`) and prints a Markdown table
 //! of ns per event, events per second and bytes per grain.
 
+use edgran::experiments::perf::hard_sphere_box;
 use edgran::output::{write_cost_plot, CostCurve};
-use edgran::perf::hard_sphere_box;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

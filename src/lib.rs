@@ -8,20 +8,23 @@
 //! There is no time step: every event is the earliest root of an analytic
 //! function, found by a search that cannot skip a root.
 //!
-//! The crate is split by stage:
+//! The crate is split by what things are (`ARCHITECTURE.md` draws the
+//! data flow and who may call whom):
 //!
-//! - physics: [`constants`], [`field`], [`schedule`], [`charge`], [`trajectory`],
-//!   [`fastmath`], [`image_zones`];
-//! - geometry and numerics: [`roots`], [`predict`], [`lanes`], [`cells`], [`neighbor_list`],
-//!   [`neighbors`];
-//! - the event loop: [`calendar`], [`grain`], [`params`], [`engine`],
-//!   [`prefetch`];
-//!   its benchmark systems and cost report: [`perf`];
-//! - input and output: [`scene`], [`events`], [`output`], [`analysis`],
-//!   [`cli`];
-//! - experiments built on runs: [`sweep`] (parameter grids, shards),
-//!   [`hysteresis`] (loops and the phase diagram);
-//! - the comparison integrator: [`timestep`].
+//! - [`model`]: the physics (field and schedule, constants, charging and
+//!   screening, flights, the model options, the parameters, event kinds);
+//! - [`engine`]: the exact event loop, its state, the rules that apply the
+//!   physics at each event, predictions, calendars and spatial structures;
+//! - [`numerics`]: certified roots, fast `sin`/`cos`, SIMD lanes,
+//!   double-double numbers;
+//! - [`scene`]: scene files, overrides, validation, placement, init files;
+//! - [`output`]: event streams, summaries, series, states, pictures, plots;
+//! - [`analysis`]: clusters, coarsening fits, the accuracy report;
+//! - [`experiments`]: sweeps, hysteresis loops and the phase diagram, the
+//!   benchmark systems;
+//! - [`reference`]: the integrators the engine is checked against;
+//! - [`platform`]: the huge-page allocator, software prefetch;
+//! - [`cli`]: the command line.
 //!
 //! A run in a few lines:
 //!
@@ -37,39 +40,18 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
-pub mod calendar;
-pub mod cells;
-pub mod charge;
 pub mod cli;
-pub mod cohesion;
-pub mod constants;
 pub mod engine;
 pub mod error;
-pub mod events;
-pub mod fastmath;
-pub mod field;
-pub mod grain;
-pub mod huge_pages;
-pub mod hysteresis;
-pub mod image_zones;
-pub mod lanes;
-pub mod neighbor_list;
-pub mod neighbors;
+pub mod experiments;
+pub mod model;
+pub mod numerics;
 pub mod output;
-pub mod params;
-pub mod perf;
-pub mod predict;
-pub mod prefetch;
+pub mod platform;
 pub mod reference;
-pub mod roots;
-pub mod scatter;
 pub mod scene;
-pub mod schedule;
-pub mod sweep;
-pub mod timestep;
-pub mod trajectory;
 
 /// Large tables on huge pages (`huge_pages`): the allocator of every
 /// program built on this crate.
 #[global_allocator]
-static ALLOCATOR: huge_pages::HugePageAllocator = huge_pages::HugePageAllocator;
+static ALLOCATOR: platform::huge_pages::HugePageAllocator = platform::huge_pages::HugePageAllocator;

@@ -50,7 +50,7 @@ pub struct Scene {
     pub analysis: AnalysisConfig,
     /// Image-force zones near the plates (docs/model-extensions.md).
     #[serde(default)]
-    pub image_force: crate::image_zones::ImageForceConfig,
+    pub image_force: crate::model::image_zones::ImageForceConfig,
     /// Folder of the scene file: relative paths resolve against it.
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -130,7 +130,7 @@ impl Default for PhysicsConfig {
 }
 
 fn default_gravity() -> f64 {
-    crate::constants::STANDARD_GRAVITY
+    crate::model::constants::STANDARD_GRAVITY
 }
 
 /// How grains are placed at `t = 0`.
@@ -409,7 +409,7 @@ pub struct NumericsConfig {
     /// tournament tree below 8000 grains, the calendar queue from there on), `"calendar-queue"`, `"heap"`,
     /// `"tournament"` or `"reference"`.
     #[serde(default)]
-    pub calendar: crate::calendar::CalendarKind,
+    pub calendar: crate::engine::calendar::CalendarKind,
 }
 
 // ---------------------------------------------------------------------------
@@ -787,8 +787,8 @@ impl Scene {
     }
 
     /// The field over the run: `[field]` and its `[[field.schedule]]`.
-    pub fn field_schedule(&self) -> crate::schedule::FieldSchedule {
-        let base = crate::field::Field {
+    pub fn field_schedule(&self) -> crate::model::schedule::FieldSchedule {
+        let base = crate::model::field::Field {
             amplitude: self.field.amplitude,
             frequency: self.field.frequency,
             phase: self.field.phase,
@@ -797,13 +797,13 @@ impl Scene {
             .field
             .schedule
             .iter()
-            .map(|s| crate::schedule::FieldSegment {
+            .map(|s| crate::model::schedule::FieldSegment {
                 start: s.start,
                 amplitude: s.amplitude,
                 frequency: s.frequency,
             })
             .collect();
-        crate::schedule::FieldSchedule::new(base, &segments)
+        crate::model::schedule::FieldSchedule::new(base, &segments)
     }
 
     /// Every floating-point key with its value, in file order.

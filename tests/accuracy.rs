@@ -6,8 +6,8 @@
 use edgran::analysis::accuracy::{
     liftoff_onset, perturbation_growth, plate_hit_errors, plate_hits, reference_plate_hits, Method,
 };
-use edgran::constants::{charge_coefficient, contact_force_coefficient, EPS0, ZETA3};
-use edgran::events::EventKind;
+use edgran::model::constants::{charge_coefficient, contact_force_coefficient, EPS0, ZETA3};
+use edgran::model::events::EventKind;
 use edgran::reference::SingleGrainReference;
 use edgran::scene::{self, Scene};
 use std::f64::consts::PI;

@@ -11,7 +11,7 @@
 //! a 1:5 mixture of radii (written here as an init file) in a DC field.
 
 use edgran::engine::{Counters, Simulation};
-use edgran::events::{EventKind, NoOutput};
+use edgran::model::events::{EventKind, NoOutput};
 use edgran::scene::{self, Scene};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;

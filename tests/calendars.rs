@@ -14,7 +14,7 @@
 
 use edgran::engine::{Counters, Simulation};
 use edgran::error::Result;
-use edgran::events::{EventHandler, EventRecord};
+use edgran::model::events::{EventHandler, EventRecord};
 use edgran::scene;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;

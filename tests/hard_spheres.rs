@@ -19,7 +19,7 @@
 
 use edgran::engine::{Simulation, Unmonitored};
 use edgran::error::Result;
-use edgran::events::{EventHandler, EventKind, EventRecord};
+use edgran::model::events::{EventHandler, EventKind, EventRecord};
 use edgran::scene::{self, Scene};
 use std::f64::consts::PI;
 use std::path::Path;
@@ -377,7 +377,7 @@ fn elastic_collisions_conserve_energy() {
     let target = 1_000_000u64;
     scene.run.duration = 1.05 * 2.0 * target as f64 / (gas.n as f64 * omega);
     let mut sim = Simulation::new(&scene).expect("simulation");
-    sim.run(&mut edgran::events::NoOutput, &mut Unmonitored)
+    sim.run(&mut edgran::model::events::NoOutput, &mut Unmonitored)
         .expect("run");
     let collisions = sim.counters().events[EventKind::Collision.index()];
     let ke = sim.kinetic_energy(sim.time());
@@ -543,17 +543,17 @@ fn set_end_then_run_continues_the_run() {
     scene.run.duration = t2;
     let mut whole = Simulation::new(&scene).expect("simulation");
     whole
-        .run(&mut edgran::events::NoOutput, &mut Unmonitored)
+        .run(&mut edgran::model::events::NoOutput, &mut Unmonitored)
         .expect("run");
     let mut parts = Simulation::new(&scene).expect("simulation");
     parts.set_end(t1);
     parts
-        .run(&mut edgran::events::NoOutput, &mut Unmonitored)
+        .run(&mut edgran::model::events::NoOutput, &mut Unmonitored)
         .expect("run");
     let first = parts.counters().events[EventKind::Collision.index()];
     parts.set_end(t2);
     parts
-        .run(&mut edgran::events::NoOutput, &mut Unmonitored)
+        .run(&mut edgran::model::events::NoOutput, &mut Unmonitored)
         .expect("run");
     let c_whole = whole.counters().events[EventKind::Collision.index()];
     let c_parts = parts.counters().events[EventKind::Collision.index()];

@@ -5,7 +5,7 @@
 //! clear errors.
 
 use edgran::engine::Unmonitored;
-use edgran::hysteresis::{run_loop, ModelThresholds, Staircase};
+use edgran::experiments::hysteresis::{run_loop, ModelThresholds, Staircase};
 use std::path::{Path, PathBuf};
 
 mod common;

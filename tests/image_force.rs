@@ -4,9 +4,9 @@
 //! and `E1` held down by the slab, and the option costing nothing when off.
 //! Expected values are derived here from docs/model.md's flight law.
 
-use edgran::constants::{charge_coefficient, contact_force_coefficient};
 use edgran::engine::Simulation;
-use edgran::events::{EventKind, EventRecord};
+use edgran::model::constants::{charge_coefficient, contact_force_coefficient};
+use edgran::model::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
@@ -244,9 +244,9 @@ fn disabled_zones_change_nothing_and_enabled_zones_pass_the_audit() {
     assert_ne!(zoned, plain);
     // The time-stepped integrator does not implement the zones.
     let scene = edgran::scene::from_toml_str(&on, "on", &dir, &[]).unwrap();
-    let err = edgran::timestep::build_integrator(
+    let err = edgran::reference::timestep::build_integrator(
         &scene,
-        edgran::timestep::IntegratorKind::Timestep,
+        edgran::reference::timestep::IntegratorKind::Timestep,
         Some(1e-6),
         None,
         false,

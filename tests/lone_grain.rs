@@ -7,7 +7,7 @@
 //! changes, rough plates, the end of the run).
 
 use edgran::engine::{Counters, Simulation, Unmonitored};
-use edgran::events::{EventKind, NoOutput};
+use edgran::model::events::{EventKind, NoOutput};
 use edgran::scene::{self, Scene};
 use std::path::Path;
 

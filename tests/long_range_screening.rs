@@ -9,7 +9,7 @@
 //! engine's weight must match them to the discreteness of the first shells
 //! (a few per cent).
 
-use edgran::charge::{ChargingLaw, Screening};
+use edgran::model::charge::{ChargingLaw, Screening};
 use edgran::scene::{ScreeningConfig, ScreeningKernelKind};
 use std::f64::consts::PI;
 

@@ -45,7 +45,7 @@ fn neighbour_lists_of_a_dense_gas_take_under_300_bytes_per_grain() {
     // Elastic hard spheres at packing fraction 0.45 in a periodic box: the
     // engine finds pairs by neighbour lists, the longest of which sets the
     // slots every grain holds.
-    let sim = edgran::perf::hard_sphere_box(20000, 0.45).unwrap();
+    let sim = edgran::experiments::perf::hard_sphere_box(20000, 0.45).unwrap();
     let bytes = sim.bytes_per_grain();
     eprintln!("dense periodic: {bytes:.1} bytes per grain");
     assert!(bytes < 300.0, "dense periodic: {bytes} bytes per grain");
@@ -59,10 +59,15 @@ fn neighbour_lists_stay_under_300_bytes_per_grain_during_a_run() {
     // fractions of the scaling bench, and look at the memory now and then.
     for eta in [0.45, 0.26] {
         let n = 10_000;
-        let mut sim = edgran::perf::hard_sphere_box(n, eta).unwrap();
+        let mut sim = edgran::experiments::perf::hard_sphere_box(n, eta).unwrap();
         let mut most: f64 = 0.0;
         while sim.counters().list_rebuilds < 5 * n as u64 {
-            edgran::perf::advance(&mut sim, 10_000, &mut edgran::events::NoOutput).unwrap();
+            edgran::experiments::perf::advance(
+                &mut sim,
+                10_000,
+                &mut edgran::model::events::NoOutput,
+            )
+            .unwrap();
             most = most.max(sim.bytes_per_grain());
         }
         eprintln!("eta = {eta}: at most {most:.1} bytes per grain during the run");

@@ -2,7 +2,7 @@
 //! kernel, dislodging resting grains by impacts, tangential restitution at
 //! the plates. Expected values are derived here from the definitions.
 
-use edgran::events::{EventKind, EventRecord};
+use edgran::model::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 

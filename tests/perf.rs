@@ -3,9 +3,9 @@
 //! per event obey the event loop's bookkeeping, the cost plot refuses
 //! empty input.
 
-use edgran::events::NoOutput;
+use edgran::experiments::perf::{advance, hard_sphere_box, thread_cpu_time, CostPerEvent};
+use edgran::model::events::NoOutput;
 use edgran::output::{write_cost_plot, CostCurve};
-use edgran::perf::{advance, hard_sphere_box, thread_cpu_time, CostPerEvent};
 use std::f64::consts::PI;
 
 #[test]

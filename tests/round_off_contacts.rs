@@ -8,7 +8,7 @@
 
 use edgran::engine::Simulation;
 use edgran::error::Error;
-use edgran::events::{EventKind, EventRecord};
+use edgran::model::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 
 mod common;

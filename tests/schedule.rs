@@ -6,8 +6,8 @@
 
 use edgran::engine::{Simulation, Unmonitored};
 use edgran::error::Result;
-use edgran::events::{EventHandler, EventKind, EventRecord};
-use edgran::params::Parameters;
+use edgran::model::events::{EventHandler, EventKind, EventRecord};
+use edgran::model::params::Parameters;
 use edgran::scene::{self, GrainInit, Scene};
 use nalgebra::Vector3;
 use std::f64::consts::{PI, TAU};

@@ -2,7 +2,7 @@
 //! "Screening in clusters"): thresholds and who stays in a cluster.
 
 use edgran::engine::{Simulation, Unmonitored};
-use edgran::events::{EventKind, EventRecord};
+use edgran::model::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 

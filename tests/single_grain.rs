@@ -6,7 +6,7 @@
 
 use edgran::engine::{Simulation, Unmonitored};
 use edgran::error::Result;
-use edgran::events::{EventHandler, EventKind, EventRecord};
+use edgran::model::events::{EventHandler, EventKind, EventRecord};
 use edgran::output::{RunFacts, Statistics};
 use edgran::scene::{self, Scene};
 use std::f64::consts::PI;

@@ -2,7 +2,7 @@
 //! docs/model-extensions.md section 7). Expected values are derived here
 //! from the logistic law and the lift-off balance.
 
-use edgran::events::{EventKind, EventRecord};
+use edgran::model::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 
 mod common;

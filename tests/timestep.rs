@@ -1,4 +1,4 @@
-//! The time-stepped reference integrator (`edgran::timestep`) against exact
+//! The time-stepped reference integrator (`edgran::reference::timestep`) against exact
 //! results and against the event-driven engine.
 //!
 //! Expected values come from docs/model.md's formulas, derived here; where the
@@ -7,10 +7,10 @@
 
 use edgran::engine::{Simulation, Unmonitored};
 use edgran::error::Result;
-use edgran::events::{EventHandler, EventKind, EventRecord};
+use edgran::model::events::{EventHandler, EventKind, EventRecord};
 use edgran::output::{RunFacts, Statistics};
+use edgran::reference::timestep::{TimeStepOptions, TimeStepper};
 use edgran::scene::{self, Scene};
-use edgran::timestep::{TimeStepOptions, TimeStepper};
 use std::f64::consts::PI;
 use std::path::Path;
 use std::process::Command;

@@ -1,10 +1,10 @@
 //! What the event-rate benches share: one criterion measurement of a
 //! fixed number of events per iteration, timed by the benchmark thread's
-//! CPU time ([`edgran::perf::thread_cpu_time`]; on a shared machine the
+//! CPU time ([`edgran::experiments::perf::thread_cpu_time`]; on a shared machine the
 //! wall time counts the other jobs' turns too).
 
 use criterion::{Criterion, Throughput};
-use edgran::perf::thread_cpu_time;
+use edgran::experiments::perf::thread_cpu_time;
 use std::time::Duration;
 
 /// Benchmarks `run` (which processes `events` events per call) as `name`

@@ -340,10 +340,10 @@ impl Floor {
     }
 
     /// The same start as edgran's hard-sphere bench box
-    /// ([`edgran::perf::hard_sphere_box`]: FCC lattice, seed 1), read from
+    /// ([`edgran::experiments::perf::hard_sphere_box`]: FCC lattice, seed 1), read from
     /// the engine's state at time 0.
     pub fn from_engine(n: usize, eta: f64, skin_in_sigma: f64) -> Self {
-        let sim = edgran::perf::hard_sphere_box(n, eta).expect("the bench box builds");
+        let sim = edgran::experiments::perf::hard_sphere_box(n, eta).expect("the bench box builds");
         let sigma = 2.0 * sim.grains()[0].radius;
         let side = sim.params().size[0];
         let (positions, velocities): (Vec<[f64; 3]>, Vec<[f64; 3]>) = (0..n)
@@ -356,7 +356,7 @@ impl Floor {
     }
 
     /// With `on`, a collision first asks the memory system for the lines
-    /// of both particles' listed neighbours (`edgran::prefetch`, as the
+    /// of both particles' listed neighbours (`edgran::platform::prefetch`, as the
     /// engine does from 8 000 grains on), so that their misses overlap the
     /// collision and each other; off by default, the published codes'
     /// loop. A hint only: the trajectories are the same.
@@ -369,7 +369,7 @@ impl Floor {
     fn prefetch_neighbours(&self, i: usize) {
         let len = self.list_len[i] as usize;
         for &j in &self.lists[i * LIST_SLOTS..i * LIST_SLOTS + len] {
-            edgran::prefetch::prefetch_read(&self.particles[j as usize]);
+            edgran::platform::prefetch::prefetch_read(&self.particles[j as usize]);
         }
     }
 

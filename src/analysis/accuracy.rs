@@ -23,11 +23,11 @@
 use crate::analysis::coarsening::fit_power_law;
 use crate::engine::Simulation;
 use crate::error::{Error, Result};
-use crate::events::{EventHandler, EventKind, EventRecord};
+use crate::model::events::{EventHandler, EventKind, EventRecord};
 use crate::output::{RunFacts, Statistics};
+use crate::reference::timestep::TimeStepper;
 use crate::reference::SingleGrainReference;
 use crate::scene::Scene;
-use crate::timestep::TimeStepper;
 use std::time::Instant;
 
 /// A method and its accuracy knob.

@@ -1,8 +1,8 @@
 //! `edgran hysteresis SCENE` and `edgran phase-diagram SCENE`: the shells
-//! around [`crate::hysteresis`] (arguments, files, Ctrl-C).
+//! around [`crate::experiments::hysteresis`] (arguments, files, Ctrl-C).
 
 use crate::error::{Error, Result};
-use crate::hysteresis::{
+use crate::experiments::hysteresis::{
     frequencies, loop_row, phase_diagram, phase_row, run_loop, ModelThresholds, Staircase,
     StopFlag, LOOP_HEADER, PHASE_HEADER,
 };

@@ -2,10 +2,10 @@
 
 use crate::engine::{Counters, RunEnd, RunMonitor};
 use crate::error::{Error, Result};
-use crate::events::EventHandler;
+use crate::model::events::EventHandler;
 use crate::output::{EventCsvWriter, RunFacts, SeriesWriter, SnapshotWriter, Statistics};
+use crate::reference::timestep::{build_integrator, IntegratorKind};
 use crate::scene::{self, Walls};
-use crate::timestep::{build_integrator, IntegratorKind};
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -80,7 +80,7 @@ enum Sink {
 }
 
 impl EventHandler for Sink {
-    fn on_event(&mut self, e: &crate::events::EventRecord) -> Result<()> {
+    fn on_event(&mut self, e: &crate::model::events::EventRecord) -> Result<()> {
         match self {
             Sink::None => Ok(()),
             Sink::File(w) => w.on_event(e),
@@ -105,7 +105,8 @@ fn isolated_liftoff_field(scene: &scene::Scene) -> Option<f64> {
     let g = scene.physics.gravity;
     let a = scene.grains.radius;
     let m = 4.0 / 3.0 * std::f64::consts::PI * a.powi(3) * scene.grains.density;
-    (g > 0.0).then(|| (m * g / (crate::constants::contact_force_coefficient() * a * a)).sqrt())
+    (g > 0.0)
+        .then(|| (m * g / (crate::model::constants::contact_force_coefficient() * a * a)).sqrt())
 }
 
 /// Runs a scene: events to the CSV, summary to stderr (and a file).

@@ -2,7 +2,7 @@
 
 use crate::engine::{RunEnd, RunMonitor, Simulation};
 use crate::error::Result;
-use crate::events::EventHandler;
+use crate::model::events::EventHandler;
 use crate::output::{sample_times, SeriesWriter, SnapshotWriter};
 use std::io::Write;
 

@@ -1,7 +1,7 @@
 //! `edgran sweep SCENE --vary ...` and `edgran merge A.csv B.csv ...`.
 
 use crate::error::{Error, Result};
-use crate::sweep::{self, merge_results, Shard, SweepEnd, SweepGrid, Vary};
+use crate::experiments::sweep::{self, merge_results, Shard, SweepEnd, SweepGrid, Vary};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -10,11 +10,12 @@
 //! lift-off, a recheck, a field change, the end of the run, the audit) is
 //! left to `step`, with the calendar as `step` would have left it.
 
-use super::{Pending, Simulation};
-use crate::calendar::event_time;
+use super::pending::Pending;
+use super::Simulation;
+use crate::engine::calendar::event_time;
+use crate::engine::predict::PlateStatus;
 use crate::error::Result;
-use crate::events::{EventHandler, EventKind};
-use crate::predict::PlateStatus;
+use crate::model::events::{EventHandler, EventKind};
 
 /// The lone grain.
 const I: usize = 0;
@@ -25,10 +26,11 @@ impl Simulation {
     /// their own) and without a scattered lift-off threshold (whose zeros
     /// of the field are system events that `step` must see in order).
     pub(super) fn is_lone_flier_run(&self) -> bool {
-        self.grains.len() == 1
-            && self.params.has_plates()
-            && self.image_zones.is_none()
-            && self.params.threshold_scatter == 0.0
+        let world = &self.world;
+        world.grains.len() == 1
+            && world.params.has_plates()
+            && world.image_zones.is_none()
+            && world.params.threshold_scatter == 0.0
     }
 
     /// Processes at most `budget` plate contacts of the lone grain back to
@@ -44,7 +46,8 @@ impl Simulation {
         if !self.lone || self.audit {
             return Ok(0);
         }
-        let (Pending::Plate(mut plate), Some(time)) = (self.pending[I], self.calendar.time_of(I))
+        let (Pending::Plate(mut plate), Some(time)) =
+            (self.sched.pending[I], self.sched.calendar.time_of(I))
         else {
             return Ok(0);
         };
@@ -57,20 +60,28 @@ impl Simulation {
             // contact, nothing happens after the end, and an entry in the
             // past is an error it reports. (A NaN time is not within the
             // run: the calendar refuses it below.)
-            let change_first = self.next_change <= self.end && time >= self.next_change;
+            let next_change = self.world.next_change;
+            let change_first = next_change <= self.end && time >= next_change;
             let within_run = time <= self.end;
-            if plate == PlateStatus::Neither || change_first || !within_run || time < self.now {
+            if plate == PlateStatus::Neither || change_first || !within_run || time < self.world.now
+            {
                 break;
             }
-            self.now = time;
-            self.counters.calendar_pops += 1;
+            self.world.now = time;
+            self.sched.counters.calendar_pops += 1;
             done += 1;
             let contact = if plate == PlateStatus::Bottom {
-                let state = self.plate_hit_state(I, self.grains[I].radius);
-                self.bottom_contact(I, state)
+                let radius = self.world.grains[I].radius;
+                let state = self
+                    .world
+                    .plate_hit_state(I, radius, &self.sched.plate_cache[I]);
+                self.world.bottom_contact(I, state)
             } else {
-                let state = self.plate_hit_state(I, self.params.gap - self.grains[I].radius);
-                self.top_contact(I, state)
+                let level = self.world.params.gap - self.world.grains[I].radius;
+                let state = self
+                    .world
+                    .plate_hit_state(I, level, &self.sched.plate_cache[I]);
+                self.world.top_contact(I, state)
             };
             self.report_contact(I, &contact, handler, wants_records)?;
             if contact.kind == EventKind::Settle {
@@ -79,20 +90,20 @@ impl Simulation {
                 return Ok(done);
             }
             // `predict` for a lone flier: its own next event, scheduled.
-            self.counters.predictions += 1;
-            match self.next_own_event(I) {
+            self.sched.counters.predictions += 1;
+            match self.sched.next_own_event(&self.world, I) {
                 (Pending::Plate(next), t) => {
-                    self.counters.calendar_updates += 1;
+                    self.sched.counters.calendar_updates += 1;
                     (plate, time) = (next, t);
                 }
                 (what, t) => {
-                    self.set_pending(I, what, t)?;
+                    self.sched.set_pending(I, what, t)?;
                     return Ok(done);
                 }
             }
         }
-        self.pending[I] = Pending::Plate(plate);
-        self.calendar.schedule(I, event_time(time, I)?);
+        self.sched.pending[I] = Pending::Plate(plate);
+        self.sched.calendar.schedule(I, event_time(time, I)?);
         Ok(done)
     }
 }

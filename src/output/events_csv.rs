@@ -2,7 +2,7 @@
 
 use super::{write_float, write_integer};
 use crate::error::{Error, Result};
-use crate::events::{EventHandler, EventRecord};
+use crate::model::events::{EventHandler, EventRecord};
 use std::io::Write;
 
 /// The CSV header of the event stream.

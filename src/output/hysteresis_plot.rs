@@ -7,7 +7,7 @@
 //! unit. Text uses the embedded font of [`crate::output::picture`].
 
 use crate::error::{Error, Result};
-use crate::hysteresis::{Direction, HysteresisLoop, ModelThresholds, PhasePoint};
+use crate::experiments::hysteresis::{Direction, HysteresisLoop, ModelThresholds, PhasePoint};
 use crate::output::picture::{write_drawing, Drawing};
 use plotters::coord::Shift;
 use plotters::prelude::*;

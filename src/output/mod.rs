@@ -3,7 +3,7 @@
 //! coarsening plots, the pictures of hysteresis loops and phase diagrams,
 //! the speed-against-error plot and the cost-per-event plot of the benches.
 //!
-//! Stream sinks implement [`crate::events::EventHandler`]; nothing here can
+//! Stream sinks implement [`crate::model::events::EventHandler`]; nothing here can
 //! change the simulation.
 
 pub mod accuracy_plot;

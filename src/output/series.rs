@@ -9,7 +9,7 @@ use super::write_float;
 use crate::analysis::{state_clusters, summarize};
 use crate::engine::Simulation;
 use crate::error::{Error, Result};
-use crate::events::{EventHandler, EventKind, EventRecord};
+use crate::model::events::{EventHandler, EventKind, EventRecord};
 use crate::output::State;
 use std::io::Write;
 

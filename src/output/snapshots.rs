@@ -7,7 +7,7 @@
 use super::{append_xyz_frame, write_top_view, PictureOptions, State};
 use crate::engine::Simulation;
 use crate::error::{Error, Result};
-use crate::schedule::FieldSchedule;
+use crate::model::schedule::FieldSchedule;
 use std::path::{Path, PathBuf};
 
 /// Writes snapshots into one folder: `state-t<time>.csv`,

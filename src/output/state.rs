@@ -22,9 +22,9 @@
 //! is `Lx Ly H` in m. Floats are written in shortest round-trip form, so
 //! a state read back is bit-identical to the one written.
 
+use crate::engine::grain::Phase;
 use crate::engine::Simulation;
 use crate::error::{Error, Result};
-use crate::grain::Phase;
 use crate::output::write_float;
 use nalgebra::Vector3;
 use std::io::Write;

@@ -3,7 +3,7 @@
 
 use crate::engine::Counters;
 use crate::error::{Error, Result};
-use crate::events::{EventHandler, EventKind, EventRecord};
+use crate::model::events::{EventHandler, EventKind, EventRecord};
 use crate::scene::Scene;
 use serde::Serialize;
 use std::collections::BTreeMap;

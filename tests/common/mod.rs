@@ -6,7 +6,7 @@
 #![allow(dead_code)] // each test crate uses its own subset
 
 use edgran::error::Result;
-use edgran::events::{EventHandler, EventRecord};
+use edgran::model::events::{EventHandler, EventRecord};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -120,7 +120,7 @@ pub fn folder(suite: &str, name: &str) -> PathBuf {
 pub fn first_liftoff(events: &[EventRecord], grain: usize) -> f64 {
     events
         .iter()
-        .find(|e| e.kind == edgran::events::EventKind::Liftoff && e.grain == grain)
+        .find(|e| e.kind == edgran::model::events::EventKind::Liftoff && e.grain == grain)
         .unwrap_or_else(|| panic!("grain {grain} lifts"))
         .time
 }

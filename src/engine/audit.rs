@@ -1,0 +1,86 @@
+//! The audit (`--audit`): after every event, the grains it involved and,
+//! every `N` events, all grains are checked against the gap, their cells
+//! or skin spheres, their image-force zones and their neighbours.
+//!
+//! Owns these checks; it reads the world and changes nothing.
+
+use super::world::World;
+use crate::error::{Error, Result};
+
+impl World {
+    /// Checks grain `i` against the gap and its neighbours.
+    pub(super) fn audit_grain(&self, i: usize) -> Result<()> {
+        let t = self.now;
+        let (ri, _) = self.raw_state(i, t);
+        let g = &self.grains[i];
+        let fail = |message: String| Error::Simulation { time: t, message };
+        if !ri.iter().all(|c| c.is_finite()) {
+            return Err(fail(format!("audit: grain {i} has a non-finite position")));
+        }
+        if self.params.has_plates() {
+            let slack = 1e-9 * g.radius;
+            if ri.z < g.radius - slack || ri.z > self.params.gap - g.radius + slack {
+                return Err(fail(format!(
+                    "audit: grain {i} outside the gap at z = {:?} m",
+                    ri.z
+                )));
+            }
+        }
+        if let Some(lists) = &self.lists {
+            let off = (ri - lists.centre(i)).norm();
+            if off > lists.reach() + 1e-9 * g.radius {
+                return Err(fail(format!(
+                    "audit: grain {i} left its skin sphere ({off:?} m from its centre, reach {:?} m)",
+                    lists.reach()
+                )));
+            }
+            if let Some(wrong) = lists.check(i) {
+                return Err(fail(format!("audit: neighbour lists: {wrong}")));
+            }
+        }
+        if let (Some(zones), true) = (&self.image_zones, g.is_flying()) {
+            let (lo, hi) = zones.faces(i, g.radius, self.params.gap);
+            let slack = 1e-9 * g.radius;
+            if ri.z < lo - slack || ri.z > hi + slack {
+                return Err(fail(format!(
+                    "audit: grain {i} outside its image-force zone at z = {:?} m ({lo:?} to {hi:?})",
+                    ri.z
+                )));
+            }
+        }
+        if let Some(cells) = &self.cells {
+            let (lo, hi) = cells.bounds(cells.cell_of(i));
+            let slack = 1e-9 * g.radius;
+            for axis in 0..3 {
+                if ri[axis] < lo[axis] - slack || ri[axis] > hi[axis] + slack {
+                    return Err(fail(format!(
+                        "audit: grain {i} left its cell along axis {axis} ({:?} not in [{:?}, {:?}])",
+                        ri[axis], lo[axis], hi[axis]
+                    )));
+                }
+            }
+        }
+        if let Some(cells) = self.grid() {
+            let mut bad = None;
+            cells.for_each_neighbor_cell(cells.cell_of(i), |nc| {
+                cells.for_each_in_cell(nc.cell, |k| {
+                    if k == i || bad.is_some() {
+                        return;
+                    }
+                    let (rk, _) = self.raw_state(k, t);
+                    let sigma = g.radius + self.grains[k].radius;
+                    let dist = (rk + self.image_shift(nc.image) - ri).norm();
+                    if dist < sigma * (1.0 - 1e-9) {
+                        bad = Some((k, dist / sigma));
+                    }
+                });
+            });
+            if let Some((k, ratio)) = bad {
+                return Err(fail(format!(
+                    "audit: grains {i} and {k} overlap (distance {ratio:?} of contact)"
+                )));
+            }
+        }
+        Ok(())
+    }
+}

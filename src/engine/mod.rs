@@ -1,0 +1,255 @@
+//! The exact event loop (DynamO's scheduler): pops the earliest pending
+//! event, checks it is still valid, hands it to the rule of its kind, and
+//! predicts again the grains the rule says have changed.
+//!
+//! The engine is split as DynamO and rapier split theirs:
+//!
+//! - the state ([`world`](self) in `world.rs`, built in `setup.rs`): grains,
+//!   field and schedule, parameters, cells or lists, the resting grid, the
+//!   options' state, the random stream, the clock;
+//! - the rules (`rules/`, one file per event kind) and the model options
+//!   (`options/`, one file per option): what an event does to the grains,
+//!   as methods of the world that return what changed; they never schedule;
+//! - prediction (`next_event.rs`, `pair_scan.rs`, with the pure queries of
+//!   [`predict`]): when each grain's next event happens, from the world as
+//!   it is; it never changes the world;
+//! - the scheduler (`scheduler.rs`, `pending.rs`): the [`calendar`], each
+//!   grain's pending event and the caches of its last predictions;
+//! - the loop (this file and `dispatch.rs`; `lone.rs` for a lone grain):
+//!   the order of things, and output to an [`EventHandler`]. It owns no
+//!   physics.
+//!
+//! Each grain has one pending event; a collision pending on a grain
+//! records its partner's version, and is stale once the partner's
+//! trajectory has changed (it is then re-predicted instead of applied).
+//! `ARCHITECTURE.md` lists the invariants and how to add an event kind or
+//! an option.
+
+mod audit;
+pub mod calendar;
+mod counters;
+mod dispatch;
+pub mod grain;
+mod lone;
+mod next_event;
+mod options;
+mod pair_scan;
+mod pending;
+pub mod predict;
+mod rules;
+mod scheduler;
+mod setup;
+pub mod spatial;
+mod world;
+
+pub use counters::{Counters, RunEnd, RunMonitor, Unmonitored};
+
+use crate::engine::calendar::Calendar;
+use crate::engine::grain::Grain;
+use crate::error::{Error, Result};
+use crate::model::events::EventHandler;
+use crate::model::params::Parameters;
+use crate::scene::{GrainInit, Scene};
+use nalgebra::Vector3;
+use pending::{PairCandidate, Pending, PlateCache, RunnerUp};
+use scheduler::Scheduler;
+use world::World;
+
+/// From this many grains on a collision prefetches what it will read
+/// (`dispatch.rs`): at about 300 bytes per grain the tables then outgrow a
+/// 2 MiB cache, and below they stay in it, where the prefetches would only
+/// add instructions (about 6% per event).
+const PREFETCH_FROM_GRAINS: usize = 8000;
+
+/// A running simulation.
+pub struct Simulation {
+    world: World,
+    sched: Scheduler,
+    end: f64,
+    audit: bool,
+    audit_countdown: usize,
+    /// The tables are larger than the caches: a collision prefetches what
+    /// it will read (see [`PREFETCH_FROM_GRAINS`]).
+    prefetch: bool,
+    /// A lone grain between plates: its plate contacts take the loop of
+    /// `lone.rs`.
+    lone: bool,
+}
+
+impl Simulation {
+    /// Builds the simulation of a validated scene at `t = 0`.
+    pub fn new(scene: &Scene) -> Result<Self> {
+        let init = scene.initial_grains()?;
+        Self::from_grains(Parameters::from_scene(scene), &init)
+    }
+
+    /// Builds a simulation from parameters and initial grains.
+    pub fn from_grains(params: Parameters, init: &[GrainInit]) -> Result<Self> {
+        let n = init.len();
+        let calendar = Calendar::new(params.calendar, n);
+        let end = params.duration;
+        let world = World::new(params, init);
+        let with_lists = world.lists.is_some();
+        let plates = world.params.has_plates();
+        let sched = Scheduler {
+            calendar,
+            pending: vec![Pending::Idle; n],
+            // Only partial cell scans read the best pair of a grain's last
+            // scan, and only plate searches their cache.
+            pair_best: vec![PairCandidate::NONE; if with_lists { 0 } else { n }],
+            runner_up: vec![RunnerUp::NONE; if with_lists { n } else { 0 }],
+            plate_cache: vec![PlateCache::NONE; if plates { n } else { 0 }],
+            resolved_pair: None,
+            counters: Counters::default(),
+        };
+        let mut sim = Simulation {
+            world,
+            sched,
+            end,
+            audit: false,
+            audit_countdown: 0,
+            prefetch: n >= PREFETCH_FROM_GRAINS,
+            lone: false,
+        };
+        sim.lone = sim.is_lone_flier_run();
+        for i in 0..n {
+            sim.sched.predict(&sim.world, i)?;
+        }
+        Ok(sim)
+    }
+
+    /// Turns on the audit: after every event, overlaps and grains outside
+    /// the gap are errors.
+    pub fn set_audit(&mut self, on: bool) {
+        self.audit = on;
+    }
+
+    /// Changes the simulated time at which the run stops.
+    pub fn set_end(&mut self, end: f64) {
+        self.end = end;
+    }
+
+    /// Current simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.world.now
+    }
+
+    /// The run's parameters.
+    pub fn params(&self) -> &Parameters {
+        &self.world.params
+    }
+
+    /// The grains.
+    pub fn grains(&self) -> &[Grain] {
+        &self.world.grains
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> &Counters {
+        &self.sched.counters
+    }
+
+    /// Memory held per grain by the engine's tables, bytes: grain states,
+    /// pending events, caches, calendar and cell lists (the cell heads
+    /// shared out over the grains).
+    pub fn bytes_per_grain(&self) -> f64 {
+        use std::mem::size_of;
+        let (world, sched) = (&self.world, &self.sched);
+        let n = world.grains.len().max(1) as f64;
+        let per_grain = size_of::<Grain>()
+            + size_of::<Pending>()
+            // cell lists: next, prev, cell_of
+            + if world.cells.is_some() { 3 * size_of::<u32>() } else { 0 }
+            + if world.resting.is_some() { 3 * size_of::<u32>() } else { 0 }
+            // threshold offsets, image-force zones
+            + if world.scatter.is_some() { size_of::<f64>() } else { 0 }
+            + if world.image_zones.is_some() { size_of::<u8>() } else { 0 };
+        let tables = sched.pair_best.len() * size_of::<PairCandidate>()
+            + sched.runner_up.len() * size_of::<RunnerUp>()
+            + sched.plate_cache.len() * size_of::<PlateCache>()
+            + world
+                .cells
+                .as_ref()
+                .map_or(0, |c| c.len() * size_of::<u32>());
+        let lists = world.lists.as_ref().map_or(0.0, |l| l.bytes_per_grain());
+        per_grain as f64 + tables as f64 / n + lists + sched.calendar.bytes_per_grain()
+    }
+
+    /// Position (wrapped into the box) and velocity of grain `i` at `t`.
+    pub fn state_of(&self, i: usize, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        self.world.state_of(i, t)
+    }
+
+    /// Total kinetic energy at `t`, J.
+    pub fn kinetic_energy(&self, t: f64) -> f64 {
+        self.world.kinetic_energy(t)
+    }
+
+    /// Checks grain `i` against the gap and its neighbours (the audit).
+    pub fn audit_grain(&self, i: usize) -> Result<()> {
+        self.world.audit_grain(i)
+    }
+
+    /// Runs until the end time, feeding every event to `handler`.
+    pub fn run(
+        &mut self,
+        handler: &mut dyn EventHandler,
+        monitor: &mut dyn RunMonitor,
+    ) -> Result<RunEnd> {
+        const TICK_EVERY: u32 = 4096;
+        let mut ticks = 0u32;
+        loop {
+            // A lone grain's plate contacts go back to back (lone.rs);
+            // every other calendar entry through `step`.
+            let contacts = self.lone_plate_contacts(handler, TICK_EVERY - ticks)?;
+            if contacts > 0 {
+                ticks += contacts;
+            } else if self.step(handler)? {
+                ticks += 1;
+            } else {
+                break;
+            }
+            if ticks == TICK_EVERY {
+                ticks = 0;
+                if !monitor.tick(self.world.now, &self.sched.counters) {
+                    return Ok(RunEnd::Interrupted);
+                }
+            }
+        }
+        if self.world.now < self.end {
+            self.world.now = self.end;
+        }
+        Ok(RunEnd::Completed)
+    }
+
+    /// Processes the next calendar entry; false when the run is over.
+    pub fn step(&mut self, handler: &mut dyn EventHandler) -> Result<bool> {
+        let next = self.sched.calendar.peek();
+        // A field change comes before every event at or after its instant.
+        let next_change = self.world.next_change;
+        if next_change <= self.end && next.is_none_or(|(_, t)| t.into_inner() >= next_change) {
+            self.on_field_change()?;
+            return Ok(true);
+        }
+        if let Some(zero) = self.world.scatter.as_ref().map(|s| s.next_zero) {
+            if zero <= self.end && next.is_none_or(|(_, t)| t.into_inner() >= zero) {
+                self.on_field_zero(zero)?;
+                return Ok(true);
+            }
+        }
+        let (i, t) = match next {
+            Some((i, t)) if t.into_inner() <= self.end => (i, t.into_inner()),
+            _ => return Ok(false),
+        };
+        if t < self.world.now {
+            return Err(Error::Simulation {
+                time: self.world.now,
+                message: format!("grain {i}: event at {t:?} s is in the past"),
+            });
+        }
+        self.world.now = t;
+        self.sched.counters.calendar_pops += 1;
+        self.dispatch(i, handler)?;
+        Ok(true)
+    }
+}
