@@ -4,7 +4,7 @@
 //!
 //! The engine is split as DynamO and rapier split theirs:
 //!
-//! - the state ([`world`](self) in `world.rs`, built in `setup.rs`): grains,
+//! - the state (`World` in `world.rs`, built in `setup.rs`): grains,
 //!   field and schedule, parameters, cells or lists, the resting grid, the
 //!   options' state, the random stream, the clock;
 //! - the rules (`rules/`, one file per event kind) and the model options

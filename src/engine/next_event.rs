@@ -13,11 +13,12 @@ use super::scheduler::Scheduler;
 use super::world::World;
 use crate::engine::predict::{
     time_of_exit_grain_cell, time_of_exit_grain_sphere, time_of_exit_grain_sphere_straight,
-    time_of_impact_grain_grain, time_of_impact_grain_plates, PairStatus, PlateStatus,
+    time_of_exit_grain_zone, time_of_impact_grain_grain, time_of_impact_grain_plates, PairStatus,
+    PlateStatus, ZoneExitStatus,
 };
 use crate::engine::spatial::cells::NeighborCell;
+use crate::engine::spatial::neighbor_list::NeighborLists;
 use crate::error::Result;
-use crate::model::image_zones::ZoneExitStatus;
 
 impl Scheduler {
     /// The next event of grain `i` after its pending collision went stale
@@ -98,7 +99,8 @@ impl Scheduler {
                 (hit.time, hit.status, hit.velocity, None, hit.phase)
             }
             Some(zones) => {
-                let exit = zones.time_of_exit_grain_zone(
+                let exit = time_of_exit_grain_zone(
+                    zones,
                     i,
                     &motion,
                     g.radius,
@@ -165,53 +167,91 @@ impl Scheduler {
         entered: Option<(usize, i32)>,
     ) -> Result<()> {
         self.counters.predictions += 1;
-        let now = world.now;
         if !world.grains[i].is_flying() {
-            let chi = world.screening_factor(i);
-            let threshold = world.liftoff_threshold(i, chi);
-            // A lift-off after the next field change is predicted again at
-            // the change; with a scattered threshold, one after the next
-            // zero of the field at the zero, with the new offset.
-            let until = world
-                .scatter
-                .as_ref()
-                .map_or(world.next_change, |s| s.next_zero.min(world.next_change));
-            return match world.params.field.first_time_at_least(now, threshold) {
-                Some(t) if t < until => self.set_pending(i, Pending::Liftoff, t),
-                _ => self.set_pending(i, Pending::Idle, f64::INFINITY),
-            };
+            return self.predict_liftoff(world, i);
         }
         if world.lists.is_some() && world.all_force_free() {
             return self.predict_straight(world, i);
         }
-        let (mut best, mut best_time) = self.next_own_event(world, i);
+        let (best, best_time) = self.next_own_event(world, i);
         if let Some(lists) = &world.lists {
-            let exit = time_of_exit_grain_sphere(
-                &world.grains[i].flight,
-                &world.drive,
-                now,
-                lists.centre(i),
-                lists.reach(),
-                best_time,
-            );
-            if exit < best_time {
-                best_time = exit;
-                best = Pending::SkinExit;
-            }
-            let mut pair = PairCandidate::NONE;
-            self.counters.full_scans += 1;
-            let mut scan = PairScan::new(world, self.resolved_partner(i), i);
-            scan.listed(world, lists, &mut best_time, &mut pair);
-            self.counters.pair_tests += scan.tests;
-            // Only a hard-sphere scan keeps a runner-up.
-            if let Some(slot) = self.runner_up.get_mut(i) {
-                *slot = RunnerUp::NONE;
-            }
-            return self.schedule_best(world, i, best, best_time, &pair, scan.undecided);
+            return self.predict_listed(world, lists, i, best, best_time);
         }
-        let Some(cells) = &world.cells else {
+        if world.cells.is_none() {
             return self.set_pending(i, best, best_time);
-        };
+        }
+        self.predict_in_cells(world, i, entered, best, best_time)
+    }
+
+    /// Resting grain `i`: its lift-off instant, if it comes before the
+    /// next change of the field (after which it is predicted again) and,
+    /// with a scattered threshold, before the next zero of the field
+    /// (where it draws a new offset).
+    #[inline(always)]
+    fn predict_liftoff(&mut self, world: &World, i: usize) -> Result<()> {
+        let chi = world.screening_factor(i);
+        let threshold = world.liftoff_threshold(i, chi);
+        let until = world
+            .scatter
+            .as_ref()
+            .map_or(world.next_change, |s| s.next_zero.min(world.next_change));
+        match world.params.field.first_time_at_least(world.now, threshold) {
+            Some(t) if t < until => self.set_pending(i, Pending::Liftoff, t),
+            _ => self.set_pending(i, Pending::Idle, f64::INFINITY),
+        }
+    }
+
+    /// Flier `i` with the neighbour lists (a force on some grain): its own
+    /// event `best` at `best_time`, its skin exit, or the earliest
+    /// collision with a listed neighbour.
+    #[inline(always)]
+    fn predict_listed(
+        &mut self,
+        world: &World,
+        lists: &NeighborLists,
+        i: usize,
+        mut best: Pending,
+        mut best_time: f64,
+    ) -> Result<()> {
+        let exit = time_of_exit_grain_sphere(
+            &world.grains[i].flight,
+            &world.drive,
+            world.now,
+            lists.centre(i),
+            lists.reach(),
+            best_time,
+        );
+        if exit < best_time {
+            best_time = exit;
+            best = Pending::SkinExit;
+        }
+        let mut pair = PairCandidate::NONE;
+        self.counters.full_scans += 1;
+        let mut scan = PairScan::new(world, self.resolved_partner(i), i);
+        scan.listed(world, lists, &mut best_time, &mut pair);
+        self.counters.pair_tests += scan.tests;
+        // Only a hard-sphere scan keeps a runner-up.
+        if let Some(slot) = self.runner_up.get_mut(i) {
+            *slot = RunnerUp::NONE;
+        }
+        self.schedule_best(world, i, best, best_time, &pair, scan.undecided)
+    }
+
+    /// Flier `i` with the cells: its own event `best` at `best_time`, its
+    /// cell exit, or the earliest collision in the 27 cells around it (only
+    /// the layer `entered` after a cell exit, when the best pair known
+    /// before still holds).
+    #[inline(always)]
+    fn predict_in_cells(
+        &mut self,
+        world: &World,
+        i: usize,
+        entered: Option<(usize, i32)>,
+        mut best: Pending,
+        mut best_time: f64,
+    ) -> Result<()> {
+        let now = world.now;
+        let cells = world.cells.as_ref().expect("a cell scan comes with cells");
         let cell = cells.cell_of(i);
         let (lo, hi) = cells.bounds(cell);
         let exit = time_of_exit_grain_cell(

@@ -240,6 +240,26 @@ impl PairScan {
             }
             return;
         }
+        self.test_curved(world, k, image, shift, (ek, gravity_k), best_time, pair);
+    }
+
+    /// [`PairScan::test`] of grain `k` on a curved path relative to `i`
+    /// (their vertical terms `vertical_k` differ): the planar prefilter,
+    /// then the certified curved search up to the current best.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn test_curved(
+        &mut self,
+        world: &World,
+        k: usize,
+        image: [i8; 3],
+        shift: Vector3<f64>,
+        (ek, gravity_k): (f64, f64),
+        best_time: &mut f64,
+        pair: &mut PairCandidate,
+    ) {
+        let gk = &world.grains[k];
+        let sigma = self.radius + gk.radius;
         // A curved search stops at the current best.
         self.scanned_until = self.scanned_until.min(*best_time);
         let limit = *best_time;
@@ -383,26 +403,7 @@ impl StraightScan {
                 best.offer(now + hit.time, nb);
             }
         }
-        let TwoEarliest { first, mut second } = best;
-        // The versions (0 above) of the partners found.
-        let pair = match first.partner() {
-            Some((k, image)) => PairCandidate {
-                time: first.time,
-                partner: k as u32,
-                version: grains[k].version,
-                image,
-                scanned_until: PairCandidate::NONE.scanned_until,
-            },
-            None => PairCandidate::NONE,
-        };
-        if let Some((k, _)) = second.partner() {
-            second.version = grains[k].version;
-        }
-        StraightScan {
-            pair,
-            runner_up: second,
-            tests,
-        }
+        best.into_scan(grains, tests)
     }
 }
 
@@ -428,6 +429,32 @@ impl TwoEarliest {
             self.first = RunnerUp::collision(t, nb.grain, nb.image_code, 0);
         } else if t < self.second.time {
             self.second = RunnerUp::collision(t, nb.grain, nb.image_code, 0);
+        }
+    }
+
+    /// The scan's result, with the versions (0 until now) of the partners
+    /// found read from `grains`.
+    #[inline(always)]
+    fn into_scan(self, grains: &[Grain], tests: u64) -> StraightScan {
+        let TwoEarliest { first, mut second } = self;
+        // The versions (0 above) of the partners found.
+        let pair = match first.partner() {
+            Some((k, image)) => PairCandidate {
+                time: first.time,
+                partner: k as u32,
+                version: grains[k].version,
+                image,
+                scanned_until: PairCandidate::NONE.scanned_until,
+            },
+            None => PairCandidate::NONE,
+        };
+        if let Some((k, _)) = second.partner() {
+            second.version = grains[k].version;
+        }
+        StraightScan {
+            pair,
+            runner_up: second,
+            tests,
         }
     }
 

@@ -8,7 +8,7 @@
 use super::world::{lookahead, World};
 use crate::engine::grain::{Grain, Phase};
 use crate::engine::spatial::cells::CellGrid;
-use crate::engine::spatial::neighbor_list::NeighborLists;
+use crate::engine::spatial::neighbor_list::{skin_factor, NeighborLists};
 use crate::engine::spatial::resting_grid::RestingGrid;
 use crate::model::image_zones::ImageZones;
 use crate::model::params::Parameters;
@@ -51,101 +51,18 @@ impl World {
         let n = init.len();
         let drive = params.drive();
         let field = params.field;
-        let (sin0, cos0) = field.sin_cos_at(0.0);
-        let mut grains = Vec::with_capacity(n);
-        for g in init {
-            let mass = 4.0 / 3.0 * PI * g.radius.powi(3) * g.density;
-            let resting =
-                params.has_plates() && g.velocity == Vector3::zeros() && g.position.z == g.radius;
-            let charge = g.charge.unwrap_or(0.0);
-            let flight = if resting {
-                Flight::at_rest(0.0, g.position)
-            } else {
-                Flight {
-                    t0: 0.0,
-                    r0: g.position,
-                    v0: g.velocity,
-                    electric: charge * field.amplitude / mass,
-                    sin0,
-                    cos0,
-                }
-            };
-            grains.push(Grain {
-                radius: g.radius,
-                mass,
-                charge,
-                phase: if resting {
-                    Phase::Resting
-                } else {
-                    Phase::Flying
-                },
-                flight,
-                last_collision: f64::NEG_INFINITY,
-                version: 0,
-                resting_neighbors: 0,
-            });
-        }
+        let mut grains = grain_records(&params, init);
         let box_length = Vector3::new(params.size[0], params.size[1], params.gap);
-        let lists = use_neighbor_lists(&params, &grains).then(|| {
-            let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
-            let centres: Vec<_> = grains.iter().map(|g| g.flight.r0).collect();
-            let volume = box_length.x * box_length.y * box_length.z;
-            let filled: f64 = grains
-                .iter()
-                .map(|g| 4.0 / 3.0 * PI * g.radius.powi(3))
-                .sum();
-            let skin = crate::engine::spatial::neighbor_list::skin_factor(filled / volume)
-                * 2.0
-                * max_radius;
-            NeighborLists::new(
-                box_length,
-                !params.has_plates(),
-                skin,
-                2.0 * max_radius,
-                &centres,
-            )
-        });
-        let cells = (n > 1 && lists.is_none()).then(|| {
-            let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
-            let volume = box_length.x * box_length.y * box_length.z;
-            // About one grain per cell. Between plates grains gather on the
-            // bottom plate, so the planar spacing counts there.
-            let mut spacing = (volume / n as f64).cbrt();
-            if params.has_plates() {
-                spacing = spacing.min((box_length.x * box_length.y / n as f64).sqrt());
-            }
-            let mut grid = CellGrid::new(
-                box_length,
-                !params.has_plates(),
-                2.0 * max_radius,
-                spacing,
-                n,
-            );
-            for (i, g) in grains.iter().enumerate() {
-                let cell = grid.cell_at(&g.flight.r0);
-                grid.insert(i, cell);
-            }
-            grid
-        });
+        let lists = use_neighbor_lists(&params, &grains)
+            .then(|| neighbor_lists(&params, &grains, box_length));
+        let cells = (n > 1 && lists.is_none()).then(|| cell_grid(&params, &grains, box_length));
         let lookahead = lookahead(&field);
         let next_change = params
             .schedule
             .changes
             .first()
             .map_or(f64::INFINITY, |c| c.start);
-        let resting = match params.charging.screening {
-            Some(s) if params.has_plates() => {
-                let max_radius = grains.iter().map(|g| g.radius).fold(0.0, f64::max);
-                let mut grid = RestingGrid::new(params.size, max_radius, s.search_reach(), n);
-                for (i, g) in grains.iter().enumerate() {
-                    if !g.is_flying() {
-                        grid.insert(i, &g.flight.r0);
-                    }
-                }
-                Some(grid)
-            }
-            _ => None,
-        };
+        let resting = resting_grid(&params, &grains);
         let image_zones = params.image_force.clone().map(|law| {
             let at = grains.iter().map(|g| (g.radius, g.flight.r0.z));
             ImageZones::new(law, at, params.gap)
@@ -180,5 +97,117 @@ impl World {
         }
         world.draw_threshold_offsets();
         world
+    }
+}
+
+/// The grain records of `init` at `t = 0`: a grain between plates at rest
+/// on the bottom plate rests, every other one flies with its charge in
+/// the field of `t = 0`.
+fn grain_records(params: &Parameters, init: &[GrainInit]) -> Vec<Grain> {
+    let field = params.field;
+    let (sin0, cos0) = field.sin_cos_at(0.0);
+    let mut grains = Vec::with_capacity(init.len());
+    for g in init {
+        let mass = 4.0 / 3.0 * PI * g.radius.powi(3) * g.density;
+        let resting =
+            params.has_plates() && g.velocity == Vector3::zeros() && g.position.z == g.radius;
+        let charge = g.charge.unwrap_or(0.0);
+        let flight = if resting {
+            Flight::at_rest(0.0, g.position)
+        } else {
+            Flight {
+                t0: 0.0,
+                r0: g.position,
+                v0: g.velocity,
+                electric: charge * field.amplitude / mass,
+                sin0,
+                cos0,
+            }
+        };
+        grains.push(Grain {
+            radius: g.radius,
+            mass,
+            charge,
+            phase: if resting {
+                Phase::Resting
+            } else {
+                Phase::Flying
+            },
+            flight,
+            last_collision: f64::NEG_INFINITY,
+            version: 0,
+            resting_neighbors: 0,
+        });
+    }
+    grains
+}
+
+/// The largest radius among `grains`, m.
+fn max_radius(grains: &[Grain]) -> f64 {
+    grains.iter().map(|g| g.radius).fold(0.0, f64::max)
+}
+
+/// The neighbour lists of `grains` in a box of `box_length`, with the
+/// skin measured for their packing fraction.
+fn neighbor_lists(
+    params: &Parameters,
+    grains: &[Grain],
+    box_length: Vector3<f64>,
+) -> NeighborLists {
+    let max_radius = max_radius(grains);
+    let centres: Vec<_> = grains.iter().map(|g| g.flight.r0).collect();
+    let volume = box_length.x * box_length.y * box_length.z;
+    let filled: f64 = grains
+        .iter()
+        .map(|g| 4.0 / 3.0 * PI * g.radius.powi(3))
+        .sum();
+    let skin = skin_factor(filled / volume) * 2.0 * max_radius;
+    NeighborLists::new(
+        box_length,
+        !params.has_plates(),
+        skin,
+        2.0 * max_radius,
+        &centres,
+    )
+}
+
+/// The cell grid of `grains` in a box of `box_length`: about one grain
+/// per cell. Between plates grains gather on the bottom plate, so the
+/// planar spacing counts there.
+fn cell_grid(params: &Parameters, grains: &[Grain], box_length: Vector3<f64>) -> CellGrid {
+    let n = grains.len();
+    let volume = box_length.x * box_length.y * box_length.z;
+    let mut spacing = (volume / n as f64).cbrt();
+    if params.has_plates() {
+        spacing = spacing.min((box_length.x * box_length.y / n as f64).sqrt());
+    }
+    let mut grid = CellGrid::new(
+        box_length,
+        !params.has_plates(),
+        2.0 * max_radius(grains),
+        spacing,
+        n,
+    );
+    for (i, g) in grains.iter().enumerate() {
+        let cell = grid.cell_at(&g.flight.r0);
+        grid.insert(i, cell);
+    }
+    grid
+}
+
+/// The grid of the resting grains, when screening is on between plates.
+fn resting_grid(params: &Parameters, grains: &[Grain]) -> Option<RestingGrid> {
+    match params.charging.screening {
+        Some(s) if params.has_plates() => {
+            let reach = s.search_reach();
+            let mut grid = RestingGrid::new(params.size, max_radius(grains), reach, grains.len());
+            for (i, g) in grains.iter().enumerate() {
+                if !g.is_flying() {
+                    grid.insert(i, &g.flight.r0);
+                }
+            }
+            Some(grid)
+        }
+        _ => None,
     }
 }

@@ -61,7 +61,7 @@ pub enum CalendarKind {
     /// `O(log n)` per update, one match per level.
     Tournament,
     /// The calendar queue: time buckets, `O(1)` per update (the fastest
-    /// from 10^3 to 10^6 grains, README "Performance").
+    /// from 10^3 to 10^6 grains, docs/performance.md).
     CalendarQueue,
     /// The default: the indexed heap for a single grain, the tournament
     /// tree for fewer than [`QUEUE_FROM_GRAINS`] grains, the calendar

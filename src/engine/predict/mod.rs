@@ -9,6 +9,7 @@ mod cell;
 mod pair;
 mod pair_lanes;
 mod plate;
+mod zone;
 
 pub use cell::{
     time_of_exit_grain_cell, time_of_exit_grain_sphere, time_of_exit_grain_sphere_straight,
@@ -20,3 +21,4 @@ pub use pair::{
 };
 pub use pair_lanes::{time_of_impact_grain_grain_linear_x2, PairImpactsX2};
 pub use plate::{time_of_impact_grain_plates, PlateHit, PlateStatus};
+pub use zone::{time_of_exit_grain_zone, ZoneExit, ZoneExitStatus};

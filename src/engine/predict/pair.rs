@@ -205,23 +205,7 @@ fn curved_impact(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
     let accel = rel.vertical.max_acceleration();
     // Contact within this distance of sigma counts as touching.
     let touch = touch_gap(sigma);
-    // In contact and not approaching at the start (just collided, or one
-    // grain has just lifted off or been knocked off beside the other): the
-    // present distance, if below sigma, is the contact distance, so that
-    // the contact the pair is in is not found again.
-    // (Only when its radial speed could not carry it out of the contact
-    // under the largest acceleration: otherwise the bound below steps out
-    // of it anyway.)
-    let dist0 = rel.dr.norm();
-    let radial0 = rel.dr.dot(&rel.dv) / dist0;
-    let sigma = if dist0 <= sigma + touch
-        && (rel.resolved || radial0 >= 0.0)
-        && leaves_only_by_curvature(radial0, accel, touch)
-    {
-        sigma.min(dist0)
-    } else {
-        sigma
-    };
+    let sigma = contact_distance_at_start(rel, sigma, accel, touch);
     let mut s = 0.0;
     for _ in 0..MAX_STEPS {
         if s > horizon {
@@ -238,16 +222,8 @@ fn curved_impact(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
                 time: s,
             };
         }
-        // Whole remaining interval excluded? In the plane the motion is
-        // exactly linear, so a planar closest approach at sigma or beyond
-        // rules out contact whatever z does (at sigma exactly, z can only
-        // slide the pair along the contact); otherwise the straight-line
-        // bound.
-        let rest = horizon - s;
-        let planar = |w: Vector3<f64>| Vector3::new(w.x, w.y, 0.0);
-        if line_distance_min(planar(r), planar(v), rest) >= sigma - touch
-            || line_distance_min(r, v, rest) - 0.5 * accel * rest * rest > sigma + touch
-        {
+        // Whole remaining interval excluded?
+        if cannot_touch_before(r, v, horizon - s, sigma, touch, accel) {
             return MISS;
         }
         // gap(s + h) >= gap + radial h - accel h^2 / 2: step to its root.
@@ -299,6 +275,47 @@ fn curved_impact(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
         status: PairStatus::Undecided,
         time: s.min(horizon),
     }
+}
+
+/// The contact distance of a curved search: `sigma`, or the present
+/// distance when below it for a pair in contact and not approaching at the
+/// start (just collided, or one grain has just lifted off or been knocked
+/// off beside the other), so that the contact the pair is in is not found
+/// again. (Only when its radial speed could not carry it out of the
+/// contact under the largest acceleration `accel`: otherwise the
+/// advancement steps out of it anyway.)
+#[inline(always)]
+fn contact_distance_at_start(rel: &RelativeMotion, sigma: f64, accel: f64, touch: f64) -> f64 {
+    let dist0 = rel.dr.norm();
+    let radial0 = rel.dr.dot(&rel.dv) / dist0;
+    if dist0 <= sigma + touch
+        && (rel.resolved || radial0 >= 0.0)
+        && leaves_only_by_curvature(radial0, accel, touch)
+    {
+        sigma.min(dist0)
+    } else {
+        sigma
+    }
+}
+
+/// True when a pair at `r`, `v` relative to each other cannot touch
+/// within `rest`: in the plane the motion is exactly linear, so a planar
+/// closest approach at `sigma` or beyond rules out contact whatever `z`
+/// does (at `sigma` exactly, `z` can only slide the pair along the
+/// contact); otherwise the straight-line bound less the largest
+/// acceleration's `accel rest^2 / 2`.
+#[inline(always)]
+fn cannot_touch_before(
+    r: Vector3<f64>,
+    v: Vector3<f64>,
+    rest: f64,
+    sigma: f64,
+    touch: f64,
+    accel: f64,
+) -> bool {
+    let planar = |w: Vector3<f64>| Vector3::new(w.x, w.y, 0.0);
+    line_distance_min(planar(r), planar(v), rest) >= sigma - touch
+        || line_distance_min(r, v, rest) - 0.5 * accel * rest * rest > sigma + touch
 }
 
 /// True when a pair in contact, parting at radial speed `radial`, could be

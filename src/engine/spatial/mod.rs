@@ -6,5 +6,6 @@
 //! grain indices and positions only; what an event does is not theirs.
 
 pub mod cells;
+mod list_store;
 pub mod neighbor_list;
 pub mod resting_grid;

@@ -1,7 +1,7 @@
 //! The results file of a sweep: its heading, one row per run, the reorder
 //! buffer that writes rows in run order, and the merge of shard files.
 //!
-//! Owns the file format (README, "Sweeps"):
+//! Owns the file format (docs/commands.md, "Sweeps"):
 //!
 //! ```text
 //! # edgran sweep
