@@ -1,0 +1,210 @@
+//! Scene files: the TOML description of one simulation (README, docs/scene.md).
+//!
+//! Owns turning a scene file into validated parameters and the grains at
+//! `t = 0`: parsing, `--set` overrides, defaults, validation and the initial
+//! grain placement. It turns user input into checked numbers; it runs no
+//! physics, and it may not touch the engine or the output (they read a
+//! [`Scene`]; nothing here calls them). Every key here is a contract with
+//! users' scripts.
+//!
+//! - [`load`] / [`from_toml_str`]: TOML text, then `--set section.key=value`
+//!   overrides in order, then serde (unknown keys rejected with line and
+//!   column), then [`Scene::validate`].
+//! - [`Scene::initial_grains`]: the grains at `t = 0` for `grains.init` =
+//!   `rest`, `gas`, `lattice` (placed with `Xoshiro256PlusPlus` seeded by
+//!   `run.seed`, O(N) expected) or `file` (an init CSV).
+//!
+//! The files, one idea each:
+//!
+//! - `mod.rs`: the [`Scene`] itself, its sections and the grains it yields;
+//! - `config.rs`: the types of the sections (`[cell]`, `[field]`, ...), their
+//!   defaults and serde names;
+//! - `parse.rs`: a scene file's text to a [`Scene`], errors located by line
+//!   and column;
+//! - `overrides.rs`: one `--set section.key=value`, checked against the schema;
+//! - `validate.rs`: the checks of every value and combination, section by
+//!   section;
+//! - `placement.rs`: random (`rest`, `gas`) and lattice placement, species;
+//! - `init_file.rs`: the reader of initial-state CSV files;
+//! - `grid.rs`: the cell list behind the overlap checks of placement and
+//!   init files.
+
+mod config;
+mod grid;
+mod init_file;
+mod overrides;
+mod parse;
+mod placement;
+mod validate;
+
+pub use config::{
+    AnalysisConfig, CellConfig, ChargeExchange, ContactConfig, FieldConfig, GrainsConfig, Init,
+    NumericsConfig, PhysicsConfig, RunConfig, ScheduleSegmentConfig, ScreeningConfig,
+    ScreeningKernelKind, SpeciesConfig, Walls,
+};
+pub use parse::{from_toml_str, load};
+pub use validate::MAX_ROOT_TOLERANCE;
+
+use crate::error::{Error, Result};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// One simulation, as read from a scene file.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// The capacitor cell.
+    pub cell: CellConfig,
+    /// The applied field.
+    #[serde(default)]
+    pub field: FieldConfig,
+    /// Gravity.
+    #[serde(default)]
+    pub physics: PhysicsConfig,
+    /// The grains.
+    pub grains: GrainsConfig,
+    /// Contact laws at plates and between grains.
+    #[serde(default)]
+    pub contact: ContactConfig,
+    /// Screening of the contact charge by resting neighbours.
+    #[serde(default)]
+    pub screening: ScreeningConfig,
+    /// Duration and seed.
+    pub run: RunConfig,
+    /// Accuracy and algorithm knobs.
+    #[serde(default)]
+    pub numerics: NumericsConfig,
+    /// Cluster analysis of the time series.
+    #[serde(default)]
+    pub analysis: AnalysisConfig,
+    /// Image-force zones near the plates (docs/model-extensions.md).
+    #[serde(default)]
+    pub image_force: crate::image_zones::ImageForceConfig,
+    /// Folder of the scene file: relative paths resolve against it.
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+/// The sections of a scene file, in file order (the top-level keys of
+/// [`Scene`]).
+pub const SECTIONS: [&str; 10] = [
+    "cell",
+    "field",
+    "physics",
+    "grains",
+    "contact",
+    "screening",
+    "run",
+    "numerics",
+    "analysis",
+    "image_force",
+];
+
+/// One grain at `t = 0`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GrainInit {
+    /// Centre, m: `x` in `[0, Lx)`, `y` in `[0, Ly)`, `z` in `[a, H - a]`
+    /// between plates or `[0, H)` for periodic walls. A grain between plates
+    /// with `z == radius` exactly and zero velocity rests on the bottom plate.
+    pub position: Vector3<f64>,
+    /// Velocity, m/s.
+    pub velocity: Vector3<f64>,
+    /// Radius `a`, m.
+    pub radius: f64,
+    /// Material density `rho`, kg/m^3.
+    pub density: f64,
+    /// Charge, C, from the `q` column of an init file; `None` when the scene
+    /// gives none (the engine decides).
+    pub charge: Option<f64>,
+}
+
+impl Scene {
+    /// The field over the run: `[field]` and its `[[field.schedule]]`.
+    pub fn field_schedule(&self) -> crate::schedule::FieldSchedule {
+        let base = crate::field::Field {
+            amplitude: self.field.amplitude,
+            frequency: self.field.frequency,
+            phase: self.field.phase,
+        };
+        let segments: Vec<_> = self
+            .field
+            .schedule
+            .iter()
+            .map(|s| crate::schedule::FieldSegment {
+                start: s.start,
+                amplitude: s.amplitude,
+                frequency: s.frequency,
+            })
+            .collect();
+        crate::schedule::FieldSchedule::new(base, &segments)
+    }
+
+    /// The grains at `t = 0`, placed as `grains.init` says (see the module
+    /// docs and docs/scene.md). Validates the scene first. Random placement
+    /// uses `Xoshiro256PlusPlus::seed_from_u64(run.seed)`, so a seed gives the
+    /// same grains on every machine; it takes O(N) expected time.
+    pub fn initial_grains(&self) -> Result<Vec<GrainInit>> {
+        self.validate()?;
+        match self.grains.init {
+            Init::Rest => self.place_rest(),
+            Init::Gas => self.place_gas(),
+            Init::Lattice => self.place_lattice(),
+            Init::File => self.read_init_file(),
+        }
+    }
+}
+
+/// A number for messages: at most 10 significant digits, plain when
+/// readable, scientific otherwise.
+fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let x: f64 = format!("{x:.9e}").parse().unwrap_or(x);
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// An empty vector with room for `n` items, or an error instead of an abort.
+fn reserve<T>(n: usize) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| {
+        Error::scene(
+            "grains.count",
+            format!("cannot allocate memory for {n} grains"),
+        )
+    })?;
+    Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    const MINIMAL: &str = "[cell]\ngap = 1e-3\nsize = [1e-3, 2e-3]\n\
+        [grains]\ncount = 10\nradius = 1e-5\ndensity = 1000\n[run]\nduration = 1\n";
+
+    /// The smallest valid scene, with `overrides` applied (`base_dir` is
+    /// `base`).
+    pub(super) fn minimal(overrides: &[&str]) -> Result<Scene> {
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        from_toml_str(MINIMAL, "t.toml", Path::new("base"), &overrides)
+    }
+
+    #[test]
+    fn numbers_in_messages() {
+        assert_eq!(num(-1.0), "-1");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(1.5), "1.5");
+        assert_eq!(num(35e-6), "3.5e-5");
+        assert_eq!(num(1e-3 - 35e-6), "9.65e-4");
+        assert_eq!(num(0.002), "0.002");
+        assert_eq!(num(2.3e7), "2.3e7");
+        assert_eq!(num(f64::NAN), "NaN");
+    }
+}
