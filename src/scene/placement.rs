@@ -61,9 +61,9 @@ fn lattice_cells(len: [f64; 3], count: usize) -> [usize; 3] {
     cells(n)
 }
 
-/// The first `n` sites of an FCC lattice of `cells` cubic cells of sides
-/// `c`, layer by layer from the bottom (`z0` is the lowest centre height
-/// the lattice may use).
+/// The first `n` sites of an FCC lattice of `cells` (per axis) cells of
+/// sides `c`, layer by layer from the bottom (`z0` is the lowest centre
+/// height the lattice may use).
 fn fcc_sites(z0: f64, c: [f64; 3], cells: [usize; 3], n: usize) -> Result<Vec<Vector3<f64>>> {
     let mut positions: Vec<Vector3<f64>> = reserve(n)?;
     'fill: for layer in 0..2 * cells[2] {
