@@ -1,4 +1,4 @@
-//! Scene files: the TOML description of one simulation (README, docs/scene.md).
+//! Scene files: the TOML description of one simulation (docs/scene.md).
 //!
 //! Owns turning a scene file into validated parameters and the grains at
 //! `t = 0`: parsing, `--set` overrides, defaults, validation and the initial
