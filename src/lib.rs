@@ -22,7 +22,7 @@
 //! - [`analysis`]: clusters, coarsening fits, the accuracy report;
 //! - [`experiments`]: sweeps, hysteresis loops and the phase diagram, the
 //!   benchmark systems;
-//! - [`reference`]: the integrators the engine is checked against;
+//! - [`reference`](mod@reference): the integrators the engine is checked against;
 //! - [`platform`]: the huge-page allocator, software prefetch;
 //! - [`cli`]: the command line.
 //!

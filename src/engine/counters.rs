@@ -8,7 +8,7 @@
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counters {
     /// Stream events by kind (collisions counted once per pair), indexed by
-    /// [`EventKind::index`].
+    /// [`EventKind::index`](crate::model::events::EventKind::index).
     pub events: [u64; 5],
     /// Cell exits processed.
     pub cell_exits: u64,

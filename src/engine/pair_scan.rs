@@ -64,7 +64,7 @@ impl PairScan {
             tests: 0,
             undecided: None,
             force_free: world.grains[i].is_flying() && electric == 0.0 && gravity == 0.0,
-            resolved_partner: resolved_partner,
+            resolved_partner,
         }
     }
 
@@ -88,7 +88,7 @@ impl PairScan {
             tests: 0,
             undecided: None,
             force_free: true,
-            resolved_partner: resolved_partner,
+            resolved_partner,
         }
     }
 

@@ -1,6 +1,6 @@
 //! A high-precision reference for one grain between the plates: the
 //! closed-form flight of docs/model.md ("Flight") evaluated in double-double
-//! arithmetic ([`dd`]), with plate hits bracketed by a certified marching
+//! arithmetic ([`dd`](crate::numerics::dd)), with plate hits bracketed by a certified marching
 //! scan and bisected to far below one `f64` ulp, and the charge,
 //! restitution, settling and lift-off rules of docs/model.md applied at each
 //! event.

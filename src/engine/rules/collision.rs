@@ -27,6 +27,15 @@ pub(in crate::engine) struct Collision {
     pub(in crate::engine) around: Vec<usize>,
 }
 
+/// The velocities after an impact, its impulse and the grain it
+/// dislodged.
+struct Impact {
+    vi: Vector3<f64>,
+    vj: Vector3<f64>,
+    impulse: f64,
+    dislodged: Option<usize>,
+}
+
 /// A collision of two free grains with restitution `e`: `n` the unit
 /// vector from `j` to `i`, `vn` the approach speed. Returns the velocities
 /// after it and the impulse.
@@ -68,7 +77,12 @@ impl World {
         let vn = -(vi - vj).dot(&n);
         let (gi, gj) = (self.grains[i], self.grains[j]);
         let e = self.restitution_now(&gi, &gj);
-        let (vi2, vj2, impulse, dislodged) = self.impact_velocities(i, j, vi, vj, n, vn, e)?;
+        let Impact {
+            vi: vi2,
+            vj: vj2,
+            impulse,
+            dislodged,
+        } = self.impact_velocities(i, j, vi, vj, n, vn, e)?;
         let (vi2, vj2) = self.floor_separation(&gi, &gj, vi2, vj2, n);
         let (qi, qj) = self.charges_after_contact(&gi, &gj, n);
         let mut around = Vec::new();
@@ -127,7 +141,7 @@ impl World {
         n: Vector3<f64>,
         vn: f64,
         e: f64,
-    ) -> Result<(Vector3<f64>, Vector3<f64>, f64, Option<usize>)> {
+    ) -> Result<Impact> {
         let (gi, gj) = (self.grains[i], self.grains[j]);
         let free = free_collision(&gi, &gj, vi, vj, n, vn, e);
         let rebound = match (gi.phase, gj.phase) {
@@ -139,7 +153,7 @@ impl World {
             }
             _ => None,
         };
-        Ok(match (gi.phase, gj.phase, rebound) {
+        let (vi, vj, impulse, dislodged) = match (gi.phase, gj.phase, rebound) {
             (Phase::Flying, Phase::Flying, _) => (free.0, free.1, free.2, None),
             (_, _, Some((target, speed))) => {
                 let (vi2, vj2, impulse) = free;
@@ -166,6 +180,12 @@ impl World {
                     message: format!("collision predicted between resting grains {i} and {j}"),
                 })
             }
+        };
+        Ok(Impact {
+            vi,
+            vj,
+            impulse,
+            dislodged,
         })
     }
 
