@@ -51,7 +51,7 @@ fn may_return_by(motion: &VerticalMotion, distance: f64, speed: f64, horizon: f6
 
 /// The first plate contact of a grain of radius `radius` in a gap `gap`
 /// moving with `motion`, within `horizon` of its anchor at absolute `t0`.
-#[inline]
+#[inline(always)]
 pub fn time_of_impact_grain_plates(
     motion: &VerticalMotion,
     radius: f64,
