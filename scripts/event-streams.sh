@@ -15,7 +15,7 @@ out=$2
 mkdir -p "$out"
 cd "$(dirname "$0")/.."
 stream() { # name scene duration
-    "$bin" run "$2" --duration "$3" --events "$out/$1.csv" > "$out/$1.txt"
+    "$bin" run "$2" --duration "$3" --set 'run.snapshots=[]' --events "$out/$1.csv" > "$out/$1.txt" 2>&1
 }
 for s in tests/scenes/audit_*.toml; do
     name=$(basename "$s" .toml)
