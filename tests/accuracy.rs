@@ -6,7 +6,9 @@
 use edgran::analysis::accuracy::{
     liftoff_onset, perturbation_growth, plate_hit_errors, plate_hits, reference_plate_hits, Method,
 };
-use edgran::constants::{charge_coefficient, contact_force_coefficient, EPS0, ZETA3};
+use edgran::constants::{charge_coefficient, contact_force_coefficient};
+
+mod common;
 use edgran::events::EventKind;
 use edgran::reference::SingleGrainReference;
 use edgran::scene::{self, Scene};
@@ -26,10 +28,10 @@ fn letter(overrides: &[&str]) -> Scene {
     scene::load(&scene_path("letter-single-grain.toml"), &o).expect("scene")
 }
 
-/// docs/model.md: `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
+/// docs/model.md: `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))` of the
+/// scene's grains.
 fn model_e1(s: &Scene) -> f64 {
-    (s.grains.density * s.physics.gravity * s.grains.radius / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0)))
-        .sqrt()
+    common::e1_of(s.grains.density, s.grains.radius, s.physics.gravity)
 }
 
 #[test]

@@ -21,6 +21,8 @@ use proptest::test_runner::RngSeed;
 use std::f64::consts::PI;
 use std::path::Path;
 
+mod common;
+
 /// Physical events a case runs for (at most).
 const MAX_EVENTS: u64 = 5000;
 
@@ -76,9 +78,7 @@ impl Case {
             let l = (self.n as f64 * PI * a * a / self.fill).sqrt().max(4.0 * a);
             ("plates", GAP, l, 9.81)
         };
-        // E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))) (docs/model.md, "Lift-off").
-        let e1 = (DENSITY * 9.81 * a / (3.0 * 8.8541878128e-12 * (1.2020569031595942 + 1.0 / 6.0)))
-            .sqrt();
+        let e1 = common::e1_of(DENSITY, a, 9.81);
         let (amplitude, frequency) = match self.drive {
             Drive::Off => (0.0, 0.0),
             Drive::Ac(k, f) => (k * e1, f),
@@ -171,31 +171,9 @@ struct Recorder(Vec<[u64; 16]>);
 
 impl EventHandler for Recorder {
     fn on_event(&mut self, e: &EventRecord) -> Result<()> {
-        self.0.push(bits(e));
+        self.0.push(common::record_bits(e));
         Ok(())
     }
-}
-
-/// The fields of a record, floats as their bit patterns.
-fn bits(e: &EventRecord) -> [u64; 16] {
-    [
-        e.time.to_bits(),
-        e.kind.index() as u64,
-        e.grain as u64,
-        e.partner.map_or(u64::MAX, |j| j as u64),
-        e.position.x.to_bits(),
-        e.position.y.to_bits(),
-        e.position.z.to_bits(),
-        e.velocity.x.to_bits(),
-        e.velocity.y.to_bits(),
-        e.velocity.z.to_bits(),
-        e.charge.to_bits(),
-        e.normal_speed.to_bits(),
-        e.impulse.to_bits(),
-        e.charge_delivered.to_bits(),
-        e.mass.to_bits(),
-        e.contact_distance.to_bits(),
-    ]
 }
 
 /// What a run produced: the records, the counters, the final time (bits),

@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{edgran, fails_with, ok, stderr, Scratch};
+use common::{assert_repeatable, e1, edgran, events_file, fails_with, ok, stderr, Scratch};
 
 const HEADER: &str = "t,kind,i,j,x,y,z,vx,vy,vz,q,vn";
 const KINDS: [&str; 5] = ["liftoff", "bottom", "settle", "top", "collision"];
@@ -89,13 +89,6 @@ fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).expect("summary is JSON")
 }
 
-/// The lift-off field of the letter's copper grains (docs/model.md):
-/// `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
-fn e1_copper() -> f64 {
-    let (eps0, zeta3): (f64, f64) = (8.8541878128e-12, 1.2020569031595942);
-    (8960.0 * 9.81 * 17.5e-6 / (3.0 * eps0 * (zeta3 + 1.0 / 6.0))).sqrt()
-}
-
 /// The letter scene's amplitude, read from the file.
 fn letter_amplitude() -> f64 {
     let text = std::fs::read_to_string(scene("letter-single-grain.toml")).expect("scene");
@@ -176,21 +169,12 @@ fn summary_as_csv() {
 #[test]
 fn runs_are_byte_identical_and_stdout_matches_the_file() {
     let tmp = Scratch::new("identical");
-    let run = |events: &Path| {
-        ok(edgran(&[
-            "run".as_ref(),
-            scene("dc-shuttle.toml").as_os_str(),
-            "--events".as_ref(),
-            events.as_os_str(),
-        ]))
-    };
-    let (a, b) = (tmp.path("a.csv"), tmp.path("b.csv"));
-    run(&a);
-    run(&b);
-    let a = std::fs::read(&a).expect("a");
-    let b = std::fs::read(&b).expect("b");
+    let shuttle = scene("dc-shuttle.toml");
+    let a = assert_repeatable("dc-shuttle.toml", |k| {
+        let args = ["run".as_ref(), shuttle.as_os_str()];
+        events_file(&args, &tmp.path(&format!("{k}.csv")))
+    });
     assert!(a.len() > 1000);
-    assert!(a == b, "two runs differ");
 
     // `--events -`: the same bytes on stdout (the summary goes to stderr).
     let out = edgran(&[
@@ -257,16 +241,16 @@ fn duration_seed_and_set_take_effect() {
     }
 
     // --seed: `init = "rest"` places the grain at random.
-    let (seeded, _) = run(&["--duration", "2", "--seed", "7"], "seed");
+    let seeded = assert_repeatable("--seed 7", |k| {
+        run(&["--duration", "2", "--seed", "7"], &format!("seed-{k}")).0
+    });
     let xy = |rows: &[Row]| (rows[0].values[0], rows[0].values[1]);
     assert_ne!(xy(&base), xy(&seeded), "another seed, another place");
-    let (again, _) = run(&["--duration", "2", "--seed", "7"], "seed-again");
-    assert_eq!(seeded, again, "the same seed, the same run");
 
     // --set field.frequency=20: the first lift-off at asin(E1/E0) / (2 pi f)
     // comes at half the letter's 40 Hz rate.
     let (slow, _) = run(&["--duration", "2", "--set", "field.frequency=20"], "slow");
-    let s = e1_copper() / letter_amplitude();
+    let s = e1() / letter_amplitude();
     for (rows, f) in [(&base, 40.0), (&slow, 20.0)] {
         assert_eq!(rows[0].kind, "liftoff");
         let want = s.asin() / (2.0 * PI * f);
@@ -364,7 +348,7 @@ fn shipped_scenes_pass_the_audit() {
 fn snapshots_write_states_frames_and_pictures_with_the_field_in_force() {
     let tmp = Scratch::new("snapshots");
     let text = std::fs::read_to_string(scene("letter-single-grain.toml")).expect("scene");
-    let e1 = e1_copper();
+    let e1 = e1();
     let path = tmp.path("scheduled.toml");
     std::fs::write(
         &path,

@@ -24,6 +24,9 @@ use edgran::scene::{self, Scene};
 use std::f64::consts::PI;
 use std::path::Path;
 
+mod common;
+use common::liu;
+
 /// Grain radius, m (contact distance `sigma = 2 RADIUS`).
 const RADIUS: f64 = 50e-6;
 /// Material density, kg/m^3.
@@ -104,16 +107,6 @@ seed = {seed}
 /// Carnahan-Starling compressibility factor (docs/model.md).
 fn carnahan_starling(eta: f64) -> f64 {
     (1.0 + eta + eta * eta - eta.powi(3)) / (1.0 - eta).powi(3)
-}
-
-/// Hongqin Liu's correction of Carnahan-Starling (SklogWiki, "Liu hard
-/// sphere equation of state": almost two orders of magnitude more accurate),
-/// `Z = (1 + eta + eta^2 - 8/13 eta^3 - eta^4 + eta^5 / 2) / (1 - eta)^3`.
-/// Up to eta = 0.4 it agrees with Kolafa's equation of state,
-/// `(1 + eta + eta^2 - 2/3 (eta^3 + eta^4)) / (1 - eta)^3`, to 1e-4.
-fn liu(eta: f64) -> f64 {
-    let num = 1.0 + eta + eta.powi(2) - 8.0 / 13.0 * eta.powi(3) - eta.powi(4) + 0.5 * eta.powi(5);
-    num / (1.0 - eta).powi(3)
 }
 
 /// Carnahan-Starling pair correlation at contact, `g(sigma)` (docs/model.md).

@@ -9,7 +9,7 @@ use edgran::hysteresis::{run_loop, ModelThresholds, Staircase};
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{edgran, Scratch};
+use common::{assert_repeatable, edgran, Scratch};
 
 fn input(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -21,9 +21,8 @@ fn input(name: &str) -> PathBuf {
 fn loop_of_a_screened_scene_has_e1_below_e2() {
     let scene = edgran::scene::load(&input("hysteresis_small.toml"), &[]).unwrap();
     let model = ModelThresholds::of_scene(&scene);
-    // docs/model.md: E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))), E2 = E1 / sqrt(chi_min).
-    let (rho, a): (f64, f64) = (8960.0, 17.5e-6);
-    let e1 = (rho * 9.81 * a / (3.0 * 8.8541878128e-12 * (1.2020569031595942 + 1.0 / 6.0))).sqrt();
+    // The scene's copper grains: E1 of docs/model.md, E2 = E1 / sqrt(chi_min).
+    let e1 = common::e1();
     assert!((model.e1 / e1 - 1.0).abs() < 1e-12);
     assert!((model.e2 / (e1 / 0.5f64.sqrt()) - 1.0).abs() < 1e-12);
     // Steps of 0.1 E1 that do not land on E1 or E2.
@@ -69,8 +68,8 @@ fn phase_diagram_does_not_depend_on_the_threads() {
     let dir = Scratch::new("threads");
     let scene = input("hysteresis_small.toml");
     let scene = scene.to_str().unwrap();
-    let mut outputs = Vec::new();
-    for threads in ["1", "2"] {
+    let output = assert_repeatable("phase diagram on 1 and 2 threads", |k| {
+        let threads = ["1", "2"][k];
         let csv = dir.path(&format!("pd-{threads}.csv")).display().to_string();
         let out = edgran(&[
             "phase-diagram",
@@ -104,11 +103,10 @@ fn phase_diagram_does_not_depend_on_the_threads() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        outputs.push(std::fs::read_to_string(&csv).unwrap());
-    }
-    assert_eq!(outputs[0], outputs[1]);
-    let lines: Vec<&str> = outputs[0].lines().collect();
-    assert_eq!(lines.len(), 4, "{}", outputs[0]);
+        std::fs::read_to_string(&csv).unwrap()
+    });
+    let lines: Vec<&str> = output.lines().collect();
+    assert_eq!(lines.len(), 4, "{output}");
     assert!(lines[0].starts_with("frequency,seed,e1,e2"));
     // Seeds differ between frequencies.
     let seeds: Vec<&str> = lines[1..]

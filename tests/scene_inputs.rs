@@ -7,6 +7,8 @@ use edgran::error::Error;
 use edgran::scene::{self, GrainInit, Init, Scene, Walls};
 use std::path::{Path, PathBuf};
 
+mod common;
+
 fn inputs(folder: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests")
@@ -416,9 +418,9 @@ fn placement_is_reproducible() {
     for extra in [&[][..], &gas[..], &periodic[..], &lattice[..]] {
         let mut seeded = extra.to_vec();
         seeded.push("run.seed=1");
-        let a = positions(BASE, &seeded);
-        let b = positions(BASE, &seeded);
-        assert_eq!(a, b, "{extra:?}: same seed, different grains");
+        let a = common::assert_repeatable(&format!("{extra:?}: placement"), |_| {
+            positions(BASE, &seeded)
+        });
         let mut other = extra.to_vec();
         other.push("run.seed=2");
         let c = positions(BASE, &other);

@@ -13,15 +13,15 @@ use nalgebra::Vector3;
 use std::f64::consts::{PI, TAU};
 use std::path::Path;
 
+mod common;
+
 const RADIUS: f64 = 35e-6;
 const DENSITY: f64 = 8960.0;
 const G: f64 = 9.81;
 
-/// E1 of docs/model.md, "Lift-off": `sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
+/// E1 of docs/model.md, "Lift-off", for these grains.
 fn e1() -> f64 {
-    let eps0 = 8.8541878128e-12;
-    let zeta3 = 1.2020569031595942;
-    (DENSITY * G * RADIUS / (3.0 * eps0 * (zeta3 + 1.0 / 6.0))).sqrt()
+    common::e1_of(DENSITY, RADIUS, G)
 }
 
 fn scene_with(field_and_schedule: &str) -> Scene {
@@ -260,27 +260,11 @@ fn below_threshold_nothing_happens_until_the_step() {
 
 #[test]
 fn same_scene_same_bytes() {
-    let dir = std::env::temp_dir().join(format!("edgran-schedule-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::Scratch::new("same-bytes");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/inputs/good/field_schedule.toml");
-    let mut outputs = Vec::new();
-    for k in 0..2 {
-        let events = dir.join(format!("events-{k}.csv"));
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_edgran"))
-            .arg("run")
-            .arg(&scene)
-            .arg("--events")
-            .arg(&events)
-            .output()
-            .expect("the binary runs");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        outputs.push(std::fs::read(&events).unwrap());
-    }
-    let _ = std::fs::remove_dir_all(&dir);
-    assert!(outputs[0].len() > 1000, "the scene does something");
-    assert_eq!(outputs[0], outputs[1]);
+    let events = common::assert_repeatable("field_schedule.toml", |k| {
+        let args = ["run".as_ref(), scene.as_os_str()];
+        common::events_file(&args, &dir.path(&format!("events-{k}.csv")))
+    });
+    assert!(events.len() > 1000, "the scene does something");
 }

@@ -13,7 +13,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 mod common;
-use common::Scratch;
+use common::{assert_repeatable_events, e1, Scratch};
 
 // ---------------------------------------------------------------------------
 // docs/model.md constants and the letter's grain and cell
@@ -47,12 +47,6 @@ fn kf() -> f64 {
 /// Grain mass `m = 4/3 pi a^3 rho`.
 fn mass() -> f64 {
     4.0 / 3.0 * PI * A.powi(3) * RHO
-}
-
-/// Lift-off field `E1`: `kF a^2 E1^2 = m g`, i.e.
-/// `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
-fn e1() -> f64 {
-    (RHO * G * A / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0))).sqrt()
 }
 
 /// The distance the centre travels between the plate contacts, `L = H - 2a`.
@@ -1108,9 +1102,9 @@ fn plate_roughness_is_seeded_and_zero_roughness_is_vertical() {
         }
         .events()
     };
-    let (a, b, c) = (run(1), run(1), run(2));
+    let a = assert_repeatable_events("rough plates, seed 1", |_| run(1));
+    let c = run(2);
     assert!(a.len() > 50, "{} events", a.len());
-    assert_eq!(a, b, "the same seed gives the same events");
     assert_ne!(a, c, "another seed gives other kicks");
     assert!(
         a.iter().any(|e| e.velocity.x != 0.0 && e.velocity.y != 0.0),

@@ -4,7 +4,7 @@
 //! docs/model.md seen in the gas fraction.
 
 mod common;
-use common::{edgran, fails_with, ok, Scratch};
+use common::{assert_repeatable, edgran, fails_with, ok, Scratch};
 use std::path::Path;
 
 /// A few copper grains (a = 17.5 um) resting in a 2 x 2 mm cell of the
@@ -91,10 +91,11 @@ const GRID: [&str; 6] = [
 #[test]
 fn sweeps_are_reproducible_and_independent_of_threads() {
     let dir = scratch("repro");
-    let two = sweep(&dir, "two.csv", &[&GRID[..], &["--jobs", "2"]].concat());
-    let again = sweep(&dir, "again.csv", &[&GRID[..], &["--jobs", "2"]].concat());
+    let two = assert_repeatable("sweep --jobs 2", |k| {
+        let name = format!("two-{k}.csv");
+        sweep(&dir, &name, &[&GRID[..], &["--jobs", "2"]].concat())
+    });
     let one = sweep(&dir, "one.csv", &[&GRID[..], &["--jobs", "1"]].concat());
-    assert_eq!(two, again, "two sweeps differ");
     assert_eq!(two, one, "--jobs 1 and --jobs 2 differ");
 
     let (header, rows) = table(&two);
@@ -329,17 +330,10 @@ fn a_failing_run_leaves_the_rows_before_it() {
     assert_eq!(rows.len(), 2, "runs 0 and 1 are written");
 }
 
-/// E1 of docs/model.md for a copper grain of radius a = 17.5 um.
-fn isolated_liftoff_field() -> f64 {
-    let (eps0, zeta3): (f64, f64) = (8.854_187_812_8e-12, 1.202_056_903_159_594_2);
-    let (rho, g, a): (f64, f64, f64) = (8960.0, 9.81, 17.5e-6);
-    (rho * g * a / (3.0 * eps0 * (zeta3 + 1.0 / 6.0))).sqrt()
-}
-
 #[test]
 fn the_gas_appears_above_the_liftoff_field() {
     let dir = scratch("e1");
-    let e1 = isolated_liftoff_field();
+    let e1 = common::e1();
     assert!((e1 / 2.0569e5 - 1.0).abs() < 1e-4, "E1 = {e1}");
     let ratios = [0.8, 0.95, 0.99, 1.01, 1.05, 1.2];
     let amplitudes: Vec<String> = ratios.iter().map(|r| format!("{:?}", r * e1)).collect();

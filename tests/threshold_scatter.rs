@@ -6,7 +6,9 @@ use edgran::events::{EventKind, EventRecord};
 use std::f64::consts::PI;
 
 mod common;
-use common::{assert_same_events, e1, folder, run_audited, A, EPS0, G, RHO, ZETA3};
+use common::{
+    assert_repeatable_events, assert_same_events, e1, folder, run_audited, A, EPS0, G, RHO, ZETA3,
+};
 
 const F: f64 = 40.0;
 
@@ -161,22 +163,17 @@ fn zero_scatter_gives_the_same_events_as_the_omitted_key() {
 fn a_scattered_run_is_reproducible_and_depends_on_the_seed() {
     let screening = "kernel = \"dipole\"\nthreshold_scatter = 0.02";
     let e0 = 1.02 * e1();
-    let a = grid_run(
-        "seed-a",
-        10,
-        0.19e-3,
-        e0,
-        screening,
-        "duration = 0.3\nseed = 3",
-    );
-    let b = grid_run(
-        "seed-b",
-        10,
-        0.19e-3,
-        e0,
-        screening,
-        "duration = 0.3\nseed = 3",
-    );
+    let a = assert_repeatable_events("scattered thresholds, seed 3", |k| {
+        let name = format!("seed-3-{k}");
+        grid_run(
+            &name,
+            10,
+            0.19e-3,
+            e0,
+            screening,
+            "duration = 0.3\nseed = 3",
+        )
+    });
     let c = grid_run(
         "seed-c",
         10,
@@ -186,7 +183,6 @@ fn a_scattered_run_is_reproducible_and_depends_on_the_seed() {
         "duration = 0.3\nseed = 4",
     );
     assert!(a.len() > 100);
-    assert_same_events(&a, &b);
     let differs = a.len() != c.len()
         || a.iter()
             .zip(&c)

@@ -16,18 +16,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::Scratch;
-
-/// Vacuum permittivity, F/m.
-const EPS0: f64 = 8.8541878128e-12;
-/// Apery's constant zeta(3).
-const ZETA3: f64 = 1.2020569031595942;
-/// Gravity, m/s^2.
-const G: f64 = 9.81;
-/// Radius of a 35 um copper grain, m.
-const A: f64 = 17.5e-6;
-/// Density of copper, kg/m^3.
-const RHO: f64 = 8960.0;
+use common::{Scratch, A, EPS0, G, RHO};
 
 /// Collects the event stream.
 #[derive(Default)]
@@ -337,8 +326,7 @@ fn letter_grain_lifts_off_at_the_analytic_instant() {
     let scene = shipped("letter-single-grain.toml");
     let e0 = scene.field.amplitude;
     let f = scene.field.frequency;
-    // kF a^2 E1^2 = m g with kF = 4 pi eps0 (zeta3 + 1/6), m = 4/3 pi a^3 rho.
-    let e1 = (RHO * G * A / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0))).sqrt();
+    let e1 = common::e1();
     let t_lift = (e1 / e0).asin() / (2.0 * PI * f);
     for dt in [1e-5, 1e-6, 1e-7] {
         let mut sim = TimeStepper::new(&scene, dt).expect("stepper");

@@ -2,7 +2,8 @@
 //! (scratch folders, output, exit codes; `tests/cli.rs`, `tests/sweep.rs`)
 //! and the screening tests' constants, E1, an event collector and audited
 //! runs and init files (`tests/screening.rs`, `tests/model_extensions.rs`,
-//! `tests/round_off_contacts.rs`).
+//! `tests/round_off_contacts.rs`), and the determinism check that every
+//! test of "same scene and seed, same output" goes through.
 #![allow(dead_code)] // each test crate uses its own subset
 
 use edgran::error::Result;
@@ -93,9 +94,87 @@ pub const G: f64 = 9.81;
 /// Heavy grains never lift in these tests: E1 grows as sqrt(rho).
 pub const HEAVY: f64 = 1e7;
 
-/// E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))) for copper grains.
+/// The lift-off field of an isolated grain of density `rho` and radius `a`
+/// under gravity `g` (docs/model.md, "Lift-off"): `kF a^2 E1^2 = m g`, i.e.
+/// `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
+pub fn e1_of(rho: f64, a: f64, g: f64) -> f64 {
+    (rho * g * a / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0))).sqrt()
+}
+
+/// E1 of the 35 um copper grains (`RHO`, `A`, `G`): 2.0569 kV/cm.
 pub fn e1() -> f64 {
-    (RHO * G * A / (3.0 * EPS0 * (ZETA3 + 1.0 / 6.0))).sqrt()
+    e1_of(RHO, A, G)
+}
+
+/// Hongqin Liu's correction of Carnahan-Starling (SklogWiki, "Liu hard
+/// sphere equation of state": almost two orders of magnitude more accurate),
+/// `Z = (1 + eta + eta^2 - 8/13 eta^3 - eta^4 + eta^5 / 2) / (1 - eta)^3`.
+/// Up to eta = 0.4 it agrees with Kolafa's equation of state,
+/// `(1 + eta + eta^2 - 2/3 (eta^3 + eta^4)) / (1 - eta)^3`, to 1e-4.
+pub fn liu(eta: f64) -> f64 {
+    let num = 1.0 + eta + eta.powi(2) - 8.0 / 13.0 * eta.powi(3) - eta.powi(4) + 0.5 * eta.powi(5);
+    num / (1.0 - eta).powi(3)
+}
+
+/// Same scene and seed, the same output: `run(k)` for the repetitions
+/// `k = 0` and `k = 1` (which may differ in what must not matter, such as
+/// a file name or a thread count) must give equal outputs. Returns the
+/// first.
+pub fn assert_repeatable<T: PartialEq>(what: &str, mut run: impl FnMut(usize) -> T) -> T {
+    let first = run(0);
+    let second = run(1);
+    assert!(first == second, "{what}: two runs that must agree differ");
+    first
+}
+
+/// [`assert_repeatable`] for event streams, compared record by record with
+/// every field to the bit ([`record_bits`]). Returns the first stream.
+pub fn assert_repeatable_events(
+    what: &str,
+    mut run: impl FnMut(usize) -> Vec<EventRecord>,
+) -> Vec<EventRecord> {
+    let mut first = Vec::new();
+    assert_repeatable(what, |k| {
+        let events = run(k);
+        let bits: Vec<[u64; 16]> = events.iter().map(record_bits).collect();
+        if k == 0 {
+            first = events;
+        }
+        bits
+    });
+    first
+}
+
+/// The fields of a record, floats as their bit patterns.
+pub fn record_bits(e: &EventRecord) -> [u64; 16] {
+    [
+        e.time.to_bits(),
+        e.kind.index() as u64,
+        e.grain as u64,
+        e.partner.map_or(u64::MAX, |j| j as u64),
+        e.position.x.to_bits(),
+        e.position.y.to_bits(),
+        e.position.z.to_bits(),
+        e.velocity.x.to_bits(),
+        e.velocity.y.to_bits(),
+        e.velocity.z.to_bits(),
+        e.charge.to_bits(),
+        e.normal_speed.to_bits(),
+        e.impulse.to_bits(),
+        e.charge_delivered.to_bits(),
+        e.mass.to_bits(),
+        e.contact_distance.to_bits(),
+    ]
+}
+
+/// Runs `edgran` with `args` followed by `--events PATH`, asserts success
+/// and returns the bytes of the event stream.
+pub fn events_file<S: AsRef<std::ffi::OsStr>>(args: &[S], path: &std::path::Path) -> Vec<u8> {
+    let mut all: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_ref()).collect();
+    all.push("--events".as_ref());
+    all.push(path.as_os_str());
+    ok(edgran(&all));
+    std::fs::read(path).expect("the event stream is written")
 }
 
 /// Collects every event of a run.
