@@ -11,6 +11,8 @@ mod floor;
 
 use floor::{check, Floor};
 
+mod common;
+
 /// Checks the floor at packing fraction `eta` with skin `skin` (sigma).
 fn floor_is_exact(eta: f64, skin: f64) {
     let n = 4000;
@@ -25,13 +27,28 @@ fn floor_is_exact(eta: f64, skin: f64) {
     for k in 0..3 {
         assert!((p1[k] - p0[k]).abs() < 1e-10, "momentum {p0:?} -> {p1:?}");
     }
-    // Carnahan-Starling's g(sigma) is within 0.5% of the exact contact
-    // value up to eta = 0.45; 200 collisions per particle give the rate to
-    // about 0.2%.
+    // Enskog's rate is exact for hard spheres given the exact contact
+    // value g(sigma); Liu's equation of state gives it to about 1e-4,
+    // g = (Z_Liu - 1) / (4 eta), where the floor's Enskog rate uses
+    // Carnahan-Starling's (1 - eta/2) / (1 - eta)^3 (within 0.5 % of the
+    // exact value up to eta = 0.45). The measured rate counts M = 100 N
+    // collisions: standard error 1 / sqrt(M) (Poisson), 0.16 % here.
+    // Within 4 of those of Liu's rate, and of Carnahan-Starling's within
+    // its 0.5 % plus as much.
+    let collisions = 100.0 * n as f64;
+    let error = 1.0 / collisions.sqrt();
+    let g_cs = (1.0 - 0.5 * eta) / (1.0 - eta).powi(3);
+    let g_liu = (common::liu(eta) - 1.0) / (4.0 * eta);
+    let miss_liu = c.frequency / (c.enskog * g_liu / g_cs) - 1.0;
+    assert!(
+        miss_liu.abs() < 4.0 * error,
+        "collision frequency {c:?}: {miss_liu:+.5} off Enskog with Liu's g(sigma), \
+         standard error {error:.5}"
+    );
     let miss = c.frequency / c.enskog - 1.0;
     assert!(
-        miss.abs() < 0.02,
-        "collision frequency {c:?}: {miss:+.4} off Enskog"
+        miss.abs() < 0.005 + 4.0 * error,
+        "collision frequency {c:?}: {miss:+.5} off Enskog"
     );
 }
 

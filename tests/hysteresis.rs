@@ -5,7 +5,7 @@
 //! clear errors.
 
 use edgran::engine::Unmonitored;
-use edgran::hysteresis::{run_loop, ModelThresholds, Staircase};
+use edgran::hysteresis::{run_loop, Direction, ModelThresholds, Staircase};
 use std::path::{Path, PathBuf};
 
 mod common;
@@ -38,23 +38,48 @@ fn loop_of_a_screened_scene_has_e1_below_e2() {
     assert!(!lp.interrupted);
     assert_eq!(lp.steps.len(), 18);
     let t = lp.thresholds;
-    let step = stairs.spacing();
+    // The amplitudes of the way up, and the first of them at or above a
+    // field.
+    let up: Vec<f64> = lp
+        .steps
+        .iter()
+        .filter(|s| s.direction == Direction::Up)
+        .map(|s| s.amplitude)
+        .collect();
+    let first_at_or_above = |field: f64| -> f64 {
+        *up.iter()
+            .find(|&&a| a >= field)
+            .expect("the staircase reaches the field")
+    };
+    // An isolated grain (the scene has some) lifts in the first half
+    // period at E0 >= E1, and no grain lifts below E1: the measured E1 is
+    // exactly the first step at or above the analytic E1.
     let measured_e1 = t.e1.expect("grains lift off");
-    // An isolated grain lifts in the first half period at E0 >= E1, never
-    // below (at most one step above).
+    assert_eq!(measured_e1, first_at_or_above(e1), "analytic E1 {e1}");
+    // A grain with n resting neighbours needs E1 / sqrt(chi(n)); with one,
+    // chi(1) = 1 - (1 - chi_min) / n_full = 5/6 here. Below that no grain
+    // of a cluster can leave, so the clusters at rest at the start (there
+    // are some) survive every such step: E2 is at least the first step at
+    // or above E1 / sqrt(chi(1)). Every grain, however screened, lifts
+    // once E0 >= E1 / sqrt(chi_min): E2 is at most the first step at or
+    // above the model's E2.
+    let sim = edgran::engine::Simulation::new(&scene).unwrap();
+    let state = edgran::output::State::from_simulation(&sim);
+    let at_rest = edgran::analysis::state_clusters(&state, scene.screening.reach);
     assert!(
-        measured_e1 >= e1 && measured_e1 < e1 + step,
-        "measured E1 = {measured_e1}, analytic {e1}, step {step}"
+        edgran::analysis::summarize(&at_rest, 2).clusters > 0,
+        "clusters at the start"
     );
+    let chi1: f64 = 1.0 - 0.5 / 3.0;
     let measured_e2 = t.e2.expect("the clusters dissolve");
     assert!(
-        measured_e2 > measured_e1,
-        "E2 = {measured_e2} <= E1 = {measured_e1}"
+        measured_e2 >= first_at_or_above(e1 / chi1.sqrt()),
+        "E2 = {measured_e2} below the threshold of a grain with one neighbour, {}",
+        e1 / chi1.sqrt()
     );
-    // Every grain, however screened, lifts once E0 >= E1 / sqrt(chi_min).
     assert!(
-        measured_e2 < model.e2 + step,
-        "E2 = {measured_e2} above the model's bound {} + one step",
+        measured_e2 <= first_at_or_above(model.e2),
+        "E2 = {measured_e2} above the first step at or above the model's E2 {}",
         model.e2
     );
     // Below E1 nothing moves: the first steps are all solid.

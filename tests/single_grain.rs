@@ -1110,33 +1110,56 @@ fn plate_roughness_is_seeded_and_zero_roughness_is_vertical() {
         a.iter().any(|e| e.velocity.x != 0.0 && e.velocity.y != 0.0),
         "rough rebounds kick sideways"
     );
-    // The kicks are r v_n' (xi_x, xi_y) with standard normal xi: the change
-    // of the tangential velocity at a rebound (it is constant in flight),
-    // divided by r v_n', has unit mean square. A settled grain lifts off
-    // from rest.
-    let mut sum_xi2 = 0.0;
-    let mut samples = 0;
-    for p in a.windows(2) {
+    // The kicks are r v_n' (xi_x, xi_y) with xi_x, xi_y independent
+    // standard normal: the change of the tangential velocity at a rebound
+    // (it is constant in flight), divided by r v_n'. A settled grain lifts
+    // off from rest. A longer run of the same grain gives enough kicks to
+    // test the distribution, each moment within 4 standard errors of its
+    // normal value over n kicks: mean 0 (error 1 / sqrt n), mean square 1
+    // (variance of xi^2: 2), fourth moment 3 (variance of xi^4:
+    // 105 - 9 = 96), no correlation of the components (variance of
+    // xi_x xi_y: 1), and isotropy: each quadrant of the direction of
+    // (xi_x, xi_y) holds a quarter of the kicks (binomial, variance
+    // n 3/16).
+    let long = Spec {
+        seed: 1,
+        duration: 40.0,
+        ..rough.clone()
+    }
+    .events();
+    let mut kicks: Vec<[f64; 2]> = Vec::new();
+    for p in long.windows(2) {
         let (before, ev) = (p[0], p[1]);
         match ev.kind {
             EventKind::Bottom | EventKind::Top => {
                 let rebound = ev.velocity.z.abs();
-                for k in 0..2 {
-                    let xi = (ev.velocity[k] - before.velocity[k]) / (0.2 * rebound);
-                    sum_xi2 += xi * xi;
-                    samples += 1;
-                }
+                let xi = |k: usize| (ev.velocity[k] - before.velocity[k]) / (0.2 * rebound);
+                kicks.push([xi(0), xi(1)]);
             }
             EventKind::Liftoff => assert_eq!(ev.velocity.norm(), 0.0, "{ev:?}"),
             _ => {}
         }
     }
-    assert!(samples >= 100, "{samples} kicks");
-    let mean_xi2 = sum_xi2 / samples as f64;
-    assert!(
-        (0.6..1.4).contains(&mean_xi2),
-        "mean square of the normalized kicks {mean_xi2} over {samples}, expected 1"
-    );
+    let n = kicks.len() as f64;
+    assert!(n >= 1000.0, "{n} kicks");
+    let mean = |f: &dyn Fn(&[f64; 2]) -> f64| kicks.iter().map(f).sum::<f64>() / n;
+    let within = |what: &str, got: f64, want: f64, variance: f64| {
+        let error = (variance / n).sqrt();
+        assert!(
+            (got - want).abs() < 4.0 * error,
+            "{what} of the normalized kicks {got} over {n}, expected {want} +- {error}"
+        );
+    };
+    for k in 0..2 {
+        within("mean", mean(&|x| x[k]), 0.0, 1.0);
+        within("mean square", mean(&|x| x[k] * x[k]), 1.0, 2.0);
+        within("fourth moment", mean(&|x| x[k].powi(4)), 3.0, 96.0);
+    }
+    within("correlation", mean(&|x| x[0] * x[1]), 0.0, 1.0);
+    for (sx, sy) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)] {
+        let share = mean(&|x| (x[0] * sx > 0.0 && x[1] * sy > 0.0) as u8 as f64);
+        within("quadrant share", share, 0.25, 3.0 / 16.0);
+    }
 
     // Smooth plates: grains launched vertically from rest never move
     // sideways (and so never meet).
