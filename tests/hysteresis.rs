@@ -5,11 +5,11 @@
 //! clear errors.
 
 use edgran::engine::Unmonitored;
-use edgran::experiments::hysteresis::{run_loop, ModelThresholds, Staircase};
+use edgran::experiments::hysteresis::{run_loop, Direction, ModelThresholds, Staircase};
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{edgran, Scratch};
+use common::{assert_repeatable, edgran, Scratch};
 
 fn input(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -21,9 +21,8 @@ fn input(name: &str) -> PathBuf {
 fn loop_of_a_screened_scene_has_e1_below_e2() {
     let scene = edgran::scene::load(&input("hysteresis_small.toml"), &[]).unwrap();
     let model = ModelThresholds::of_scene(&scene);
-    // docs/model.md: E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6))), E2 = E1 / sqrt(chi_min).
-    let (rho, a): (f64, f64) = (8960.0, 17.5e-6);
-    let e1 = (rho * 9.81 * a / (3.0 * 8.8541878128e-12 * (1.2020569031595942 + 1.0 / 6.0))).sqrt();
+    // The scene's copper grains: E1 of docs/model.md, E2 = E1 / sqrt(chi_min).
+    let e1 = common::e1();
     assert!((model.e1 / e1 - 1.0).abs() < 1e-12);
     assert!((model.e2 / (e1 / 0.5f64.sqrt()) - 1.0).abs() < 1e-12);
     // Steps of 0.1 E1 that do not land on E1 or E2.
@@ -39,23 +38,48 @@ fn loop_of_a_screened_scene_has_e1_below_e2() {
     assert!(!lp.interrupted);
     assert_eq!(lp.steps.len(), 18);
     let t = lp.thresholds;
-    let step = stairs.spacing();
+    // The amplitudes of the way up, and the first of them at or above a
+    // field.
+    let up: Vec<f64> = lp
+        .steps
+        .iter()
+        .filter(|s| s.direction == Direction::Up)
+        .map(|s| s.amplitude)
+        .collect();
+    let first_at_or_above = |field: f64| -> f64 {
+        *up.iter()
+            .find(|&&a| a >= field)
+            .expect("the staircase reaches the field")
+    };
+    // An isolated grain (the scene has some) lifts in the first half
+    // period at E0 >= E1, and no grain lifts below E1: the measured E1 is
+    // exactly the first step at or above the analytic E1.
     let measured_e1 = t.e1.expect("grains lift off");
-    // An isolated grain lifts in the first half period at E0 >= E1, never
-    // below (at most one step above).
+    assert_eq!(measured_e1, first_at_or_above(e1), "analytic E1 {e1}");
+    // A grain with n resting neighbours needs E1 / sqrt(chi(n)); with one,
+    // chi(1) = 1 - (1 - chi_min) / n_full = 5/6 here. Below that no grain
+    // of a cluster can leave, so the clusters at rest at the start (there
+    // are some) survive every such step: E2 is at least the first step at
+    // or above E1 / sqrt(chi(1)). Every grain, however screened, lifts
+    // once E0 >= E1 / sqrt(chi_min): E2 is at most the first step at or
+    // above the model's E2.
+    let sim = edgran::engine::Simulation::new(&scene).unwrap();
+    let state = edgran::output::State::from_simulation(&sim);
+    let at_rest = edgran::analysis::state_clusters(&state, scene.screening.reach);
     assert!(
-        measured_e1 >= e1 && measured_e1 < e1 + step,
-        "measured E1 = {measured_e1}, analytic {e1}, step {step}"
+        edgran::analysis::summarize(&at_rest, 2).clusters > 0,
+        "clusters at the start"
     );
+    let chi1: f64 = 1.0 - 0.5 / 3.0;
     let measured_e2 = t.e2.expect("the clusters dissolve");
     assert!(
-        measured_e2 > measured_e1,
-        "E2 = {measured_e2} <= E1 = {measured_e1}"
+        measured_e2 >= first_at_or_above(e1 / chi1.sqrt()),
+        "E2 = {measured_e2} below the threshold of a grain with one neighbour, {}",
+        e1 / chi1.sqrt()
     );
-    // Every grain, however screened, lifts once E0 >= E1 / sqrt(chi_min).
     assert!(
-        measured_e2 < model.e2 + step,
-        "E2 = {measured_e2} above the model's bound {} + one step",
+        measured_e2 <= first_at_or_above(model.e2),
+        "E2 = {measured_e2} above the first step at or above the model's E2 {}",
         model.e2
     );
     // Below E1 nothing moves: the first steps are all solid.
@@ -69,8 +93,8 @@ fn phase_diagram_does_not_depend_on_the_threads() {
     let dir = Scratch::new("threads");
     let scene = input("hysteresis_small.toml");
     let scene = scene.to_str().unwrap();
-    let mut outputs = Vec::new();
-    for threads in ["1", "2"] {
+    let output = assert_repeatable("phase diagram on 1 and 2 threads", |k| {
+        let threads = ["1", "2"][k];
         let csv = dir.path(&format!("pd-{threads}.csv")).display().to_string();
         let out = edgran(&[
             "phase-diagram",
@@ -104,11 +128,10 @@ fn phase_diagram_does_not_depend_on_the_threads() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        outputs.push(std::fs::read_to_string(&csv).unwrap());
-    }
-    assert_eq!(outputs[0], outputs[1]);
-    let lines: Vec<&str> = outputs[0].lines().collect();
-    assert_eq!(lines.len(), 4, "{}", outputs[0]);
+        std::fs::read_to_string(&csv).unwrap()
+    });
+    let lines: Vec<&str> = output.lines().collect();
+    assert_eq!(lines.len(), 4, "{output}");
     assert!(lines[0].starts_with("frequency,seed,e1,e2"));
     // Seeds differ between frequencies.
     let seeds: Vec<&str> = lines[1..]
