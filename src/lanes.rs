@@ -5,152 +5,49 @@
 //! the IEEE operation of its scalar twin, lane by lane: no fused
 //! multiply-add, no reassociation. A formula written with these types, in
 //! the order of its scalar version, therefore gives in each lane the
-//! scalar number to the bit. On x86_64 the lanes are an SSE2 register
-//! (part of the x86_64 baseline: no detection at run time); elsewhere they
-//! are a pair of `f64` doing the same operations one after the other.
+//! scalar number to the bit. The lanes are the `wide` crate's `f64x2`: an
+//! SSE2 register on x86_64 (part of the x86_64 baseline: no detection at
+//! run time), NEON on aarch64, a pair of `f64` elsewhere. This module
+//! names the few operations the pair tests use, so that no other one (a
+//! fused multiply-add, a fast reciprocal) can slip into them.
 //!
-//! The only `unsafe` is the call of the SSE2 intrinsics (module `sse2`):
-//! they touch no memory, and every x86_64 CPU has them.
+//! # Why `wide`
+//!
+//! `wide` 1.7 (already a dependency of nalgebra's `simba`) was weighed
+//! against the same lanes written with the SSE2 intrinsics of
+//! `std::arch` (this module at commit 8c55591). Callgrind (`valgrind
+//! --tool=callgrind`; x86_64, rustc 1.95, December 2026):
+//!
+//! - The straight-line pair test
+//!   ([`crate::predict::time_of_impact_grain_grain_linear_x2`]) in a
+//!   function of its own, 10^6 calls on random pairs (one component in
+//!   twenty a signed zero, an infinity, a NaN, a subnormal or 1e300):
+//!   the masks and times of all calls are the same to the bit; 54
+//!   instructions per call with `wide`, 55 with the intrinsics.
+//! - The engine, `edgran run tests/scenes/stream_bidisperse.toml
+//!   --duration 0.005 --events e.csv` (73 966 events): the same events
+//!   to the byte; 1.3555e9 instructions against 1.3457e9 (+0.7%). The
+//!   list scan (`StraightScan::run`) takes 678 instructions per call
+//!   against 670: its lane arithmetic 8% fewer, the neighbour-list
+//!   lookups around it, compiled differently, more.
+//!
+//! The event streams of `scripts/event-streams.sh` are byte-identical
+//! (`cmp`) with either. So the lanes are `wide`'s: no `unsafe` here, NEON
+//! on aarch64, for under 1% more instructions per event in a hard-sphere
+//! gas. The tests below hold each operation to its scalar twin.
 
 use nalgebra::Vector3;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
-
-#[cfg(not(target_arch = "x86_64"))]
-use portable as imp;
-#[cfg(target_arch = "x86_64")]
-use sse2 as imp;
-
-/// The lanes in an SSE2 register.
-#[cfg(target_arch = "x86_64")]
-mod sse2 {
-    use std::arch::x86_64::{
-        __m128d, _mm_add_pd, _mm_and_pd, _mm_andnot_pd, _mm_cmple_pd, _mm_cmplt_pd, _mm_cmpnge_pd,
-        _mm_cvtsd_f64, _mm_div_pd, _mm_movemask_pd, _mm_mul_pd, _mm_or_pd, _mm_set1_pd, _mm_set_pd,
-        _mm_sqrt_pd, _mm_sub_pd, _mm_unpackhi_pd,
-    };
-
-    /// Two lanes.
-    pub type Lanes = __m128d;
-    /// A mask: all bits set in a lane where it holds.
-    pub type Mask = __m128d;
-
-    /// Calls an SSE2 intrinsic.
-    macro_rules! sse2 {
-        ($e:expr) => {
-            // SAFETY: SSE2 is part of the x86_64 baseline, so every
-            // x86_64 CPU has these instructions; the intrinsics called
-            // here compute on registers and touch no memory.
-            unsafe { $e }
-        };
-    }
-
-    #[inline(always)]
-    pub fn new(a: f64, b: f64) -> Lanes {
-        sse2!(_mm_set_pd(b, a))
-    }
-    #[inline(always)]
-    pub fn splat(x: f64) -> Lanes {
-        sse2!(_mm_set1_pd(x))
-    }
-    #[inline(always)]
-    pub fn to_array(a: Lanes) -> [f64; 2] {
-        sse2!([_mm_cvtsd_f64(a), _mm_cvtsd_f64(_mm_unpackhi_pd(a, a))])
-    }
-    /// Lane-wise binary functions, each one intrinsic.
-    macro_rules! binary {
-        ($($name:ident: $intrinsic:ident, ($a:ty, $b:ty) -> $out:ty;)*) => {$(
-            #[inline(always)]
-            pub fn $name(a: $a, b: $b) -> $out {
-                sse2!($intrinsic(a, b))
-            }
-        )*};
-    }
-
-    binary! {
-        add: _mm_add_pd, (Lanes, Lanes) -> Lanes;
-        sub: _mm_sub_pd, (Lanes, Lanes) -> Lanes;
-        mul: _mm_mul_pd, (Lanes, Lanes) -> Lanes;
-        div: _mm_div_pd, (Lanes, Lanes) -> Lanes;
-        lt: _mm_cmplt_pd, (Lanes, Lanes) -> Mask;
-        le: _mm_cmple_pd, (Lanes, Lanes) -> Mask;
-        not_ge: _mm_cmpnge_pd, (Lanes, Lanes) -> Mask;
-        and: _mm_and_pd, (Mask, Mask) -> Mask;
-        or: _mm_or_pd, (Mask, Mask) -> Mask;
-    }
-
-    #[inline(always)]
-    pub fn sqrt(a: Lanes) -> Lanes {
-        sse2!(_mm_sqrt_pd(a))
-    }
-    #[inline(always)]
-    pub fn zero_where(a: Lanes, m: Mask) -> Lanes {
-        sse2!(_mm_andnot_pd(m, a))
-    }
-    #[inline(always)]
-    pub fn bits(m: Mask) -> u32 {
-        sse2!(_mm_movemask_pd(m) as u32)
-    }
-}
-
-/// The lanes as two `f64`, one operation after the other (other targets;
-/// on x86_64 only in the tests, against the SSE2 lanes).
-#[cfg(any(test, not(target_arch = "x86_64")))]
-#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
-mod portable {
-    /// Two lanes.
-    pub type Lanes = [f64; 2];
-    /// A mask: true in a lane where it holds.
-    pub type Mask = [bool; 2];
-
-    pub fn new(a: f64, b: f64) -> Lanes {
-        [a, b]
-    }
-    pub fn splat(x: f64) -> Lanes {
-        [x, x]
-    }
-    pub fn to_array(a: Lanes) -> [f64; 2] {
-        a
-    }
-    /// Lane-wise binary functions, each one scalar operator.
-    macro_rules! binary {
-        ($($name:ident: ($a:ty, $b:ty) -> $out:ty, |$x:ident, $y:ident| $e:expr;)*) => {$(
-            pub fn $name(a: $a, b: $b) -> $out {
-                let f = |$x, $y| $e;
-                [f(a[0], b[0]), f(a[1], b[1])]
-            }
-        )*};
-    }
-
-    binary! {
-        add: (Lanes, Lanes) -> Lanes, |x, y| x + y;
-        sub: (Lanes, Lanes) -> Lanes, |x, y| x - y;
-        mul: (Lanes, Lanes) -> Lanes, |x, y| x * y;
-        div: (Lanes, Lanes) -> Lanes, |x, y| x / y;
-        lt: (Lanes, Lanes) -> Mask, |x, y| x < y;
-        le: (Lanes, Lanes) -> Mask, |x, y| x <= y;
-        not_ge: (Lanes, Lanes) -> Mask, |x, y| x < y || f64::is_nan(x) || f64::is_nan(y);
-        and: (Mask, Mask) -> Mask, |x, y| x & y;
-        or: (Mask, Mask) -> Mask, |x, y| x | y;
-    }
-
-    pub fn sqrt(a: Lanes) -> Lanes {
-        a.map(f64::sqrt)
-    }
-    pub fn zero_where(a: Lanes, m: Mask) -> Lanes {
-        [0, 1].map(|k| if m[k] { 0.0 } else { a[k] })
-    }
-    pub fn bits(m: Mask) -> u32 {
-        m[0] as u32 | (m[1] as u32) << 1
-    }
-}
+use wide::f64x2;
 
 /// Two `f64`, lane 0 and lane 1.
 #[derive(Debug, Clone, Copy)]
-pub struct F64x2(imp::Lanes);
+pub struct F64x2(f64x2);
 
-/// The outcome of a comparison in each lane.
+/// The outcome of a comparison in each lane: all bits set in a lane
+/// where it holds.
 #[derive(Debug, Clone, Copy)]
-pub struct Mask2(imp::Mask);
+pub struct Mask2(f64x2);
 
 /// The lane-wise operator `$op` of two `F64x2`.
 macro_rules! lane_op {
@@ -159,21 +56,10 @@ macro_rules! lane_op {
             type Output = F64x2;
             #[inline(always)]
             fn $method(self, rhs: F64x2) -> F64x2 {
-                F64x2(imp::$method(self.0, rhs.0))
+                F64x2(self.0.$method(rhs.0))
             }
         }
     };
-}
-
-/// Lane-wise comparisons of two `F64x2`, methods of the same names.
-macro_rules! lane_cmp {
-    ($($(#[$doc:meta])* $name:ident;)*) => {$(
-        $(#[$doc])*
-        #[inline(always)]
-        pub fn $name(self, rhs: F64x2) -> Mask2 {
-            Mask2(imp::$name(self.0, rhs.0))
-        }
-    )*};
 }
 
 lane_op!(Add, add);
@@ -185,40 +71,49 @@ impl F64x2 {
     /// Lane 0 `a`, lane 1 `b`.
     #[inline(always)]
     pub fn new(a: f64, b: f64) -> Self {
-        F64x2(imp::new(a, b))
+        F64x2(f64x2::new([a, b]))
     }
 
     /// `x` in both lanes.
     #[inline(always)]
     pub fn splat(x: f64) -> Self {
-        F64x2(imp::splat(x))
+        F64x2(f64x2::splat(x))
     }
 
     /// The two lanes.
     #[inline(always)]
     pub fn to_array(self) -> [f64; 2] {
-        imp::to_array(self.0)
+        self.0.to_array()
     }
 
     /// The square root of each lane (correctly rounded, as `f64::sqrt`).
     #[inline(always)]
     pub fn sqrt(self) -> Self {
-        F64x2(imp::sqrt(self.0))
+        F64x2(self.0.sqrt())
     }
 
     /// Each lane, or `+0.0` where `mask` holds.
     #[inline(always)]
     pub fn zero_where(self, mask: Mask2) -> Self {
-        F64x2(imp::zero_where(self.0, mask.0))
+        F64x2(!mask.0 & self.0)
     }
 
-    lane_cmp! {
-        /// `self < rhs` in each lane.
-        lt;
-        /// `self <= rhs` in each lane.
-        le;
-        /// `!(self >= rhs)` in each lane: true for a NaN too.
-        not_ge;
+    /// `self < rhs` in each lane.
+    #[inline(always)]
+    pub fn lt(self, rhs: F64x2) -> Mask2 {
+        Mask2(self.0.simd_lt(rhs.0))
+    }
+
+    /// `self <= rhs` in each lane.
+    #[inline(always)]
+    pub fn le(self, rhs: F64x2) -> Mask2 {
+        Mask2(self.0.simd_le(rhs.0))
+    }
+
+    /// `!(self >= rhs)` in each lane: true for a NaN too.
+    #[inline(always)]
+    pub fn not_ge(self, rhs: F64x2) -> Mask2 {
+        Mask2(!self.0.simd_ge(rhs.0))
     }
 }
 
@@ -226,7 +121,7 @@ impl Mask2 {
     /// Bit `k` set when the mask holds in lane `k`.
     #[inline(always)]
     pub fn bits(self) -> u32 {
-        imp::bits(self.0)
+        self.0.to_bitmask()
     }
 }
 
@@ -234,7 +129,7 @@ impl BitAnd for Mask2 {
     type Output = Mask2;
     #[inline(always)]
     fn bitand(self, rhs: Mask2) -> Mask2 {
-        Mask2(imp::and(self.0, rhs.0))
+        Mask2(self.0 & rhs.0)
     }
 }
 
@@ -242,7 +137,7 @@ impl BitOr for Mask2 {
     type Output = Mask2;
     #[inline(always)]
     fn bitor(self, rhs: Mask2) -> Mask2 {
-        Mask2(imp::or(self.0, rhs.0))
+        Mask2(self.0 | rhs.0)
     }
 }
 
@@ -334,6 +229,7 @@ impl Mul<F64x2> for Vec3x2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{RngExt, SeedableRng};
 
     #[test]
     fn lanes_follow_the_scalar_operations() {
@@ -354,12 +250,10 @@ mod tests {
         assert!(a.zero_where(a.lt(b)).to_array()[1].is_sign_positive());
     }
 
-    /// The SSE2 lanes against the portable ones, to the bit, on values
-    /// of every kind (signed zeros, infinities, NaN, subnormals).
-    #[cfg(target_arch = "x86_64")]
+    /// Each lane against its scalar operation, to the bit, on values of
+    /// every kind (signed zeros, infinities, NaN, subnormals).
     #[test]
-    fn sse2_lanes_match_the_portable_lanes() {
-        use rand::{RngExt, SeedableRng};
+    fn lanes_match_their_scalar_twins_to_the_bit() {
         let special = [
             0.0,
             -0.0,
@@ -379,52 +273,47 @@ mod tests {
                 rng.random_range(-10.0..10.0)
             }
         };
-        let same = |x: [f64; 2], y: [f64; 2]| {
-            (0..2).all(|k| x[k].to_bits() == y[k].to_bits() || x[k].is_nan() && y[k].is_nan())
-        };
-        // A lane function and its portable twin.
-        type Twins<S, P> = (
-            fn(sse2::Lanes, sse2::Lanes) -> S,
-            fn(portable::Lanes, portable::Lanes) -> P,
-        );
+        let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || x.is_nan() && y.is_nan();
+        // The bits of a scalar predicate in lanes 0 and 1.
+        let bits = |p: [bool; 2]| p[0] as u32 | (p[1] as u32) << 1;
+        type Op = fn(f64, f64) -> f64;
+        type Cmp = fn(f64, f64) -> bool;
         for _ in 0..20_000 {
-            let [a0, a1, b0, b1] = [0; 4].map(|_| pick(&mut rng));
-            let (a, b) = (sse2::new(a0, a1), sse2::new(b0, b1));
-            let (p, q) = (portable::new(a0, a1), portable::new(b0, b1));
-            let ops: [Twins<sse2::Lanes, portable::Lanes>; 4] = [
-                (sse2::add, portable::add),
-                (sse2::sub, portable::sub),
-                (sse2::mul, portable::mul),
-                (sse2::div, portable::div),
+            let (x, y) = (
+                [pick(&mut rng), pick(&mut rng)],
+                [pick(&mut rng), pick(&mut rng)],
+            );
+            let (a, b) = (F64x2::new(x[0], x[1]), F64x2::new(y[0], y[1]));
+            let ops: [(F64x2, Op); 5] = [
+                (a + b, |p, q| p + q),
+                (a - b, |p, q| p - q),
+                (a * b, |p, q| p * q),
+                (a / b, |p, q| p / q),
+                (a.sqrt(), |p, _| p.sqrt()),
             ];
-            for (sse, port) in ops {
-                let (x, y) = (sse2::to_array(sse(a, b)), portable::to_array(port(p, q)));
-                assert!(same(x, y), "{a0} {a1} {b0} {b1}: {x:?} {y:?}");
+            for (k, (lanes, scalar)) in ops.into_iter().enumerate() {
+                let got = lanes.to_array();
+                for l in 0..2 {
+                    let want = scalar(x[l], y[l]);
+                    assert!(same(got[l], want), "op {k}, {x:?} {y:?}: {got:?}");
+                }
             }
-            let x = sse2::to_array(sse2::sqrt(a));
-            assert!(same(x, portable::sqrt(p)), "sqrt {a0} {a1}");
-            let cmps: [Twins<sse2::Mask, portable::Mask>; 3] = [
-                (sse2::lt, portable::lt),
-                (sse2::le, portable::le),
-                (sse2::not_ge, portable::not_ge),
+            let cmps: [(Mask2, Cmp); 3] = [
+                (a.lt(b), |p, q| p < q),
+                (a.le(b), |p, q| p <= q),
+                (a.not_ge(b), |p, q| p < q || p.is_nan() || q.is_nan()),
             ];
-            for (sse, port) in cmps {
-                let (m, n) = (sse(a, b), port(p, q));
-                assert_eq!(sse2::bits(m), portable::bits(n), "{a0} {a1} {b0} {b1}");
-                let (x, y) = (
-                    sse2::to_array(sse2::zero_where(a, m)),
-                    portable::zero_where(p, n),
-                );
-                assert!(same(x, y), "zero_where {a0} {a1}: {x:?} {y:?}");
-                let (m2, n2) = (sse2::lt(b, a), portable::lt(q, p));
-                assert_eq!(
-                    sse2::bits(sse2::and(m, m2)),
-                    portable::bits(portable::and(n, n2))
-                );
-                assert_eq!(
-                    sse2::bits(sse2::or(m, m2)),
-                    portable::bits(portable::or(n, n2))
-                );
+            let reverse = bits([y[0] < x[0], y[1] < x[1]]);
+            for (k, (mask, scalar)) in cmps.into_iter().enumerate() {
+                let want = bits([scalar(x[0], y[0]), scalar(x[1], y[1])]);
+                assert_eq!(mask.bits(), want, "comparison {k}, {x:?} {y:?}");
+                let zeroed = a.zero_where(mask).to_array();
+                for l in 0..2 {
+                    let keep = if want >> l & 1 == 1 { 0.0 } else { x[l] };
+                    assert!(same(zeroed[l], keep), "zero_where {k}, {x:?} {y:?}");
+                }
+                assert_eq!((mask & b.lt(a)).bits(), want & reverse);
+                assert_eq!((mask | b.lt(a)).bits(), want | reverse);
             }
         }
     }
