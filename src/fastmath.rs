@@ -9,6 +9,39 @@
 //! in up to three stages, then the minimax kernels on `[-pi/4, pi/4]`, each
 //! accurate to below one ulp. Arguments beyond `2^20 pi/2` fall back to the
 //! standard library.
+//!
+//! # Why not `libm` or the standard library
+//!
+//! Weighed against std's `f64::sin_cos` (the platform's libm: glibc, on
+//! x86_64 Linux, rustc 1.95, valgrind 3.19, December 2026)
+//! and the `libm` crate 0.2.16 (musl's fdlibm in Rust), with
+//! `examples/numerics_crates.rs` (exact values from `astro-float` at 256
+//! bits; instruction counts from `valgrind --tool=callgrind`, per call of
+//! a non-inlined wrapper, 10^6 calls):
+//!
+//! | | [`sin_cos`] | std | `libm` |
+//! | --- | --- | --- | --- |
+//! | instructions, `x` in `[-pi/4, pi/4]` | 60 | 116 | 61 |
+//! | instructions, `x` in `[0, 3 pi]` (field phases) | 98 | 144 | 111 |
+//! | largest error, ulp | 0.73 | 0.51 | 0.73 |
+//! | bits differ from [`sin_cos`], `[-pi/4, pi/4]` | | 6.1% | 1.2% |
+//! | bits differ from [`sin_cos`], `[0, 3 pi]` | | 6.0% | 0.1% |
+//!
+//! ([`sin_cos_terms`] costs 29 instructions on `[-pi/4, pi/4]`, 101 on
+//! `[0, 3 pi]`.) `libm` is the same algorithm, but below `pi/4` it
+//! evaluates the kernels in fdlibm's form without the tail, which rounds
+//! differently in 1.2% of the arguments (beyond `pi/4` the two agree to
+//! the bit); std is nearly correctly rounded
+//! and differs in 6%. Every trajectory evaluation and field phase goes
+//! through these functions, and an event time carries their last bits
+//! into the event CSV: replacing them by either crate changes the event
+//! streams, which the engine keeps byte-identical across refactors. And
+//! neither crate has what the flight height needs besides `sin` and
+//! `cos` ([`sin_cos_terms`]: `1 - cos x` and `x - sin x` without
+//! cancellation from the same kernels, [`rough_sin_cos`], [`fraction`]).
+//! So this module stays. Reproduce: `cargo run --release --example
+//! numerics_crates -- sin-cos`, and `valgrind --tool=callgrind
+//! target/release/examples/numerics_crates count-sin-cos 0` (or `1`).
 
 // The constants are fdlibm's, digit for digit as published (more digits
 // than a double holds, and pi/2 split in parts that look like pi/2).

@@ -8,6 +8,38 @@
 //! are still valid, is the engine's business. Each grain has at most one
 //! entry; ties are broken by the smaller grain index, so every
 //! implementation pops the same sequence.
+//!
+//! # Why not the `priority-queue` crate
+//!
+//! The `priority-queue` crate (2.7, an indexed binary heap over a hash
+//! map) is the reference ([`ReferenceCalendar`]) that the others are
+//! tested against, and the one a newcomer would take. Callgrind
+//! (`valgrind --tool=callgrind`), instructions per update (one
+//! `Calendar::schedule`) in the hold model of `benches/calendars.rs` (pop
+//! the front grain, give it and 2.5 random grains new times an exponential
+//! interval later), over `2N` warm-up and 2 * 10^5 more pops (x86_64,
+//! rustc 1.95, valgrind 3.19, December 2026; instruction counts do not
+//! depend on the load of the machine, which was shared):
+//!
+//! | grains | `priority-queue` | indexed heap | tournament tree | calendar queue |
+//! | --- | --- | --- | --- | --- |
+//! | 4000 | 515 | 203 | 194 | 224 |
+//! | 10^5 | 616 | 251 | 227 | 273 |
+//!
+//! The crate hashes every grain index to find its entry and keeps a heap
+//! of positions beside the map; the calendars here index their tables by
+//! grain, 2.3 to 2.7 times fewer instructions per update. (In the hold
+//! model the calendar queue's `O(1)` buckets do not beat the tree's
+//! levels in instructions; its advantage is memory traffic at 10^5 to
+//! 10^6 grains beside the engine's tables, see [`QUEUE_FROM_GRAINS`].)
+//! So the three hand-written calendars stay, and the crate stays as the
+//! reference of `tests/calendars.rs`. Reproduce: `valgrind
+//! --tool=callgrind target/release/examples/numerics_crates calendar
+//! reference 4000 200000` (kinds `reference`, `heap`, `tournament`,
+//! `calendar-queue`), then `callgrind_annotate --tree=caller` on the output
+//! for `Calendar::schedule` called from `call_pop`; the wall-clock
+//! comparison of the heap and the queue is `cargo bench --bench
+//! calendars`.
 
 mod calendar_queue;
 mod indexed_heap;

@@ -6,6 +6,43 @@
 //! Owns the few operations the high-precision reference needs: `+ - * /`,
 //! `sqrt`, `floor`, `sin_cos`, `asin`. It is used only by
 //! [`crate::reference`]; the engine never touches it.
+//!
+//! # Why not the `twofloat` crate
+//!
+//! `twofloat` 0.8.4 (double-double too) was weighed against this module,
+//! both measured against `astro-float` at 256 bits (correctly rounded) on
+//! 5000 random double-double arguments (`a` in `[-10, 10]`, `b` in
+//! `[0.5, 10]`, `x` in `[-0.999, 0.999]`), largest relative error
+//! (absolute for `sin_cos`):
+//!
+//! | operation | this module | `twofloat` |
+//! | --- | --- | --- |
+//! | `a + b` | 2.2e-32 | 2.2e-32 |
+//! | `a * b` | 4.1e-32 | 3.6e-32 |
+//! | `a / b` | 2.6e-32 | 1.1e-16 |
+//! | `sqrt b` | 1.6e-32 | 6.4e-32 |
+//! | `sin_cos a` | 3.6e-32 | 1.6e-21 |
+//! | `asin x` | 9.6e-32 | 2.4e-14 |
+//!
+//! `twofloat`'s division of two double-doubles forms the residual
+//! `1 - b_hi t` of the reciprocal `t = 1 / b_hi` without a fused
+//! multiply-add, which loses it, so the quotient keeps only `f64`
+//! precision (`3 (1/3) - 1` comes out -5.6e-17, here -3.1e-33); its
+//! polynomials for `sin`, `cos` and `asin` stop short of double-double
+//! precision. The reference needs about 30 digits in all of them (its
+//! hits are bisected to 1e-30), so this module stays. What it costs
+//! (callgrind, instructions per call; x86_64, rustc 1.95, December
+//! 2026): `sin_cos` 6 700 (`twofloat` 2 100), division 180 (126),
+//! product 30 (54). Reproduce: `cargo run
+//! --release --example numerics_crates -- dd`, and `valgrind
+//! --tool=callgrind target/release/examples/numerics_crates count-dd`.
+//!
+//! The module's claims are checked independently of it, at 320 bits with
+//! the `astro-float` crate, in `tests/reference_precision.rs`: the
+//! lift-off field and the field agree with the model evaluated there to
+//! 1e-30 relative, and chains of lift-offs and plate hits to twice the
+//! bisection width, 2e-30 of `max(t, 1 s)` (differences seen: up to
+//! 9e-31 s in the letter's cell, 2e-35 s for lift-offs).
 
 use std::cmp::Ordering;
 use std::ops::{Add, Div, Mul, Neg, Sub};
