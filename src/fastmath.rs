@@ -35,7 +35,12 @@
 //! and differs in 6%. Every trajectory evaluation and field phase goes
 //! through these functions, and an event time carries their last bits
 //! into the event CSV: replacing them by either crate changes the event
-//! streams, which the engine keeps byte-identical across refactors. And
+//! streams, which the engine keeps byte-identical across refactors.
+//! Measured: with `libm::sincos` in place of [`sin_cos`], 9 of the 20
+//! event CSVs of `scripts/event-streams.sh` differ (every
+//! `aranson2000-fig5*` scene: in `aranson2000-fig5` first at line 9797,
+//! a charge in its 16th digit); the audit scenes, the single grains and
+//! the hard-sphere gases stay the same. And
 //! neither crate has what the flight height needs besides `sin` and
 //! `cos` ([`sin_cos_terms`]: `1 - cos x` and `x - sin x` without
 //! cancellation from the same kernels, [`rough_sin_cos`], [`fraction`]).
