@@ -21,8 +21,8 @@
 //! inclusive count over its calls from `call_pop` is the cost of an update.
 
 use astro_float::{BigFloat, Consts, RoundingMode};
-use edgran::calendar::{Calendar, CalendarKind, EventTime};
-use edgran::reference::dd::Dd;
+use edgran::engine::calendar::{Calendar, CalendarKind, EventTime};
+use edgran::numerics::dd::Dd;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, TAU};
@@ -67,7 +67,7 @@ fn relative(hi: f64, lo: f64, exact: &BigFloat) -> f64 {
 
 #[inline(never)]
 fn call_fastmath(x: f64) -> (f64, f64) {
-    edgran::fastmath::sin_cos(x)
+    edgran::numerics::fastmath::sin_cos(x)
 }
 #[inline(never)]
 fn call_std(x: f64) -> (f64, f64) {
@@ -79,7 +79,7 @@ fn call_libm(x: f64) -> (f64, f64) {
 }
 #[inline(never)]
 fn call_terms(x: f64) -> (f64, f64) {
-    let t = edgran::fastmath::sin_cos_terms(x);
+    let t = edgran::numerics::fastmath::sin_cos_terms(x);
     (t.sin, t.cos)
 }
 

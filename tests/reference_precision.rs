@@ -18,9 +18,9 @@
 //! time and must land within the tolerance.
 
 use astro_float::{BigFloat, Consts, RoundingMode};
-use edgran::constants::{EPS0, ZETA3};
-use edgran::events::EventKind;
-use edgran::reference::dd::Dd;
+use edgran::model::constants::{EPS0, ZETA3};
+use edgran::model::events::EventKind;
+use edgran::numerics::dd::Dd;
 use edgran::reference::{isolated_liftoff_field_dd, SingleGrainReference};
 use edgran::scene::{self, Scene};
 use std::cell::RefCell;
