@@ -256,114 +256,17 @@ pub fn parse_state_csv(text: &str, origin: &Path) -> Result<StateFile> {
             continue;
         }
         if let Some(comment) = l.strip_prefix('#') {
-            let Some((key, value)) = comment.split_once('=') else {
-                continue;
-            };
-            let numbers = || -> std::result::Result<Vec<f64>, String> {
-                value
-                    .split_whitespace()
-                    .map(|w| {
-                        w.parse::<f64>()
-                            .ok()
-                            .filter(|x| x.is_finite())
-                            .ok_or_else(|| format!("not a finite number: `{w}`"))
-                    })
-                    .collect()
-            };
-            let key = key.trim();
-            match key {
-                "time" | "field" => {
-                    let v = numbers().map_err(|m| err(line, format!("`{key}`: {m}")))?;
-                    let [x] = v[..] else {
-                        return Err(err(line, format!("`{key}`: expected one number")));
-                    };
-                    if key == "time" {
-                        file.time = Some(x);
-                    } else {
-                        file.field = Some(x);
-                    }
-                }
-                "box" => {
-                    let v = numbers().map_err(|m| err(line, format!("`box`: {m}")))?;
-                    let [lx, ly, h] = v[..] else {
-                        return Err(err(line, "`box`: expected three numbers Lx Ly H".into()));
-                    };
-                    if !(lx > 0.0 && ly > 0.0 && h > 0.0) {
-                        return Err(err(line, "`box`: sizes must be positive".into()));
-                    }
-                    file.cell = Some([lx, ly, h]);
-                }
-                _ => {}
-            }
+            read_header_comment(comment, &mut file).map_err(|m| err(line, m))?;
             continue;
         }
         let fields: Vec<&str> = l.split(',').map(|f| f.trim().trim_matches('"')).collect();
         let Some(index) = index else {
-            let mut found = [None; 8];
-            for (k, name) in fields.iter().enumerate() {
-                if let Some(c) = STATE_COLUMNS.iter().position(|c| c == name) {
-                    if found[c].is_some() {
-                        return Err(err(line, format!("bad header: duplicate column `{name}`")));
-                    }
-                    found[c] = Some(k);
-                }
-            }
-            if let Some(c) = (0..7).find(|&c| found[c].is_none()) {
-                return Err(err(
-                    line,
-                    format!(
-                        "bad header: missing column `{}` (expected x, y, z, vx, vy, vz, radius and optionally q)",
-                        STATE_COLUMNS[c]
-                    ),
-                ));
-            }
-            index = Some(found);
+            index = Some(header_columns(&fields).map_err(|m| err(line, m))?);
             columns = fields.len();
             continue;
         };
-        if fields.len() != columns {
-            return Err(err(
-                line,
-                format!(
-                    "expected {columns} fields as in the header, found {}",
-                    fields.len()
-                ),
-            ));
-        }
-        let mut v = [0.0; 8];
-        for (c, slot) in index.iter().enumerate() {
-            let Some(k) = *slot else { continue };
-            let text = fields[k];
-            v[c] = text
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| {
-                    err(
-                        line,
-                        format!(
-                            "column `{}`: not a finite number: `{text}`",
-                            STATE_COLUMNS[c]
-                        ),
-                    )
-                })?;
-        }
-        let [x, y, z, vx, vy, vz, radius, q] = v;
-        if radius <= 0.0 {
-            return Err(err(
-                line,
-                format!("radius must be positive, got {radius:?}"),
-            ));
-        }
-        let velocity = Vector3::new(vx, vy, vz);
-        let resting = (z - radius).abs() <= REST_SLACK * radius && velocity == Vector3::zeros();
-        file.grains.push(GrainState {
-            position: Vector3::new(x, y, z),
-            velocity,
-            radius,
-            charge: q,
-            resting,
-        });
+        let grain = grain_row(&fields, &index, columns).map_err(|m| err(line, m))?;
+        file.grains.push(grain);
     }
     if index.is_none() {
         return Err(Error::InitFile {
@@ -372,4 +275,116 @@ pub fn parse_state_csv(text: &str, origin: &Path) -> Result<StateFile> {
         });
     }
     Ok(file)
+}
+
+/// Reads a `# key = value` comment of a state CSV into `file`: `time`,
+/// `field` (one number each) and `box` (three positive sizes); other
+/// comments are skipped. The error is the message for the line.
+fn read_header_comment(comment: &str, file: &mut StateFile) -> std::result::Result<(), String> {
+    let Some((key, value)) = comment.split_once('=') else {
+        return Ok(());
+    };
+    let numbers = || -> std::result::Result<Vec<f64>, String> {
+        value
+            .split_whitespace()
+            .map(|w| {
+                w.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| format!("not a finite number: `{w}`"))
+            })
+            .collect()
+    };
+    let key = key.trim();
+    match key {
+        "time" | "field" => {
+            let v = numbers().map_err(|m| format!("`{key}`: {m}"))?;
+            let [x] = v[..] else {
+                return Err(format!("`{key}`: expected one number"));
+            };
+            if key == "time" {
+                file.time = Some(x);
+            } else {
+                file.field = Some(x);
+            }
+        }
+        "box" => {
+            let v = numbers().map_err(|m| format!("`box`: {m}"))?;
+            let [lx, ly, h] = v[..] else {
+                return Err("`box`: expected three numbers Lx Ly H".into());
+            };
+            if !(lx > 0.0 && ly > 0.0 && h > 0.0) {
+                return Err("`box`: sizes must be positive".into());
+            }
+            file.cell = Some([lx, ly, h]);
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// The field of each of [`STATE_COLUMNS`] in the header `fields` (the
+/// first seven required, `q` optional). The error is the message for the
+/// line.
+fn header_columns(fields: &[&str]) -> std::result::Result<[Option<usize>; 8], String> {
+    let mut found = [None; 8];
+    for (k, name) in fields.iter().enumerate() {
+        if let Some(c) = STATE_COLUMNS.iter().position(|c| c == name) {
+            if found[c].is_some() {
+                return Err(format!("bad header: duplicate column `{name}`"));
+            }
+            found[c] = Some(k);
+        }
+    }
+    if let Some(c) = (0..7).find(|&c| found[c].is_none()) {
+        return Err(format!(
+            "bad header: missing column `{}` (expected x, y, z, vx, vy, vz, radius and optionally q)",
+            STATE_COLUMNS[c]
+        ));
+    }
+    Ok(found)
+}
+
+/// One grain from a data row of `columns` fields, read through the header's
+/// `index`: finite numbers, a positive radius, resting when `z == radius`
+/// within [`REST_SLACK`] and at rest. The error is the message for the line.
+fn grain_row(
+    fields: &[&str],
+    index: &[Option<usize>; 8],
+    columns: usize,
+) -> std::result::Result<GrainState, String> {
+    if fields.len() != columns {
+        return Err(format!(
+            "expected {columns} fields as in the header, found {}",
+            fields.len()
+        ));
+    }
+    let mut v = [0.0; 8];
+    for (c, slot) in index.iter().enumerate() {
+        let Some(k) = *slot else { continue };
+        let text = fields[k];
+        v[c] = text
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| {
+                format!(
+                    "column `{}`: not a finite number: `{text}`",
+                    STATE_COLUMNS[c]
+                )
+            })?;
+    }
+    let [x, y, z, vx, vy, vz, radius, q] = v;
+    if radius <= 0.0 {
+        return Err(format!("radius must be positive, got {radius:?}"));
+    }
+    let velocity = Vector3::new(vx, vy, vz);
+    let resting = (z - radius).abs() <= REST_SLACK * radius && velocity == Vector3::zeros();
+    Ok(GrainState {
+        position: Vector3::new(x, y, z),
+        velocity,
+        radius,
+        charge: q,
+        resting,
+    })
 }
