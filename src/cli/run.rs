@@ -7,7 +7,7 @@ use crate::output::{EventCsvWriter, RunFacts, SeriesWriter, SnapshotWriter, Stat
 use crate::reference::timestep::{build_integrator, IntegratorKind};
 use crate::scene::{self, Walls};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -111,14 +111,7 @@ fn isolated_liftoff_field(scene: &scene::Scene) -> Option<f64> {
 
 /// Runs a scene: events to the CSV, summary to stderr (and a file).
 pub fn run(args: RunArgs) -> Result<()> {
-    let mut overrides = args.set.clone();
-    if let Some(d) = args.duration {
-        overrides.push(format!("run.duration={d:?}"));
-    }
-    if let Some(s) = args.seed {
-        overrides.push(format!("run.seed={s}"));
-    }
-    let scene = scene::load(&args.scene, &overrides)?;
+    let scene = load_scene(&args)?;
     let mut sim = build_integrator(
         &scene,
         args.integrator,
@@ -126,51 +119,14 @@ pub fn run(args: RunArgs) -> Result<()> {
         args.contact_steps,
         args.audit,
     )?;
-    let mut sink = match &args.events {
-        None => Sink::None,
-        Some(p) if p.as_os_str() == "-" => Sink::Stdout(EventCsvWriter::new(
-            std::io::BufWriter::with_capacity(1 << 16, std::io::stdout()),
-        )?),
-        Some(p) => {
-            let file = std::fs::File::create(p).map_err(|e| Error::Io {
-                path: p.clone(),
-                source: e,
-            })?;
-            Sink::File(EventCsvWriter::new(std::io::BufWriter::with_capacity(
-                1 << 16,
-                file,
-            ))?)
-        }
-    };
-    let stop = super::progress::interrupt_flag();
+    let mut sink = Sink::open(args.events.as_deref())?;
     let duration = scene.run.duration;
-    let bar = super::progress::progress_bar(
-        1000,
-        "{elapsed_precise} [{bar:40}] {percent}% of simulated time, eta {eta}",
-    );
-    let mut monitor = Monitor {
-        stop,
-        bar,
-        duration,
-    };
+    let mut monitor = Monitor::start(duration);
     let mut stats = Statistics::default();
     let periodic = scene.cell.walls == Walls::Periodic;
     let ke_start = sim.kinetic_energy_now();
     let started = Instant::now();
-    let mut series = match &args.series {
-        Some(p) => {
-            let file = std::fs::File::create(p).map_err(|e| Error::Io {
-                path: p.clone(),
-                source: e,
-            })?;
-            Some(SeriesWriter::new(
-                std::io::BufWriter::new(file),
-                scene.screening.reach,
-                scene.analysis.min_cluster,
-            )?)
-        }
-        None => None,
-    };
+    let mut series = open_series(args.series.as_deref(), &scene)?;
     let snapshot_times: Vec<f64> = scene
         .run
         .snapshots
@@ -178,19 +134,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         .copied()
         .filter(|&t| t <= duration)
         .collect();
-    let snapshot_writer = if snapshot_times.is_empty() {
-        None
-    } else {
-        let dir = args
-            .snapshots
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("snapshots"));
-        Some(SnapshotWriter::new(
-            &dir,
-            scene.field_schedule(),
-            isolated_liftoff_field(&scene),
-        )?)
-    };
+    let snapshot_writer = open_snapshots(args.snapshots.as_deref(), &scene, &snapshot_times)?;
     let outcome = if series.is_some() || snapshot_writer.is_some() {
         let Some(engine) = sim.as_event_engine() else {
             return Err(Error::scene(
@@ -242,4 +186,95 @@ pub fn run(args: RunArgs) -> Result<()> {
         summary.write(path)?;
     }
     Ok(())
+}
+
+/// The scene of `args`, with `--set`, `--duration` and `--seed` applied.
+fn load_scene(args: &RunArgs) -> Result<scene::Scene> {
+    let mut overrides = args.set.clone();
+    if let Some(d) = args.duration {
+        overrides.push(format!("run.duration={d:?}"));
+    }
+    if let Some(s) = args.seed {
+        overrides.push(format!("run.seed={s}"));
+    }
+    scene::load(&args.scene, &overrides)
+}
+
+impl Sink {
+    /// The sink of `--events`: none, standard output for `-`, else a file.
+    fn open(events: Option<&Path>) -> Result<Sink> {
+        Ok(match events {
+            None => Sink::None,
+            Some(p) if p.as_os_str() == "-" => Sink::Stdout(EventCsvWriter::new(
+                std::io::BufWriter::with_capacity(1 << 16, std::io::stdout()),
+            )?),
+            Some(p) => {
+                let file = std::fs::File::create(p).map_err(|e| Error::Io {
+                    path: p.to_path_buf(),
+                    source: e,
+                })?;
+                Sink::File(EventCsvWriter::new(std::io::BufWriter::with_capacity(
+                    1 << 16,
+                    file,
+                ))?)
+            }
+        })
+    }
+}
+
+impl Monitor {
+    /// The progress bar over a run of `duration` simulated seconds, and the
+    /// Ctrl-C flag.
+    fn start(duration: f64) -> Monitor {
+        let stop = super::progress::interrupt_flag();
+        let bar = super::progress::progress_bar(
+            1000,
+            "{elapsed_precise} [{bar:40}] {percent}% of simulated time, eta {eta}",
+        );
+        Monitor {
+            stop,
+            bar,
+            duration,
+        }
+    }
+}
+
+/// The writer of `--series`, if asked for.
+fn open_series(
+    path: Option<&Path>,
+    scene: &scene::Scene,
+) -> Result<Option<SeriesWriter<std::io::BufWriter<std::fs::File>>>> {
+    Ok(match path {
+        Some(p) => {
+            let file = std::fs::File::create(p).map_err(|e| Error::Io {
+                path: p.to_path_buf(),
+                source: e,
+            })?;
+            Some(SeriesWriter::new(
+                std::io::BufWriter::new(file),
+                scene.screening.reach,
+                scene.analysis.min_cluster,
+            )?)
+        }
+        None => None,
+    })
+}
+
+/// The writer of the snapshots at `snapshot_times` into `--snapshots`
+/// (default `snapshots`), if there are any.
+fn open_snapshots(
+    dir: Option<&Path>,
+    scene: &scene::Scene,
+    snapshot_times: &[f64],
+) -> Result<Option<SnapshotWriter>> {
+    Ok(if snapshot_times.is_empty() {
+        None
+    } else {
+        let dir = dir.unwrap_or(Path::new("snapshots"));
+        Some(SnapshotWriter::new(
+            dir,
+            scene.field_schedule(),
+            isolated_liftoff_field(scene),
+        )?)
+    })
 }
