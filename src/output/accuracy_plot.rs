@@ -11,6 +11,7 @@ use crate::output::picture::{write_drawing, Drawing, ImageFormat};
 use crate::output::plot::{draw_legend, log_range, log_ticks, tick};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::ops::Range;
 use std::path::Path;
 
 /// One measured point.
@@ -52,19 +53,10 @@ fn color_of(method: &str) -> RGBColor {
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    panel: &AccuracyPanel,
-) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let usable: Vec<&AccuracyPoint> = panel
-        .points
-        .iter()
-        .filter(|p| p.wall_time > 0.0 && p.wall_time.is_finite() && p.error.is_finite())
-        .collect();
-    if usable.is_empty() {
-        area.titled(&format!("{} (no data)", panel.title), ("sans-serif", 20))?;
-        return Ok(());
-    }
+/// The log ranges of a panel's points, wall time and error (error bars
+/// included), and the floor at which an error of 0 is drawn: a third of the
+/// least positive error.
+fn panel_ranges(usable: &[&AccuracyPoint]) -> (Range<f64>, Range<f64>, f64) {
     let fold = |f: &dyn Fn(&AccuracyPoint) -> f64| {
         usable
             .iter()
@@ -86,6 +78,36 @@ fn draw_panel<DB: DrawingBackend>(
     let floor = emin / 3.0;
     let xr = log_range(wmin, wmax * 3.0);
     let yr = log_range(floor, emax);
+    (xr, yr, floor)
+}
+
+/// The methods of the points, in the order they first appear.
+fn methods_of<'p>(usable: &[&'p AccuracyPoint]) -> Vec<&'p str> {
+    let mut methods: Vec<&str> = Vec::new();
+    for &p in usable {
+        if !methods.contains(&p.method.as_str()) {
+            methods.push(p.method.as_str());
+        }
+    }
+    methods
+}
+
+/// One panel: the points of each method joined by a line, with error bars
+/// and knob labels.
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &AccuracyPanel,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let usable: Vec<&AccuracyPoint> = panel
+        .points
+        .iter()
+        .filter(|p| p.wall_time > 0.0 && p.wall_time.is_finite() && p.error.is_finite())
+        .collect();
+    if usable.is_empty() {
+        area.titled(&format!("{} (no data)", panel.title), ("sans-serif", 20))?;
+        return Ok(());
+    }
+    let (xr, yr, floor) = panel_ranges(&usable);
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 20))
         .margin(12)
@@ -106,13 +128,7 @@ fn draw_panel<DB: DrawingBackend>(
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .draw()?;
-    let mut methods: Vec<&str> = Vec::new();
-    for p in &usable {
-        if !methods.contains(&p.method.as_str()) {
-            methods.push(p.method.as_str());
-        }
-    }
-    for method in methods {
+    for method in methods_of(&usable) {
         let color = color_of(method);
         let mine: Vec<&&AccuracyPoint> = usable.iter().filter(|p| p.method == method).collect();
         if mine.is_empty() {

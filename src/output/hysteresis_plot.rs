@@ -9,6 +9,7 @@
 use crate::error::{Error, Result};
 use crate::experiments::hysteresis::{Direction, HysteresisLoop, ModelThresholds, PhasePoint};
 use crate::output::picture::{write_drawing, Drawing};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -69,6 +70,28 @@ fn draw_loop<DB: DrawingBackend>(
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 18))
         .draw()?;
+    draw_loop_branches(&mut chart, lp)?;
+    draw_model_markers(&mut chart, model)?;
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()?;
+    Ok(())
+}
+
+/// The chart of a loop or of the phase diagram.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The gas fraction of a loop's steps against `E0` in kV/cm, the way up
+/// in filled red circles, the way down in open blue ones.
+fn draw_loop_branches<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    lp: &HysteresisLoop,
+) -> DrawResult<DB> {
+    let kv = |e: f64| e / KV_PER_CM;
     for (direction, color, filled) in [(Direction::Up, RED, true), (Direction::Down, BLUE, false)] {
         let points: Vec<(f64, f64)> = lp
             .steps
@@ -87,6 +110,15 @@ fn draw_loop<DB: DrawingBackend>(
             .label(format!("amplitude {}", direction.name()))
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, style));
     }
+    Ok(())
+}
+
+/// The model's E1 (and E2 where it differs) as vertical lines over a loop.
+fn draw_model_markers<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    model: &ModelThresholds,
+) -> DrawResult<DB> {
+    let kv = |e: f64| e / KV_PER_CM;
     let mut markers = vec![vertical(
         kv(model.e1),
         1.05,
@@ -107,13 +139,6 @@ fn draw_loop<DB: DrawingBackend>(
             .label(label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
     }
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()?;
     Ok(())
 }
 
@@ -167,6 +192,29 @@ fn draw_phase<DB: DrawingBackend>(
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 18))
         .draw()?;
+    draw_phase_regions(&mut chart, points, ymax, [ybottom, ytop])?;
+    draw_measured_thresholds(&mut chart, points)?;
+    draw_model_thresholds(&mut chart, model, [fmin, fmax])?;
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()?;
+    Ok(())
+}
+
+/// The solid, coarsening and gas-only regions of the phase diagram,
+/// bounded by the measured E1 and E2 (V/m; `ymax` where one is missing)
+/// and by the chart's `[bottom, top]` in kV/cm.
+fn draw_phase_regions<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    points: &[PhasePoint],
+    ymax: f64,
+    [ybottom, ytop]: [f64; 2],
+) -> DrawResult<DB> {
+    let kv = |e: f64| e / KV_PER_CM;
     // Regions between the measured lines (where a line is missing, the top
     // of the scanned range stands in for it).
     let e1: Vec<(f64, f64)> = points
@@ -200,6 +248,16 @@ fn draw_phase<DB: DrawingBackend>(
             .label(name)
             .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], color.filled()));
     }
+    Ok(())
+}
+
+/// The measured E1 and E2 against the frequency, and where clusters
+/// nucleate on the way down.
+fn draw_measured_thresholds<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    points: &[PhasePoint],
+) -> DrawResult<DB> {
+    let kv = |e: f64| e / KV_PER_CM;
     let measured = |pick: fn(&PhasePoint) -> Option<f64>| -> Vec<(f64, f64)> {
         points
             .iter()
@@ -231,6 +289,17 @@ fn draw_phase<DB: DrawingBackend>(
         )?
         .label("clusters nucleate (way down)")
         .legend(|(x, y)| Cross::new((x + 10, y), 6, GREEN.stroke_width(2)));
+    Ok(())
+}
+
+/// The model's E1 (and E2 where it differs) as dashed lines across the
+/// frequencies `[fmin, fmax]`.
+fn draw_model_thresholds<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    model: &ModelThresholds,
+    [fmin, fmax]: [f64; 2],
+) -> DrawResult<DB> {
+    let kv = |e: f64| e / KV_PER_CM;
     let line = |e: f64| vec![(fmin, kv(e)), (fmax, kv(e))];
     chart
         .draw_series(DashedLineSeries::new(
@@ -257,13 +326,6 @@ fn draw_phase<DB: DrawingBackend>(
                 PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6).stroke_width(2))
             });
     }
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 15))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()?;
     Ok(())
 }
 

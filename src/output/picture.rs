@@ -138,15 +138,46 @@ fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     state: &State,
     options: &PictureOptions,
-) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+) -> DrawResult<DB> {
     let [lx, ly, _] = state.cell;
     let (w, h) = root.dim_in_pixel();
     let bw = options.width.max(1) as f64;
     let s = bw / lx;
     let bh = (ly * s).round();
-    let m = MARGIN as f64;
     let line = line_height(options.width.max(1)) as i32;
     root.fill(&WHITE)?;
+    draw_grains(root, state, s, bh)?;
+    // Mask what lies outside the box, then the outline.
+    let (x0, y0) = (MARGIN as i32, MARGIN as i32);
+    let (x1, y1) = (x0 + bw as i32, y0 + bh as i32);
+    draw_box(root, (w, h), [(x0, y0), (x1, y1)])?;
+    // Scale bar at the right below the box.
+    let size = font_size(options.width.max(1));
+    let font = ("sans-serif", size).into_font().color(&BLACK);
+    draw_scale_bar(root, lx, s, (x1, y1 + line / 2 + 4), (&font, size))?;
+    // Caption.
+    for (k, text) in caption_lines(state, options).into_iter().enumerate() {
+        let y = y1 + 8 + (k as i32) * line;
+        root.draw(&Text::new(text, (x0, y), font.clone()))?;
+    }
+    Ok(())
+}
+
+/// What the drawing functions of a picture return.
+type DrawResult<DB> =
+    std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// The grains at `s` pixels per metre in a box `bh` pixels high, with
+/// their images across the periodic edges: fliers first (open), then
+/// resting grains (filled), so that the clusters stay visible.
+fn draw_grains<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    state: &State,
+    s: f64,
+    bh: f64,
+) -> DrawResult<DB> {
+    let [lx, ly, _] = state.cell;
+    let m = MARGIN as f64;
     // Grains, with images across the periodic edges.
     let px = |x: f64| (m + x * s).round() as i32;
     let py = |y: f64| (m + bh - y * s).round() as i32;
@@ -172,16 +203,22 @@ fn draw<DB: DrawingBackend>(
         }
         Ok(())
     };
-    // Fliers first, so resting grains (the clusters) stay visible.
     for g in state.grains.iter().filter(|g| !g.resting) {
         draw_grain(g.position.x, g.position.y, g.radius, false)?;
     }
     for g in state.grains.iter().filter(|g| g.resting) {
         draw_grain(g.position.x, g.position.y, g.radius, true)?;
     }
-    // Mask what lies outside the box, then the outline.
-    let (x0, y0) = (MARGIN as i32, MARGIN as i32);
-    let (x1, y1) = (x0 + bw as i32, y0 + bh as i32);
+    Ok(())
+}
+
+/// White over what lies outside the box `[(x0, y0), (x1, y1)]` in a
+/// picture of `(w, h)` pixels, then the box's outline.
+fn draw_box<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    (w, h): (u32, u32),
+    [(x0, y0), (x1, y1)]: [(i32, i32); 2],
+) -> DrawResult<DB> {
     let (wi, hi) = (w as i32, h as i32);
     for rect in [
         [(0, 0), (wi, y0)],
@@ -192,24 +229,38 @@ fn draw<DB: DrawingBackend>(
         root.draw(&Rectangle::new(rect, WHITE.filled()))?;
     }
     root.draw(&Rectangle::new([(x0, y0), (x1, y1)], BLACK.stroke_width(2)))?;
-    // Scale bar at the right below the box.
+    Ok(())
+}
+
+/// A scale bar of a round length near a quarter of the box width `lx`
+/// (at `s` pixels per metre), ending at `(x1, bar_y)`, labelled on its left
+/// in `font` of `size` pixels.
+fn draw_scale_bar<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    lx: f64,
+    s: f64,
+    (x1, bar_y): (i32, i32),
+    (font, size): (&TextStyle, u32),
+) -> DrawResult<DB> {
     let (len, label) = scale_bar(lx);
-    let bar_y = y1 + line / 2 + 4;
     let bar_x1 = x1;
     let bar_x0 = x1 - (len * s).round() as i32;
     root.draw(&PathElement::new(
         vec![(bar_x0, bar_y), (bar_x1, bar_y)],
         BLACK.stroke_width(4),
     ))?;
-    let size = font_size(options.width.max(1));
-    let font = ("sans-serif", size).into_font().color(&BLACK);
-    let label_width = root.estimate_text_size(&label, &font)?.0 as i32;
+    let label_width = root.estimate_text_size(&label, font)?.0 as i32;
     root.draw(&Text::new(
         label.clone(),
         (bar_x0 - label_width - 10, bar_y - size as i32 / 2),
         font.clone(),
     ))?;
-    // Caption.
+    Ok(())
+}
+
+/// The caption: the title if any, the time and field, and the counts of
+/// resting and flying grains.
+fn caption_lines(state: &State, options: &PictureOptions) -> Vec<String> {
     let resting = state.resting_count();
     let mut lines = Vec::new();
     if let Some(title) = &options.title {
@@ -224,11 +275,7 @@ fn draw<DB: DrawingBackend>(
         "{resting} resting (filled), {} flying (open)",
         state.grains.len() - resting
     ));
-    for (k, text) in lines.into_iter().enumerate() {
-        let y = y1 + 8 + (k as i32) * line;
-        root.draw(&Text::new(text, (x0, y), font.clone()))?;
-    }
-    Ok(())
+    lines
 }
 
 /// Pixel size of the picture of `state` drawn with `options`.
