@@ -398,6 +398,24 @@ const PERTURBATION: f64 = 1e-13;
 fn chaos(args: &AccuracyArgs, e1: f64, methods: &[Method], rows: &mut Vec<Row>) -> Result<()> {
     let base = chaos_scene(args, e1, 1.0)?;
     let perturbed = chaos_scene(args, e1, 1.0 + PERTURBATION)?;
+    let exact = Method::Event {
+        root_tolerance: 0.0,
+    };
+    let [truth, engine, engine_vs_dd] = chaos_growth(args, &base, &perturbed, exact)?;
+    chaos_statistics(args, &base, &perturbed, exact, methods, rows)?;
+    write_chaos_fit(args, &truth, &engine, &engine_vs_dd)
+}
+
+/// The growth of the perturbation of `E0` by hit: the double-double
+/// reference against itself perturbed, the event engine (`exact`) against
+/// itself perturbed, and the engine against the reference; written to
+/// `chaos_growth.csv`.
+fn chaos_growth(
+    args: &AccuracyArgs,
+    base: &Scene,
+    perturbed: &Scene,
+    exact: Method,
+) -> Result<[PerturbationGrowth; 3]> {
     let times = |hits: Vec<PlateHit>| hits.iter().map(|h| h.time).collect::<Vec<f64>>();
     let n = args.chaos_hits;
     let long = |s: &Scene| {
@@ -405,19 +423,30 @@ fn chaos(args: &AccuracyArgs, e1: f64, methods: &[Method], rows: &mut Vec<Row>) 
         s.run.duration = 1e3;
         s
     };
-    let dd_base = times(reference_plate_hits(&long(&base), n)?);
-    let dd_perturbed = times(reference_plate_hits(&long(&perturbed), n)?);
-    let exact = Method::Event {
-        root_tolerance: 0.0,
-    };
-    let ev_base = times(plate_hits(&long(&base), exact, n)?);
-    let ev_perturbed = times(plate_hits(&long(&perturbed), exact, n)?);
+    let dd_base = times(reference_plate_hits(&long(base), n)?);
+    let dd_perturbed = times(reference_plate_hits(&long(perturbed), n)?);
+    let ev_base = times(plate_hits(&long(base), exact, n)?);
+    let ev_perturbed = times(plate_hits(&long(perturbed), exact, n)?);
     let truth = perturbation_growth(&dd_base, &dd_perturbed);
     let engine = perturbation_growth(&ev_base, &ev_perturbed);
     let engine_vs_dd = perturbation_growth(&dd_base, &ev_base);
     write_growth(args, &truth, &engine, &engine_vs_dd)?;
+    Ok([truth, engine, engine_vs_dd])
+}
+
+/// The statistics of plate impacts over the duration, of every method
+/// and of the noise floor (the exact engine with `E0` perturbed), against
+/// the exact engine: two rows each (impact speeds, hit rate).
+fn chaos_statistics(
+    args: &AccuracyArgs,
+    base: &Scene,
+    perturbed: &Scene,
+    exact: Method,
+    methods: &[Method],
+    rows: &mut Vec<Row>,
+) -> Result<()> {
     // Statistics over the duration.
-    let reference = plate_hits_until_end(&base, exact)?;
+    let reference = plate_hits_until_end(base, exact)?;
     let speeds = |h: &[PlateHit]| h.iter().map(|x| x.normal_speed).collect::<Vec<f64>>();
     let ref_speeds = speeds(&reference);
     let rate = |h: &[PlateHit]| h.len() as f64 / args.chaos_duration;
@@ -462,15 +491,25 @@ fn chaos(args: &AccuracyArgs, e1: f64, methods: &[Method], rows: &mut Vec<Row>) 
     record(
         "noise_floor".into(),
         &exact,
-        wall_time(0.05, || plate_hits_until_end(&perturbed, exact)),
+        wall_time(0.05, || plate_hits_until_end(perturbed, exact)),
     );
     for m in methods {
         record(
             m.name().into(),
             m,
-            wall_time(0.05, || plate_hits_until_end(&base, *m)),
+            wall_time(0.05, || plate_hits_until_end(base, *m)),
         );
     }
+    Ok(())
+}
+
+/// `chaos_fit.csv`: the fitted growth rates of the three separations.
+fn write_chaos_fit(
+    args: &AccuracyArgs,
+    truth: &PerturbationGrowth,
+    engine: &PerturbationGrowth,
+    engine_vs_dd: &PerturbationGrowth,
+) -> Result<()> {
     let fit = |g: &PerturbationGrowth, which: &str| -> String {
         let f = |x: Option<crate::analysis::accuracy::GrowthFit>| {
             x.map(|f| format!("{:e},{:e},{}", f.rate, f.rate_error, f.points))
@@ -486,9 +525,9 @@ fn chaos(args: &AccuracyArgs, e1: f64, methods: &[Method], rows: &mut Vec<Row>) 
     };
     let text = format!(
         "series,quantity,value,error,points\n{}{}{}",
-        fit(&truth, "reference_dd_perturbed"),
-        fit(&engine, "event_perturbed"),
-        fit(&engine_vs_dd, "event_vs_reference_dd")
+        fit(truth, "reference_dd_perturbed"),
+        fit(engine, "event_perturbed"),
+        fit(engine_vs_dd, "event_vs_reference_dd")
     );
     write_file(&args.out.join("chaos_fit.csv"), &text)?;
     progress(&format!("chaos growth:\n{text}"));
