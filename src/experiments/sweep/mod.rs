@@ -142,6 +142,95 @@ impl RunMonitor for StopFlag<'_> {
     }
 }
 
+/// A run done: its position among the runs of the shard, its outcome and
+/// its wall time, s.
+type FinishedRun = (usize, Result<RunStatus>, f64);
+
+/// The worker threads: `jobs` of them, or one per core when `None`.
+fn worker_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = jobs {
+        builder = builder.num_threads(n);
+    }
+    builder
+        .build()
+        .map_err(|e| Error::Output(format!("cannot start the worker threads: {e}")))
+}
+
+/// One worker: claims the next run in index order and measures it, until
+/// the runs are all claimed, `stop` is raised or the collector has gone.
+fn claim_runs(
+    sweep: &PreparedSweep,
+    runs: &[PlannedRun],
+    next: &AtomicUsize,
+    stop: &AtomicBool,
+    sender: &mpsc::Sender<FinishedRun>,
+) {
+    loop {
+        let position = next.fetch_add(1, Ordering::Relaxed);
+        if position >= runs.len() || stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let started = Instant::now();
+        let outcome = measure_run(&sweep.run_scene(&runs[position]), &mut StopFlag(stop));
+        let wall = started.elapsed().as_secs_f64();
+        if sender.send((position, outcome, wall)).is_err() {
+            break;
+        }
+    }
+}
+
+/// What the collector gathered: the earliest failing run, the first error
+/// writing a row, and the wall time of the completed runs, s.
+struct Collected {
+    failure: Option<(usize, Error)>,
+    write_error: Option<Error>,
+    run_wall_time: f64,
+}
+
+/// Receives the finished runs and writes each row in order; a failing run
+/// or a failed write raises `stop`.
+fn collect_runs<W: Write>(
+    sweep: &PreparedSweep,
+    runs: &[PlannedRun],
+    receiver: mpsc::Receiver<FinishedRun>,
+    rows: &mut RowOrder<W>,
+    stop: &AtomicBool,
+    on_done: &mut dyn FnMut(usize, f64),
+) -> Collected {
+    let mut failure: Option<(usize, Error)> = None;
+    let mut write_error: Option<Error> = None;
+    let mut run_wall_time = 0.0;
+    for (position, outcome, wall) in receiver {
+        let run = &runs[position];
+        match outcome {
+            Ok(RunStatus::Completed(m)) => {
+                run_wall_time += wall;
+                let scene_seed = sweep.run_scene(run).run.seed;
+                let values = sweep.grid.point_values(run.point);
+                let row = results_row(run, scene_seed, &values, &m);
+                if let Err(e) = rows.add(position, row) {
+                    stop.store(true, Ordering::Relaxed);
+                    write_error.get_or_insert(e);
+                }
+                on_done(run.index, wall);
+            }
+            Ok(RunStatus::Interrupted) => {}
+            Err(e) => {
+                stop.store(true, Ordering::Relaxed);
+                if failure.as_ref().is_none_or(|(p, _)| position < *p) {
+                    failure = Some((position, e));
+                }
+            }
+        }
+    }
+    Collected {
+        failure,
+        write_error,
+        run_wall_time,
+    }
+}
+
 /// Runs the runs of `shard` on `jobs` threads (all cores when `None`) and
 /// writes the results file to `out`, each row as soon as it and all
 /// earlier rows are done.
@@ -163,62 +252,23 @@ pub fn run_sweep<W: Write>(
         .filter(|&k| shard.holds(k))
         .map(|k| sweep.grid.run(k))
         .collect();
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = jobs {
-        builder = builder.num_threads(n);
-    }
-    let pool = builder
-        .build()
-        .map_err(|e| Error::Output(format!("cannot start the worker threads: {e}")))?;
+    let pool = worker_pool(jobs)?;
     let mut rows = RowOrder::new(out, &sweep.description.heading())?;
     let next = AtomicUsize::new(0);
-    let (sender, receiver) = mpsc::channel::<(usize, Result<RunStatus>, f64)>();
-    let mut failure: Option<(usize, Error)> = None;
-    let mut write_error: Option<Error> = None;
-    let mut run_wall_time = 0.0;
-    std::thread::scope(|scope| {
+    let (sender, receiver) = mpsc::channel::<FinishedRun>();
+    let Collected {
+        failure,
+        write_error,
+        run_wall_time,
+    } = std::thread::scope(|scope| {
         scope.spawn(|| {
             pool.broadcast(|_| {
                 let sender = sender.clone();
-                loop {
-                    let position = next.fetch_add(1, Ordering::Relaxed);
-                    if position >= runs.len() || stop.load(Ordering::Relaxed) {
-                        break;
-                    }
-                    let started = Instant::now();
-                    let outcome =
-                        measure_run(&sweep.run_scene(&runs[position]), &mut StopFlag(stop));
-                    let wall = started.elapsed().as_secs_f64();
-                    if sender.send((position, outcome, wall)).is_err() {
-                        break;
-                    }
-                }
+                claim_runs(sweep, &runs, &next, stop, &sender);
             });
             drop(sender);
         });
-        for (position, outcome, wall) in receiver {
-            let run = &runs[position];
-            match outcome {
-                Ok(RunStatus::Completed(m)) => {
-                    run_wall_time += wall;
-                    let scene_seed = sweep.run_scene(run).run.seed;
-                    let values = sweep.grid.point_values(run.point);
-                    let row = results_row(run, scene_seed, &values, &m);
-                    if let Err(e) = rows.add(position, row) {
-                        stop.store(true, Ordering::Relaxed);
-                        write_error.get_or_insert(e);
-                    }
-                    on_done(run.index, wall);
-                }
-                Ok(RunStatus::Interrupted) => {}
-                Err(e) => {
-                    stop.store(true, Ordering::Relaxed);
-                    if failure.as_ref().is_none_or(|(p, _)| position < *p) {
-                        failure = Some((position, e));
-                    }
-                }
-            }
-        }
+        collect_runs(sweep, &runs, receiver, &mut rows, stop, on_done)
     });
     if let Some(e) = write_error {
         return Err(e);
