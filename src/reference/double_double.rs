@@ -314,24 +314,7 @@ impl SingleGrainReference {
             )
         };
         // The first step off the plate the flight starts on (if any).
-        let on_bottom = z0 == self.radius;
-        let on_top = z0 == self.top_contact;
-        let mut step = if on_bottom || on_top {
-            let sign = if on_bottom { 1.0 } else { -1.0 };
-            let away_speed = sign * v0.to_f64();
-            let (s0, _) = self.phase_at(t0).sin_cos();
-            let away_acc = sign * (b * s0.to_f64() - g);
-            if away_speed > 0.0 {
-                away_speed / acc_bound
-            } else if away_acc > 0.0 && jerk_bound > 0.0 {
-                away_acc / jerk_bound
-            } else {
-                // Pressed onto the plate it starts on: it cannot leave.
-                return None;
-            }
-        } else {
-            0.0
-        };
+        let mut step = self.first_step(t0, z0, v0, b, g, [acc_bound, jerk_bound])?;
         let mut before = Dd::ZERO;
         let mut elapsed = Dd::from_f64(step);
         loop {
@@ -348,34 +331,46 @@ impl SingleGrainReference {
                 None
             };
             if let Some(plate) = crossed {
-                // Bisect on the gap to that plate: > 0 at `before`, <= 0 at `elapsed`.
-                let (mut lo, mut hi) = (before, elapsed);
-                let width = BISECTION_WIDTH * t.to_f64().abs().max(1.0);
-                while (hi - lo).to_f64() > width {
-                    let mid = (lo + hi) / 2.0;
-                    let (bg, tg, _) = gaps(t0 + mid);
-                    let gap = if plate == Plate::Bottom { bg } else { tg };
-                    if gap > 0.0 {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                return Some((t0 + (lo + hi) / 2.0, plate));
+                return Some((bisect_hit(&gaps, plate, t0, [before, elapsed]), plate));
             }
             let v = v.to_f64();
-            let safe = |gap: f64, approach: f64| -> f64 {
-                // Root of A s^2 / 2 + approach s = gap, without cancellation.
-                let root = (approach * approach + 2.0 * acc_bound * gap).sqrt();
-                if approach > 0.0 {
-                    2.0 * gap / (approach + root)
-                } else {
-                    (root - approach) / acc_bound
-                }
-            };
-            step = 0.99 * safe(bottom_gap, -v).min(safe(top_gap, v));
+            step =
+                0.99 * safe_step(bottom_gap, -v, acc_bound).min(safe_step(top_gap, v, acc_bound));
             before = elapsed;
             elapsed = elapsed + step.max(PROBE_STEP);
+        }
+    }
+
+    /// The first step of a flight that starts on a plate (0 off the
+    /// plates): while the speed away from the plate, or else the
+    /// acceleration away from it, keeps it off, by the bounds `[acc, jerk]`
+    /// on the acceleration and the jerk. `None` when the flight is pressed
+    /// onto the plate it starts on and cannot leave.
+    fn first_step(
+        &self,
+        t0: Dd,
+        z0: Dd,
+        v0: Dd,
+        b: f64,
+        g: f64,
+        [acc_bound, jerk_bound]: [f64; 2],
+    ) -> Option<f64> {
+        let on_bottom = z0 == self.radius;
+        let on_top = z0 == self.top_contact;
+        if !(on_bottom || on_top) {
+            return Some(0.0);
+        }
+        let sign = if on_bottom { 1.0 } else { -1.0 };
+        let away_speed = sign * v0.to_f64();
+        let (s0, _) = self.phase_at(t0).sin_cos();
+        let away_acc = sign * (b * s0.to_f64() - g);
+        if away_speed > 0.0 {
+            Some(away_speed / acc_bound)
+        } else if away_acc > 0.0 && jerk_bound > 0.0 {
+            Some(away_acc / jerk_bound)
+        } else {
+            // Pressed onto the plate it starts on: it cannot leave.
+            None
         }
     }
 
@@ -392,5 +387,42 @@ impl SingleGrainReference {
             out.push(e);
         }
         out
+    }
+}
+
+/// The hit of `plate` bisected on its gap (from `gaps(t)`: bottom gap, top
+/// gap, velocity), which is `> 0` at `t0 + before` and `<= 0` at `t0 +
+/// elapsed`, to [`BISECTION_WIDTH`] of the time.
+fn bisect_hit(
+    gaps: &impl Fn(Dd) -> (f64, f64, Dd),
+    plate: Plate,
+    t0: Dd,
+    [before, elapsed]: [Dd; 2],
+) -> Dd {
+    let t = t0 + elapsed;
+    let (mut lo, mut hi) = (before, elapsed);
+    let width = BISECTION_WIDTH * t.to_f64().abs().max(1.0);
+    while (hi - lo).to_f64() > width {
+        let mid = (lo + hi) / 2.0;
+        let (bg, tg, _) = gaps(t0 + mid);
+        let gap = if plate == Plate::Bottom { bg } else { tg };
+        if gap > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    t0 + (lo + hi) / 2.0
+}
+
+/// The time a flight surely stays off a plate `gap` away that it
+/// approaches at `approach`, under accelerations bounded by `acc_bound`:
+/// the root of `A s^2 / 2 + approach s = gap`, without cancellation.
+fn safe_step(gap: f64, approach: f64, acc_bound: f64) -> f64 {
+    let root = (approach * approach + 2.0 * acc_bound * gap).sqrt();
+    if approach > 0.0 {
+        2.0 * gap / (approach + root)
+    } else {
+        (root - approach) / acc_bound
     }
 }
