@@ -315,7 +315,7 @@ fn check_chain(s: &Scene, events: usize, tolerance: f64) -> Vec<EventKind> {
 
 /// The tolerance on event times, relative to `max(t, 1 s)`: twice the
 /// reference's bisection width (the differences seen are up to 0.9e-30).
-const TIME_TOLERANCE: f64 = 2.0 * edgran::reference::BISECTION_WIDTH;
+const TIME_TOLERANCE: f64 = 2.0 * edgran::reference::double_double::BISECTION_WIDTH;
 
 #[test]
 fn plate_hits_of_the_letter_grain_agree_to_30_digits() {
