@@ -37,6 +37,16 @@
 //!
 //! This module knows heights and times only; it knows nothing of grains,
 //! plates or events.
+//!
+//! It is one file of about 1 300 lines, and [`polish_root`] one function of
+//! about 100, on purpose: the search is the hot path of every plate event,
+//! and split into a folder of seven files (closed forms, bands, windows,
+//! pieces, polishing; every helper `#[inline]` or `#[inline(always)]`, the
+//! same arithmetic) the lone grain ran 6% slower (CPU time, seven
+//! alternated pairs, `edgran run data/scenes/letter-single-grain.toml
+//! --duration 20000`, 2026-12-22) and took 2% more instructions
+//! (callgrind, `--duration 200`: 72.1 against 70.8 million), because the
+//! compiler no longer inlined across the files as it does within one.
 
 use crate::model::trajectory::{AcMotion, VerticalKinematics, VerticalMotion};
 use std::cell::Cell;
@@ -913,7 +923,8 @@ fn halley_step(g: f64, dg: f64, ddg: f64) -> f64 {
 /// either side of it close the bracket without further samples. Returns a
 /// point where `g >= 0` within the tolerance of the crossing (the first
 /// representable instant at or past it), and `g'` there. `guess` is the
-/// first point to sample, if it lies inside the bracket.
+/// first point to sample, if it lies inside the bracket. (About 100
+/// lines: kept whole with the module, see the module documentation.)
 #[inline(always)]
 fn polish_root(
     eval: impl Fn(f64) -> Jet,
