@@ -38,7 +38,7 @@
 //! This module knows heights and times only; it knows nothing of grains,
 //! plates or events.
 //!
-//! It is one file of about 1 300 lines, and [`polish_root`] one function of
+//! It is one file of about 1 300 lines, and `polish_root` one function of
 //! about 100, on purpose: the search is the hot path of every plate event,
 //! and split into a folder of seven files (closed forms, bands, windows,
 //! pieces, polishing; every helper `#[inline]` or `#[inline(always)]`, the
