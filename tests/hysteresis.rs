@@ -164,6 +164,89 @@ fn hysteresis_writes_its_csv_and_plots() {
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
 }
 
+/// The isolated grain's lift-off field of docs/model.md, "Lift-off":
+/// `kF a^2 E1^2 = m g` with `kF = 4 pi eps0 (zeta3 + 1/6)` and
+/// `m = 4/3 pi a^3 rho`, so `E1 = sqrt(rho g a / (3 eps0 (zeta3 + 1/6)))`.
+fn exact_e1(radius: f64, density: f64, gravity: f64) -> f64 {
+    let (eps0, zeta3) = (8.8541878128e-12, 1.2020569031595942);
+    (density * gravity * radius / (3.0 * eps0 * (zeta3 + 1.0 / 6.0))).sqrt()
+}
+
+/// Runs the staircase `levels` (in units of the exact E1) on one grain of
+/// `scene` and checks that the loop's E1 is the first level at or above 1:
+/// a lift-off at the instant a step begins belongs to that step.
+fn e1_is_the_first_step_at_or_above_the_exact_e1(
+    scene: &str,
+    frequency: f64,
+    dwell: f64,
+    (from, to, steps): (f64, f64, usize),
+) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(scene);
+    let scene = edgran::scene::load(&path, &["grains.count=1".into()]).unwrap();
+    let e1 = exact_e1(
+        scene.grains.radius,
+        scene.grains.density,
+        scene.physics.gravity,
+    );
+    let levels: Vec<f64> = (0..steps)
+        .map(|k| from + (to - from) * k as f64 / (steps - 1) as f64)
+        .collect();
+    assert!(levels.iter().all(|l| (l - 1.0).abs() > 1e-3), "{levels:?}");
+    let want = *levels.iter().find(|&&l| l >= 1.0).unwrap();
+    let stairs = Staircase {
+        from: from * e1,
+        to: to * e1,
+        steps,
+        dwell,
+        frequency,
+        samples: 2,
+    };
+    let lp = run_loop(&scene, &stairs, &mut |_| Ok(()), &mut Unmonitored).unwrap();
+    let got = lp.thresholds.e1.expect("the grain lifts off") / e1;
+    assert!(
+        (got - want).abs() < 1e-9,
+        "{scene:?}: E1 reported at {got} E1, the first step at or above the exact E1 is {want} E1 (steps {levels:?})",
+        scene = path.display()
+    );
+    // The step below the exact E1 records no lift-off at all.
+    let below = lp
+        .steps
+        .iter()
+        .filter(|s| s.amplitude < e1)
+        .map(|s| s.liftoffs)
+        .collect::<Vec<_>>();
+    assert!(
+        below.iter().all(|&n| n == 0),
+        "lift-offs below E1: {below:?}"
+    );
+}
+
+#[test]
+fn e1_is_never_a_step_below_the_model_e1() {
+    // DC: the grain, charged at 0.97 E1, lifts off the instant the field
+    // jumps to 1.03 E1.
+    e1_is_the_first_step_at_or_above_the_exact_e1(
+        "data/scenes/dc-shuttle.toml",
+        0.0,
+        0.2,
+        (0.85, 1.15, 6),
+    );
+    e1_is_the_first_step_at_or_above_the_exact_e1(
+        "data/scenes/dc-shuttle.toml",
+        0.0,
+        0.2,
+        (0.9, 1.3, 3),
+    );
+    // 40 Hz with dwells of 10.24 periods: the jump to 1.03 E1 falls where
+    // |sin| = 0.98, above E1, so the grain lifts off at that instant.
+    e1_is_the_first_step_at_or_above_the_exact_e1(
+        "data/scenes/phase-diagram.toml",
+        40.0,
+        0.256,
+        (0.85, 1.15, 6),
+    );
+}
+
 /// Runs a command that must fail with exit code `code` and a message that
 /// contains `want`.
 fn fails(args: &[&str], code: i32, want: &str) {

@@ -257,14 +257,42 @@ pub struct HysteresisLoop {
     pub interrupted: bool,
 }
 
-/// Counts the lift-offs of the current step.
-#[derive(Debug, Default)]
-struct LiftoffCounter(u64);
+/// Counts the lift-offs of each step. A run to the end of a step also
+/// processes the events at that very instant, which is the start of the
+/// next step: a grain whose charge already exceeds its weight when the
+/// amplitude jumps up lifts off exactly then (always with a DC field, and
+/// with an AC field whenever the jump does not fall on a zero of the
+/// sine). Such a lift-off belongs to the step that starts at that instant,
+/// so events at or after `next_start` are held for the next step.
+#[derive(Debug)]
+struct LiftoffCounter {
+    /// The start of the next step, s.
+    next_start: f64,
+    /// Lift-offs of the current step.
+    current: u64,
+    /// Lift-offs at or after `next_start`.
+    next: u64,
+}
+
+impl LiftoffCounter {
+    /// Closes the current step (returning its count) and opens the one that
+    /// ends at `next_start`.
+    fn close_step(&mut self, next_start: f64) -> u64 {
+        let done = self.current;
+        self.current = std::mem::take(&mut self.next);
+        self.next_start = next_start;
+        done
+    }
+}
 
 impl EventHandler for LiftoffCounter {
     fn on_event(&mut self, e: &EventRecord) -> Result<()> {
         if e.kind == EventKind::Liftoff {
-            self.0 += 1;
+            if e.time >= self.next_start {
+                self.next += 1;
+            } else {
+                self.current += 1;
+            }
         }
         Ok(())
     }
@@ -292,9 +320,14 @@ pub fn run_loop(
     let min_cluster = scene.analysis.min_cluster;
     let mut steps = Vec::new();
     let mut interrupted = false;
+    let mut liftoffs = LiftoffCounter {
+        next_start: stairs.dwell,
+        current: 0,
+        next: 0,
+    };
     'steps: for (k, (direction, amplitude)) in stairs.amplitudes().into_iter().enumerate() {
         let start = k as f64 * stairs.dwell;
-        let mut liftoffs = LiftoffCounter::default();
+        let end = (k + 1) as f64 * stairs.dwell;
         let (mut gas, mut clusters, mut clusters_max) = (0.0, 0.0, 0);
         let mut last = None;
         for j in 0..stairs.samples {
@@ -313,7 +346,7 @@ pub fn run_loop(
             clusters_max = clusters_max.max(summary.clusters);
             last = Some((summary, resting));
         }
-        sim.set_end(start + stairs.dwell);
+        sim.set_end(end);
         if sim.run(&mut liftoffs, monitor)? == RunEnd::Interrupted {
             interrupted = true;
             break;
@@ -330,7 +363,7 @@ pub fn run_loop(
             clusters_max,
             mean_radius: summary.mean_radius,
             resting_end,
-            liftoffs: liftoffs.0,
+            liftoffs: liftoffs.close_step((k + 2) as f64 * stairs.dwell),
         };
         on_step(&step)?;
         steps.push(step);
