@@ -36,6 +36,11 @@ pub enum Error {
         /// What happened.
         message: String,
     },
+    /// A file or argument that a command reads (a time series, a state
+    /// CSV, a fit window) is malformed or out of range; the message names
+    /// the file or option and the reason.
+    #[error("input: {0}")]
+    Input(String),
     /// Writing output failed.
     #[error("output: {0}")]
     Output(String),

@@ -85,7 +85,7 @@ pub fn read_series_csv(path: &Path) -> Result<CoarseningSeries> {
 /// value that is empty or `nan` is kept as NaN (and skipped by the fit);
 /// any other text that is not a number is an error.
 pub fn parse_series_csv(text: &str, origin: &str) -> Result<CoarseningSeries> {
-    let err = |m: String| Error::Output(format!("{origin}: {m}"));
+    let err = |m: String| Error::Input(format!("{origin}: {m}"));
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .trim(csv::Trim::All)

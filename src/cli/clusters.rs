@@ -101,7 +101,7 @@ pub fn clusters_report(state: &State, origin: &str, reach: f64, min_cluster: usi
 /// Runs `edgran clusters`.
 pub fn run(args: ClustersArgs) -> Result<()> {
     if !(args.reach >= 0.0 && args.reach.is_finite()) {
-        return Err(Error::Output(format!(
+        return Err(Error::Input(format!(
             "--reach must be a non-negative number, got {}",
             args.reach
         )));
@@ -109,7 +109,7 @@ pub fn run(args: ClustersArgs) -> Result<()> {
     let state = load_state(&args.state, args.cell)?;
     for (key, value) in [("--amplitude", args.amplitude), ("--e1", args.e1)] {
         if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
-            return Err(Error::Output(format!(
+            return Err(Error::Input(format!(
                 "{key} must be a positive field in V/m, got {}",
                 value.unwrap_or_default()
             )));
@@ -134,7 +134,7 @@ pub fn run(args: ClustersArgs) -> Result<()> {
         Some(path) => {
             let early = load_state(path, args.cell)?;
             if early.grains.len() != state.grains.len() {
-                return Err(Error::Output(format!(
+                return Err(Error::Input(format!(
                     "--since {}: {} grains, but {} has {}: not states of the same run",
                     path.display(),
                     early.grains.len(),
@@ -170,7 +170,7 @@ fn load_state(path: &std::path::Path, cell: Option<[f64; 2]>) -> Result<State> {
         (Some([lx, ly]), file_cell) => [lx, ly, file_cell.map_or(f64::NAN, |c| c[2])],
         (None, Some(c)) => c,
         (None, None) => {
-            return Err(Error::Output(format!(
+            return Err(Error::Input(format!(
                 "{}: no `# box = Lx Ly H` line: give the box with --box LX,LY",
                 path.display()
             )))

@@ -93,14 +93,15 @@ pub fn run(args: CoarseningArgs) -> Result<()> {
     let from = args.from.unwrap_or(f64::NEG_INFINITY);
     let to = args.to.unwrap_or(f64::INFINITY);
     if from.is_nan() || to.is_nan() || from > to {
-        return Err(Error::Output(format!(
-            "the fit window [--from, --to] is empty: [{from}, {to}]"
+        return Err(Error::Input(format!(
+            "{}: the fit window [--from, --to] = [{from}, {to}] is empty: --from must not exceed --to",
+            args.series.display()
         )));
     }
     let t0 = args.t0.unwrap_or(0.0);
     if !t0.is_finite() {
-        return Err(Error::Output(format!(
-            "--t0 must be a finite time, s: {t0}"
+        return Err(Error::Input(format!(
+            "--t0 must be a finite time in s, got {t0}"
         )));
     }
     let series = series.counted_from(t0);
