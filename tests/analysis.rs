@@ -514,6 +514,7 @@ fn the_commands_print_tables_and_fits() {
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("\n2,1,"), "{text}");
+    assert!(text.contains("clusters of at least 1 grain: 2;"), "{text}");
     let bare = dir.path("bare.csv");
     std::fs::write(
         &bare,
@@ -531,6 +532,10 @@ fn the_commands_print_tables_and_fits() {
         .output()
         .unwrap();
     assert!(out.status.success());
+    // One grain, in the singular.
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains(" s, 1 grain, 1 resting;"), "{text}");
+    assert!(text.contains("0 of 1 resting grain in them"), "{text}");
 
     let series = dir.path("series.csv");
     let mut csv = String::from("t,clusters,mean_radius\n");
@@ -553,6 +558,14 @@ fn the_commands_print_tables_and_fits() {
     assert!(text.contains("N(t)   ~ t^(-1.0000 +- 0.0000)"), "{text}");
     assert!(text.contains("<R>(t) ~ t^(0.5000 +- 0.0000)"), "{text}");
     assert!(text.contains("(14 points, t in [2.0, 15.0] s)"), "{text}");
+    assert!(text.contains("fits over t in [2.0, 15.0] s ("), "{text}");
+    // Without a window the fits are over all rows, with one bound over
+    // the rows on its side.
+    let all = edgran_stdout(&["coarsening", series.to_str().unwrap()]);
+    assert!(all.contains("fits over all rows ("), "{all}");
+    assert!(!all.contains("[-, -]"), "{all}");
+    let after = edgran_stdout(&["coarsening", series.to_str().unwrap(), "--from", "2"]);
+    assert!(after.contains("fits over t >= 2.0 s ("), "{after}");
     assert!(is_svg(&plot));
 
     // A quench at t = 40 s: N = 300 / (t - 40), <R> = 1e-4 (t - 40)^(1/2).
@@ -657,7 +670,7 @@ fn cluster_turnover_counts_grains_between_clusters_and_gas() {
     let out = clusters_since(&a);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
-        text.contains("of 4 grains in clusters then, 2 are in clusters, 1 rest alone, 1 fly; of 3 grains in clusters now, 1 were flying then"),
+        text.contains("of 4 grains in clusters then, 2 are in clusters, 1 rests alone, 1 flies; of 3 grains in clusters now, 1 was flying then"),
         "{text}"
     );
     // States of different runs are refused, naming the option.

@@ -206,6 +206,11 @@ fn runs_are_byte_identical_and_stdout_matches_the_file() {
         stderr_text.contains("events:"),
         "summary on stderr:\n{stderr_text}"
     );
+    // One grain, in the singular.
+    assert!(
+        stderr_text.contains(" s of 1 grain in "),
+        "summary on stderr:\n{stderr_text}"
+    );
 }
 
 #[test]

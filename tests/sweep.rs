@@ -512,3 +512,33 @@ fn the_current_column_is_the_dc_shuttle_current() {
         assert_eq!(row[collisions], "0.0");
     }
 }
+
+/// Runs a sweep of the scratch scene with `args` and returns its stderr.
+fn sweep_stderr(dir: &Scratch, name: &str, args: &[&str]) -> String {
+    let out = dir.path(name);
+    let mut all: Vec<String> = vec!["sweep".into(), scene_arg(dir)];
+    all.extend(args.iter().map(|a| a.to_string()));
+    all.extend(["-o".into(), out.display().to_string()]);
+    let run = edgran(&all);
+    let text = common::stderr(&run);
+    ok(run);
+    text
+}
+
+#[test]
+fn the_report_names_a_shard_only_when_sharded() {
+    let dir = scratch("report");
+    let args = ["--vary", "grains.count=2,3", "--duration", "0.002"];
+    let whole = sweep_stderr(&dir, "whole.csv", &args);
+    assert!(whole.contains("wrote 2 of 2 runs to "), "{whole}");
+    assert!(!whole.contains("shard"), "{whole}");
+    let shard = sweep_stderr(
+        &dir,
+        "shard.csv",
+        &[&args[..], &["--shard", "1/2"]].concat(),
+    );
+    assert!(
+        shard.contains("wrote 1 of 1 run (shard 1/2 of a sweep of 2 runs) to "),
+        "{shard}"
+    );
+}

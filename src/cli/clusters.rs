@@ -4,7 +4,7 @@
 
 use crate::analysis::{cluster_turnover, state_clusters, summarize};
 use crate::error::{Error, Result};
-use crate::output::{read_state_csv, write_top_view, GrainState, PictureOptions, State};
+use crate::output::{counted, read_state_csv, write_top_view, GrainState, PictureOptions, State};
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::PathBuf;
@@ -67,9 +67,9 @@ pub fn clusters_report(state: &State, origin: &str, reach: f64, min_cluster: usi
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "# {origin}: t = {:?} s, {} grains, {} resting; box {:?} x {:?} m; reach {reach:?}, min cluster {min_cluster}",
+        "# {origin}: t = {:?} s, {}, {} resting; box {:?} x {:?} m; reach {reach:?}, min cluster {min_cluster}",
         state.time,
-        state.grains.len(),
+        counted(state.grains.len() as u64, "grain"),
         summary.resting,
         state.cell[0],
         state.cell[1],
@@ -92,8 +92,13 @@ pub fn clusters_report(state: &State, origin: &str, reach: f64, min_cluster: usi
     }
     let _ = writeln!(
         out,
-        "# clusters of at least {min_cluster} grains: {}; mean radius {:?} m; largest {} grains; {} of {} resting grains in them",
-        summary.clusters, summary.mean_radius, summary.largest, summary.in_clusters, summary.resting
+        "# clusters of at least {}: {}; mean radius {:?} m; largest {}; {} of {} in them",
+        counted(min_cluster as u64, "grain"),
+        summary.clusters,
+        summary.mean_radius,
+        counted(summary.largest as u64, "grain"),
+        summary.in_clusters,
+        counted(summary.resting as u64, "resting grain"),
     );
     out
 }
@@ -144,15 +149,15 @@ pub fn run(args: ClustersArgs) -> Result<()> {
             }
             let t = cluster_turnover(&early, &state, args.reach, args.min_cluster);
             format!(
-                "{text}# since {} (t = {:?} s): of {} grains in clusters then, {} are in clusters, {} rest alone, {} fly; of {} grains in clusters now, {} were flying then\n",
+                "{text}# since {} (t = {:?} s): of {} in clusters then, {} in clusters, {} alone, {}; of {} in clusters now, {} flying then\n",
                 path.display(),
                 early.time,
-                t.early_in_clusters,
-                t.stayed,
-                t.resting_alone,
-                t.left,
-                t.late_in_clusters,
-                t.arrived_from_gas
+                counted(t.early_in_clusters as u64, "grain"),
+                verb(t.stayed, "is", "are"),
+                verb(t.resting_alone, "rests", "rest"),
+                verb(t.left, "flies", "fly"),
+                counted(t.late_in_clusters as u64, "grain"),
+                verb(t.arrived_from_gas, "was", "were"),
             )
         }
     };
@@ -161,6 +166,11 @@ pub fn run(args: ClustersArgs) -> Result<()> {
         .write_all(text.as_bytes())
         .and_then(|()| stdout.flush())
         .map_err(|e| Error::Output(format!("standard output: {e}")))
+}
+
+/// `n` and the verb agreeing with it: `1 is`, `2 are`.
+fn verb(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 /// Reads a state CSV with its box: `--box` or the file's `# box` line.

@@ -2,7 +2,7 @@
 
 use crate::analysis::{fit_coarsening, read_series_csv, CoarseningFit, PowerLawFit};
 use crate::error::{Error, Result};
-use crate::output::write_coarsening_plot;
+use crate::output::{counted, write_coarsening_plot};
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::PathBuf;
@@ -36,11 +36,11 @@ fn fit_line(out: &mut String, name: &str, fit: Option<&PowerLawFit>) {
         Some(f) => {
             let _ = writeln!(
                 out,
-                "{name} ~ t^({:.4} +- {:.4})   prefactor {:.4e}   ({} points, t in [{:?}, {:?}] s)",
+                "{name} ~ t^({:.4} +- {:.4})   prefactor {:.4e}   ({}, t in [{:?}, {:?}] s)",
                 f.exponent,
                 f.exponent_error,
                 f.prefactor(),
-                f.points,
+                counted(f.points as u64, "point"),
                 f.span[0],
                 f.span[1]
             );
@@ -60,18 +60,15 @@ fn fit_line(out: &mut String, name: &str, fit: Option<&PowerLawFit>) {
 /// header when it is not zero; `window` is in the series' own time.
 pub fn coarsening_report(origin: &str, window: [f64; 2], t0: f64, fit: &CoarseningFit) -> String {
     let mut out = String::new();
-    let bound = |t: f64| {
-        if t.is_finite() {
-            format!("{t:?}")
-        } else {
-            "-".to_string()
-        }
+    let rows = match (window[0].is_finite(), window[1].is_finite()) {
+        (true, true) => format!("t in [{:?}, {:?}] s", window[0], window[1]),
+        (true, false) => format!("t >= {:?} s", window[0]),
+        (false, true) => format!("t <= {:?} s", window[1]),
+        (false, false) => "all rows".to_string(),
     };
     let _ = writeln!(
         out,
-        "# {origin}: power-law fits over t in [{}, {}] s (rows with N = 0 or <R> = 0 skipped; errors are standard errors)",
-        bound(window[0]),
-        bound(window[1])
+        "# {origin}: power-law fits over {rows} (rows with N = 0 or <R> = 0 skipped; errors are standard errors)"
     );
     if t0 != 0.0 {
         let _ = writeln!(

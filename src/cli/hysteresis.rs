@@ -201,6 +201,15 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
     Ok(())
 }
 
+/// `1 frequency`, `3 frequencies`.
+fn frequencies_text(n: usize) -> String {
+    if n == 1 {
+        "1 frequency".into()
+    } else {
+        format!("{n} frequencies")
+    }
+}
+
 /// Runs `edgran phase-diagram`.
 pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     let (scene, model, stairs) = args.stairs.resolve(Some(args.fmin))?;
@@ -245,14 +254,14 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     out.flush().map_err(io_error)?;
     if done.len() < freqs.len() {
         eprintln!(
-            "interrupted: {} of {} frequencies written",
+            "interrupted: {} of {} written",
             done.len(),
-            freqs.len()
+            frequencies_text(freqs.len())
         );
     }
     eprintln!(
-        "phase diagram: {} frequencies from {} to {} Hz; model E1 = {:.6e} V/m, E2 = {:.6e} V/m",
-        done.len(),
+        "phase diagram: {} from {} to {} Hz; model E1 = {:.6e} V/m, E2 = {:.6e} V/m",
+        frequencies_text(done.len()),
         args.fmin,
         args.fmax,
         model.e1,

@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::experiments::sweep::{self, merge_results, Shard, SweepEnd, SweepGrid, Vary};
+use crate::output::counted;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -97,14 +98,22 @@ pub fn run(args: SweepArgs) -> Result<()> {
     }
     let report = report?;
     let wall = started.elapsed().as_secs_f64();
+    // A shard is named only when the sweep is sharded.
+    let of_sweep = if shard == Shard::WHOLE {
+        String::new()
+    } else {
+        format!(
+            " (shard {}/{} of a sweep of {})",
+            shard.index,
+            shard.count,
+            counted(prepared.grid.run_count() as u64, "run")
+        )
+    };
     let _ = writeln!(
         std::io::stderr(),
-        "wrote {} of {} runs (shard {}/{} of {} runs) to {} in {wall:.3} s wall, {:.3} s of run time",
+        "wrote {} of {}{of_sweep} to {} in {wall:.3} s wall, {:.3} s of run time",
         report.written,
-        report.planned,
-        shard.index,
-        shard.count,
-        prepared.grid.run_count(),
+        counted(report.planned as u64, "run"),
         args.output.display(),
         report.run_wall_time,
     );

@@ -51,6 +51,16 @@ pub fn write_float(out: &mut Vec<u8>, x: f64) {
     }
 }
 
+/// `n` and the noun, singular for one: `counted(1, "grain")` is `1 grain`,
+/// `counted(3, "grain")` is `3 grains` (nouns whose plural adds an `s`).
+pub fn counted(n: u64, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
 /// Appends the decimal digits of `n`.
 #[inline]
 pub fn write_integer(out: &mut Vec<u8>, n: usize) {
@@ -63,6 +73,13 @@ mod tests {
 
     /// Every text reads back to the same bits, and it is Rust's `{:?}` text
     /// except, at a decimal tie, in the last digit.
+    #[test]
+    fn counted_nouns_agree_with_their_number() {
+        assert_eq!(counted(0u64, "grain"), "0 grains");
+        assert_eq!(counted(1u64, "grain"), "1 grain");
+        assert_eq!(counted(2u64, "run"), "2 runs");
+    }
+
     #[test]
     fn write_float_is_shortest_round_trip_in_rust_layout() {
         let mut cases = vec![

@@ -250,9 +250,9 @@ impl Summary {
     pub fn to_text(&self) -> String {
         let mut s = String::new();
         s.push_str(&format!(
-            "simulated {:.6} s of {} grains in {:.3} s wall{}\n",
+            "simulated {:.6} s of {} in {:.3} s wall{}\n",
             self.simulated_time,
-            self.grains,
+            super::counted(self.grains as u64, "grain"),
             self.wall_time,
             if self.interrupted {
                 " (interrupted)"
