@@ -145,6 +145,74 @@ fn letter_scene_writes_events_and_summary() {
 }
 
 #[test]
+fn summary_counts_a_pair_collision_once() {
+    let tmp = Scratch::new("collisions");
+    let (events, json, csv) = (tmp.path("e.csv"), tmp.path("s.json"), tmp.path("s.csv"));
+    let bidisperse =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/stream_bidisperse.toml");
+    let mut text = String::new();
+    for summary in [&json, &csv] {
+        let out = edgran(&[
+            "run".as_ref(),
+            bidisperse.as_os_str(),
+            "--duration".as_ref(),
+            "0.01".as_ref(),
+            "--events".as_ref(),
+            events.as_os_str(),
+            "--summary".as_ref(),
+            summary.as_os_str(),
+        ]);
+        text = stderr(&out);
+        ok(out);
+    }
+    let rows = parse_events(&std::fs::read_to_string(&events).expect("events"));
+    let collision_rows: Vec<&Row> = rows.iter().filter(|r| r.kind == "collision").collect();
+    // A collision of grains i and j is the row (i, j) and the row (j, i).
+    let pairs = collision_rows
+        .iter()
+        .filter(|r| r.j.is_some_and(|j| r.i < j))
+        .count() as u64;
+    assert!(pairs > 10, "{pairs} collisions");
+    assert_eq!(collision_rows.len() as u64, 2 * pairs);
+    let json = read_json(&json);
+    assert_eq!(json["collisions"].as_u64(), Some(pairs));
+    assert_eq!(json["events"]["collision"].as_u64(), Some(2 * pairs));
+    let physical = rows.len() as u64 - pairs;
+    assert_eq!(json["physical_events"].as_u64(), Some(physical));
+    let table = std::fs::read_to_string(&csv).expect("summary");
+    assert!(
+        table.lines().any(|l| l == format!("collisions,{pairs}")),
+        "{table}"
+    );
+    // The text gives the pairs where it says "collision", and the rows
+    // as rows.
+    let line = |start: &str| {
+        text.lines()
+            .find(|l| l.starts_with(start))
+            .unwrap_or_else(|| panic!("no `{start}` line:\n{text}"))
+            .to_string()
+    };
+    let events_line = line("events:");
+    assert!(
+        events_line.contains(&format!("events: {physical} physical")),
+        "{events_line}"
+    );
+    assert!(
+        events_line.contains(&format!("collision {pairs},")),
+        "{events_line}"
+    );
+    assert!(
+        !events_line.contains(&format!("collision {}", 2 * pairs)),
+        "{events_line}"
+    );
+    let stream_line = line("event stream:");
+    assert!(
+        stream_line.contains(&format!("{} rows", rows.len())),
+        "{stream_line}"
+    );
+}
+
+#[test]
 fn summary_as_csv() {
     let tmp = Scratch::new("summary-csv");
     let (events, summary) = (tmp.path("e.csv"), tmp.path("s.csv"));

@@ -117,8 +117,12 @@ pub struct Summary {
     pub wall_time: f64,
     /// True when the run was stopped before its end.
     pub interrupted: bool,
-    /// Stream rows by kind (collisions: one row per grain).
+    /// Event-stream rows by kind: one row per grain and event, so a
+    /// collision is two `collision` rows (see `collisions` for the pairs).
     pub events: BTreeMap<String, u64>,
+    /// Grain-grain collisions, each pair collision counted once (half the
+    /// `collision` rows).
+    pub collisions: u64,
     /// Physical events (collisions counted once per pair).
     pub physical_events: u64,
     /// Physical events per wall-clock second.
@@ -219,6 +223,7 @@ impl Statistics {
             wall_time: facts.wall_time,
             interrupted: facts.interrupted,
             events,
+            collisions: self.grain_impacts,
             physical_events: physical,
             events_per_second: if facts.wall_time > 0.0 {
                 physical as f64 / facts.wall_time
@@ -260,17 +265,28 @@ impl Summary {
                 ""
             }
         ));
+        // What happened, a collision of two grains once; then the rows of
+        // the event stream, where it is one row per grain.
         let kinds: Vec<String> = self
             .events
             .iter()
-            .map(|(k, v)| format!("{k} {v}"))
+            .map(|(k, &v)| match k.as_str() {
+                "collision" => format!("{k} {}", self.collisions),
+                _ => format!("{k} {v}"),
+            })
             .collect();
-        s.push_str(&format!("events: {}\n", kinds.join(", ")));
         s.push_str(&format!(
-            "{} physical events, {:.4e} per second\n",
-            self.physical_events, self.events_per_second
+            "events: {} physical (a collision once per pair), {:.4e} per second: {}\n",
+            self.physical_events,
+            self.events_per_second,
+            kinds.join(", ")
         ));
-        if self.events.get("collision").copied().unwrap_or(0) > 0 {
+        let rows: u64 = self.events.values().sum();
+        s.push_str(&format!(
+            "event stream: {} (one per grain and event: a collision is two rows)\n",
+            super::counted(rows, "row")
+        ));
+        if self.collisions > 0 {
             s.push_str(&format!(
                 "collisions per grain per second {:.6e}, mean impact speed {:.6e} m/s\n",
                 self.collisions_per_grain_per_second, self.mean_grain_impact_speed
@@ -321,6 +337,7 @@ impl Summary {
                 rows.push((format!("events_{k}"), v.to_string()));
             }
             rows.extend([
+                ("collisions".into(), self.collisions.to_string()),
                 ("physical_events".into(), self.physical_events.to_string()),
                 (
                     "events_per_second".into(),
