@@ -28,8 +28,9 @@ fn loop_of_a_screened_scene_has_e1_below_e2() {
     assert!((model.e2 / (e1 / 0.5f64.sqrt()) - 1.0).abs() < 1e-12);
     // Steps of 0.1 E1 that do not land on E1 or E2.
     let stairs = Staircase {
-        from: 0.85 * e1,
-        to: 1.65 * e1,
+        from: 0.85,
+        to: 1.65,
+        unit: e1,
         steps: 9,
         dwell: 0.2,
         frequency: 40.0,
@@ -194,8 +195,9 @@ fn e1_is_the_first_step_at_or_above_the_exact_e1(
     assert!(levels.iter().all(|l| (l - 1.0).abs() > 1e-3), "{levels:?}");
     let want = *levels.iter().find(|&&l| l >= 1.0).unwrap();
     let stairs = Staircase {
-        from: from * e1,
-        to: to * e1,
+        from,
+        to,
+        unit: e1,
         steps,
         dwell,
         frequency,
@@ -245,6 +247,47 @@ fn e1_is_never_a_step_below_the_model_e1() {
         0.256,
         (0.85, 1.15, 6),
     );
+}
+
+#[test]
+fn loop_csv_prints_the_decimals_given() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/dc-shuttle.toml");
+    let out = edgran(&[
+        "hysteresis",
+        scene.to_str().unwrap(),
+        "--from",
+        "0.8",
+        "--to",
+        "1.2",
+        "--steps",
+        "5",
+        "--dwell",
+        "0.05",
+        "--samples",
+        "1",
+        "--e1-units",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{err}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let column = |k: usize| rows.iter().map(|r| r[k]).collect::<Vec<_>>();
+    // Column 2 is amplitude_e1, column 3 the start time.
+    assert_eq!(
+        column(2),
+        ["0.8", "0.9", "1.0", "1.1", "1.2", "1.2", "1.1", "1.0", "0.9", "0.8"],
+        "{text}"
+    );
+    assert_eq!(
+        column(3),
+        ["0.0", "0.05", "0.1", "0.15", "0.2", "0.25", "0.3", "0.35", "0.4", "0.45"],
+        "{text}"
+    );
+    assert!(err.contains("10 steps of 0.1 E1, dwell 0.05 s"), "{err}");
 }
 
 /// Runs a command that must fail with exit code `code` and a message that

@@ -542,3 +542,25 @@ fn the_report_names_a_shard_only_when_sharded() {
         "{shard}"
     );
 }
+
+#[test]
+fn grid_values_print_as_the_decimals_given() {
+    let dir = scratch("decimals");
+    let bytes = sweep(
+        &dir,
+        "r.csv",
+        &[
+            "--vary",
+            "contact.plate_restitution=0.1:0.9:9",
+            "--duration",
+            "0.002",
+        ],
+    );
+    let (header, rows) = table(&bytes);
+    let e = column(&header, "contact.plate_restitution");
+    let values: Vec<&str> = rows.iter().map(|r| r[e].as_str()).collect();
+    assert_eq!(
+        values,
+        ["0.1", "0.2", "0.3", "0.4", "0.5", "0.6", "0.7", "0.8", "0.9"]
+    );
+}

@@ -61,8 +61,9 @@ impl StairArgs {
             1.0
         };
         let stairs = Staircase {
-            from: self.from * unit,
-            to: self.to * unit,
+            from: self.from,
+            to: self.to,
+            unit,
             steps: self.steps,
             dwell: self.dwell,
             frequency: frequency.unwrap_or(scene.field.frequency),
@@ -163,7 +164,7 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
         &scene,
         &stairs,
         &mut |step| {
-            writeln!(out, "{}", loop_row(step, model.e1))
+            writeln!(out, "{}", loop_row(step, &stairs, model.e1))
                 .and_then(|_| out.flush())
                 .map_err(io_error)
         },
@@ -171,11 +172,15 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
     )?;
     out.flush().map_err(io_error)?;
     let t = &lp.thresholds;
+    let spacing = if args.stairs.e1_units {
+        format!("{} E1", stairs.level_spacing())
+    } else {
+        format!("{} V/m", stairs.level_spacing())
+    };
     eprintln!(
-        "hysteresis loop at f = {} Hz, {} steps of {} V/m, dwell {} s{}",
+        "hysteresis loop at f = {} Hz, {} steps of {spacing}, dwell {} s{}",
         stairs.frequency,
         lp.steps.len(),
-        stairs.spacing(),
         stairs.dwell,
         if lp.interrupted { " (interrupted)" } else { "" }
     );
@@ -268,7 +273,7 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
         model.e2
     );
     for p in &args.plot {
-        write_phase_diagram_plot(p, &done, &model, [stairs.from, stairs.to])?;
+        write_phase_diagram_plot(p, &done, &model, stairs.range())?;
     }
     Ok(())
 }

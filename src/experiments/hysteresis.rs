@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::experiments::sweep::run_seed;
 use crate::model::charge::ChargingLaw;
 use crate::model::events::{EventHandler, EventKind, EventRecord};
+use crate::numerics::grid::EvenGrid;
 use crate::output::State;
 use crate::scene::{Scene, ScheduleSegmentConfig};
 use rayon::prelude::*;
@@ -42,12 +43,20 @@ impl Direction {
 
 /// The amplitude staircase: `steps` amplitudes evenly from `from` to `to`,
 /// each held for `dwell`, then the same amplitudes from `to` back to `from`.
+///
+/// The levels are computed in the user's unit as the doubles nearest to
+/// their exact decimal values ([`EvenGrid`]), so `--from 0.8 --to 1.2
+/// --steps 5` gives 0.8, 0.9, 1, 1.1, 1.2 and not 0.9000000000000001; the
+/// field amplitude of a level is `level * unit`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Staircase {
-    /// Lowest amplitude, V/m.
+    /// Lowest amplitude, in `unit`.
     pub from: f64,
-    /// Highest amplitude, V/m.
+    /// Highest amplitude, in `unit`.
     pub to: f64,
+    /// The unit of `from` and `to`, V/m: 1 for amplitudes in V/m, E1 for
+    /// amplitudes in units of the lift-off field.
+    pub unit: f64,
     /// Number of amplitudes each way (>= 2).
     pub steps: usize,
     /// Time at each amplitude, s.
@@ -73,19 +82,25 @@ impl Staircase {
         };
         finite("--from", self.from)?;
         finite("--to", self.to)?;
+        if !(self.unit.is_finite() && self.unit > 0.0) {
+            return Err(Error::scene(
+                "--e1-units",
+                format!("the unit must be a positive field, got {} V/m", self.unit),
+            ));
+        }
         finite("--dwell", self.dwell)?;
         finite("frequency", self.frequency)?;
         if self.from < 0.0 {
             return Err(Error::scene(
                 "--from",
-                format!("must be >= 0 V/m, got {}", self.from),
+                format!("must be >= 0, got {}", self.from),
             ));
         }
         if self.to <= self.from {
             return Err(Error::scene(
                 "--to",
                 format!(
-                    "must be larger than --from ({} V/m), got {} V/m",
+                    "must be larger than --from ({}), got {}",
                     self.from, self.to
                 ),
             ));
@@ -114,15 +129,40 @@ impl Staircase {
         Ok(())
     }
 
-    /// The amplitude step, V/m.
-    pub fn spacing(&self) -> f64 {
-        (self.to - self.from) / (self.steps - 1) as f64
+    /// The levels on the way up, in `unit`.
+    fn grid(&self) -> EvenGrid {
+        EvenGrid::new(self.from, self.to, self.steps - 1)
     }
 
-    /// Every step in time order: its direction and amplitude, V/m.
-    pub fn amplitudes(&self) -> Vec<(Direction, f64)> {
-        let up = (0..self.steps).map(|k| self.from + k as f64 * self.spacing());
-        let mut out: Vec<(Direction, f64)> = up.map(|a| (Direction::Up, a)).collect();
+    /// The amplitude step in `unit` (0.1 for `--from 0.8 --to 1.2 --steps
+    /// 5`).
+    pub fn level_spacing(&self) -> f64 {
+        self.grid().spacing()
+    }
+
+    /// The amplitude step, V/m.
+    pub fn spacing(&self) -> f64 {
+        self.level_spacing() * self.unit
+    }
+
+    /// The lowest and highest amplitude, V/m.
+    pub fn range(&self) -> [f64; 2] {
+        [self.from * self.unit, self.to * self.unit]
+    }
+
+    /// When step `k` (from 0) begins: `k dwell`, the double nearest to
+    /// the exact product when `dwell` is a short decimal (0.15, not
+    /// 0.15000000000000002).
+    pub fn start(&self, k: usize) -> f64 {
+        EvenGrid::new(0.0, self.dwell, 1).point(k)
+    }
+
+    /// Every step in time order: its direction and level, in `unit`.
+    pub fn levels(&self) -> Vec<(Direction, f64)> {
+        let grid = self.grid();
+        let mut out: Vec<(Direction, f64)> = (0..self.steps)
+            .map(|k| (Direction::Up, grid.point(k)))
+            .collect();
         let down: Vec<(Direction, f64)> = out
             .iter()
             .rev()
@@ -130,6 +170,14 @@ impl Staircase {
             .collect();
         out.extend(down);
         out
+    }
+
+    /// Every step in time order: its direction and amplitude, V/m.
+    pub fn amplitudes(&self) -> Vec<(Direction, f64)> {
+        self.levels()
+            .into_iter()
+            .map(|(d, level)| (d, level * self.unit))
+            .collect()
     }
 
     /// The scene run by the loop: `base` with the staircase as its field
@@ -151,12 +199,12 @@ impl Staircase {
             .enumerate()
             .skip(1)
             .map(|(k, &(_, amplitude))| ScheduleSegmentConfig {
-                start: k as f64 * self.dwell,
+                start: self.start(k),
                 amplitude,
                 frequency: None,
             })
             .collect();
-        scene.run.duration = steps.len() as f64 * self.dwell;
+        scene.run.duration = self.start(steps.len());
         scene.validate()?;
         Ok(scene)
     }
@@ -169,6 +217,9 @@ pub struct StepMeasure {
     pub direction: Direction,
     /// Field amplitude of the step, V/m.
     pub amplitude: f64,
+    /// The same in the staircase's unit (V/m, or E1 with `--e1-units`),
+    /// as the user's decimals.
+    pub level: f64,
     /// When the step began, s.
     pub start: f64,
     /// Fraction of flying grains, averaged over the samples of the second
@@ -321,13 +372,13 @@ pub fn run_loop(
     let mut steps = Vec::new();
     let mut interrupted = false;
     let mut liftoffs = LiftoffCounter {
-        next_start: stairs.dwell,
+        next_start: stairs.start(1),
         current: 0,
         next: 0,
     };
-    'steps: for (k, (direction, amplitude)) in stairs.amplitudes().into_iter().enumerate() {
-        let start = k as f64 * stairs.dwell;
-        let end = (k + 1) as f64 * stairs.dwell;
+    'steps: for (k, (direction, level)) in stairs.levels().into_iter().enumerate() {
+        let amplitude = level * stairs.unit;
+        let (start, end) = (stairs.start(k), stairs.start(k + 1));
         let (mut gas, mut clusters, mut clusters_max) = (0.0, 0.0, 0);
         let mut last = None;
         for j in 0..stairs.samples {
@@ -356,6 +407,7 @@ pub fn run_loop(
         let step = StepMeasure {
             direction,
             amplitude,
+            level,
             start,
             gas_fraction: gas / m,
             clusters: clusters / m,
@@ -363,7 +415,7 @@ pub fn run_loop(
             clusters_max,
             mean_radius: summary.mean_radius,
             resting_end,
-            liftoffs: liftoffs.close_step((k + 2) as f64 * stairs.dwell),
+            liftoffs: liftoffs.close_step(stairs.start(k + 2)),
         };
         on_step(&step)?;
         steps.push(step);
@@ -379,13 +431,20 @@ pub fn run_loop(
 /// The header of the loop CSV.
 pub const LOOP_HEADER: &str = "direction,amplitude,amplitude_e1,start,gas_fraction,clusters,clusters_end,clusters_max,mean_radius,resting_end,liftoffs";
 
-/// One row of the loop CSV (`e1` scales the `amplitude_e1` column).
-pub fn loop_row(step: &StepMeasure, e1: f64) -> String {
+/// One row of the loop CSV of `stairs` (`e1` scales the `amplitude_e1`
+/// column; with the staircase in units of `e1` it is the step's level as
+/// given).
+pub fn loop_row(step: &StepMeasure, stairs: &Staircase, e1: f64) -> String {
+    let amplitude_e1 = if stairs.unit == e1 {
+        step.level
+    } else {
+        step.amplitude / e1
+    };
     format!(
         "{},{:?},{:?},{:?},{:?},{:?},{},{},{:?},{},{}",
         step.direction.name(),
         step.amplitude,
-        step.amplitude / e1,
+        amplitude_e1,
         step.start,
         step.gas_fraction,
         step.clusters,
@@ -410,14 +469,13 @@ pub struct PhasePoint {
     pub interrupted: bool,
 }
 
-/// `points` frequencies evenly from `fmin` to `fmax` (one point: `fmin`).
+/// `points` frequencies evenly from `fmin` to `fmax` (one point: `fmin`),
+/// each the double nearest to its exact decimal value ([`EvenGrid`]).
 pub fn frequencies(fmin: f64, fmax: f64, points: usize) -> Vec<f64> {
     if points <= 1 {
         return vec![fmin];
     }
-    (0..points)
-        .map(|k| fmin + (fmax - fmin) * k as f64 / (points - 1) as f64)
-        .collect()
+    EvenGrid::new(fmin, fmax, points - 1).points()
 }
 
 /// Runs the loop of `stairs` at each frequency, in parallel (rayon), the run
@@ -504,6 +562,7 @@ mod tests {
         StepMeasure {
             direction,
             amplitude,
+            level: amplitude,
             start: 0.0,
             gas_fraction: 0.0,
             clusters: clusters as f64,
@@ -539,6 +598,7 @@ mod tests {
         let s = Staircase {
             from: 1.0,
             to: 2.0,
+            unit: 1.0,
             steps: 3,
             dwell: 0.5,
             frequency: 40.0,
@@ -546,6 +606,21 @@ mod tests {
         };
         let a: Vec<f64> = s.amplitudes().iter().map(|x| x.1).collect();
         assert_eq!(a, vec![1.0, 1.5, 2.0, 2.0, 1.5, 1.0]);
+        // Levels and start times print as the decimals given.
+        let s = Staircase {
+            from: 0.8,
+            to: 1.2,
+            steps: 5,
+            dwell: 0.05,
+            ..s
+        };
+        let text: Vec<String> = s.levels().iter().map(|x| format!("{}", x.1)).collect();
+        assert_eq!(
+            text,
+            ["0.8", "0.9", "1", "1.1", "1.2", "1.2", "1.1", "1", "0.9", "0.8"]
+        );
+        assert_eq!(format!("{}", s.level_spacing()), "0.1");
+        assert_eq!(format!("{} {}", s.start(3), s.start(7)), "0.15 0.35");
         assert!(Staircase { steps: 1, ..s }.validate().is_err());
         assert!(Staircase { to: 0.5, ..s }.validate().is_err());
     }

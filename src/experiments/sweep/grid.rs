@@ -8,6 +8,7 @@
 //! simulation.
 
 use crate::error::{Error, Result};
+use crate::numerics::grid::EvenGrid;
 use crate::output::write_float;
 
 /// One `--vary key=...`: a scene key and the values it takes, each as the
@@ -39,15 +40,14 @@ fn range_end(spec: &str, role: &str, text: &str) -> Result<f64> {
     }
 }
 
-/// `N` evenly spaced values from `a` to `b`, both ends exact.
+/// `N` evenly spaced values from `a` to `b`, both ends exact, each the
+/// double nearest to its exact decimal value (so that `0.1:0.9:9` gives
+/// `0.3`, not `0.30000000000000004`; see [`EvenGrid`]).
 fn linear_range(a: f64, b: f64, n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|k| match k {
-            0 => a,
-            k if k == n - 1 => b,
-            k => a + (b - a) * (k as f64 / (n - 1) as f64),
-        })
-        .collect()
+    if n <= 1 {
+        return vec![a; n];
+    }
+    EvenGrid::new(a, b, n - 1).points()
 }
 
 impl Vary {
@@ -314,6 +314,12 @@ mod tests {
         assert_eq!(v.values, ["rest", "gas"]);
         let v = Vary::parse("field.phase=0.1:0.3:3").unwrap();
         assert_eq!(v.values.last().unwrap(), "0.3");
+        // Grid values print as the decimals they stand for.
+        let v = Vary::parse("contact.plate_restitution=0.8:1.2:5").unwrap();
+        assert_eq!(v.values, ["0.8", "0.9", "1.0", "1.1", "1.2"]);
+        let v = Vary::parse("contact.plate_restitution=0.1:0.9:9").unwrap();
+        assert_eq!(v.values[2], "0.3");
+        assert_eq!(v.values[6], "0.7");
         assert_eq!(Vary::parse("field.phase=2:2:1").unwrap().values, ["2"]);
     }
 
