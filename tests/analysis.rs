@@ -694,30 +694,27 @@ fn coarsening_input_errors_are_labelled_input_and_name_the_file() {
     let bad = dir.path("int.csv");
     std::fs::write(&bad, "i,j,force\n0,1,2.5\n").unwrap();
     let bad = bad.to_str().unwrap();
-    let not_output = |out: std::process::Output, needles: &[&str]| {
+    let input_error = |out: std::process::Output, needles: &[&str]| {
         let err = String::from_utf8_lossy(&out.stderr).into_owned();
-        assert!(err.starts_with("error: input: "), "not labelled input:\n{err}");
+        assert!(
+            err.starts_with("error: input: "),
+            "not labelled input:\n{err}"
+        );
         fails_with(out, needles);
     };
-    not_output(
-        edgran(&["coarsening", bad]),
-        &["int.csv: no column `t`"],
-    );
+    input_error(edgran(&["coarsening", bad]), &["int.csv: no column `t`"]);
     let text = dir.path("text.csv");
     std::fs::write(&text, "t,clusters,mean_radius\n1,two,1e-4\n").unwrap();
-    not_output(
+    input_error(
         edgran(&["coarsening", text.to_str().unwrap()]),
         &["text.csv: line 2", "not a number: `two`"],
     );
     let series = dir.path("series.csv");
     std::fs::write(&series, "t,clusters,mean_radius\n1,10,1e-4\n2,5,2e-4\n").unwrap();
     let series = series.to_str().unwrap();
-    not_output(
+    input_error(
         edgran(&["coarsening", series, "--from", "5", "--to", "2"]),
         &["series.csv: the fit window", "is empty"],
     );
-    not_output(
-        edgran(&["coarsening", series, "--t0", "inf"]),
-        &["--t0"],
-    );
+    input_error(edgran(&["coarsening", series, "--t0", "inf"]), &["--t0"]);
 }
