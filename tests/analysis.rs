@@ -514,6 +514,7 @@ fn the_commands_print_tables_and_fits() {
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("\n2,1,"), "{text}");
+    assert!(text.contains("clusters of at least 1 grain: 2;"), "{text}");
     let bare = dir.path("bare.csv");
     std::fs::write(
         &bare,
@@ -531,6 +532,10 @@ fn the_commands_print_tables_and_fits() {
         .output()
         .unwrap();
     assert!(out.status.success());
+    // One grain, in the singular.
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains(" s, 1 grain, 1 resting;"), "{text}");
+    assert!(text.contains("0 of 1 resting grain in them"), "{text}");
 
     let series = dir.path("series.csv");
     let mut csv = String::from("t,clusters,mean_radius\n");
@@ -553,6 +558,14 @@ fn the_commands_print_tables_and_fits() {
     assert!(text.contains("N(t)   ~ t^(-1.0000 +- 0.0000)"), "{text}");
     assert!(text.contains("<R>(t) ~ t^(0.5000 +- 0.0000)"), "{text}");
     assert!(text.contains("(14 points, t in [2.0, 15.0] s)"), "{text}");
+    assert!(text.contains("fits over t in [2.0, 15.0] s ("), "{text}");
+    // Without a window the fits are over all rows, with one bound over
+    // the rows on its side.
+    let all = edgran_stdout(&["coarsening", series.to_str().unwrap()]);
+    assert!(all.contains("fits over all rows ("), "{all}");
+    assert!(!all.contains("[-, -]"), "{all}");
+    let after = edgran_stdout(&["coarsening", series.to_str().unwrap(), "--from", "2"]);
+    assert!(after.contains("fits over t >= 2.0 s ("), "{after}");
     assert!(is_svg(&plot));
 
     // A quench at t = 40 s: N = 300 / (t - 40), <R> = 1e-4 (t - 40)^(1/2).
@@ -657,7 +670,7 @@ fn cluster_turnover_counts_grains_between_clusters_and_gas() {
     let out = clusters_since(&a);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
-        text.contains("of 4 grains in clusters then, 2 are in clusters, 1 rest alone, 1 fly; of 3 grains in clusters now, 1 were flying then"),
+        text.contains("of 4 grains in clusters then, 2 are in clusters, 1 rests alone, 1 flies; of 3 grains in clusters now, 1 was flying then"),
         "{text}"
     );
     // States of different runs are refused, naming the option.
@@ -672,4 +685,36 @@ fn cluster_turnover_counts_grains_between_clusters_and_gas() {
         err.contains("--since") && err.contains("not states of the same run"),
         "{err}"
     );
+}
+
+#[test]
+fn coarsening_input_errors_are_labelled_input_and_name_the_file() {
+    let dir = Scratch::new("coarsening-input");
+    // An interaction table, not a time series: no `t` column.
+    let bad = dir.path("int.csv");
+    std::fs::write(&bad, "i,j,force\n0,1,2.5\n").unwrap();
+    let bad = bad.to_str().unwrap();
+    let input_error = |out: std::process::Output, needles: &[&str]| {
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(
+            err.starts_with("error: input: "),
+            "not labelled input:\n{err}"
+        );
+        fails_with(out, needles);
+    };
+    input_error(edgran(&["coarsening", bad]), &["int.csv: no column `t`"]);
+    let text = dir.path("text.csv");
+    std::fs::write(&text, "t,clusters,mean_radius\n1,two,1e-4\n").unwrap();
+    input_error(
+        edgran(&["coarsening", text.to_str().unwrap()]),
+        &["text.csv: line 2", "not a number: `two`"],
+    );
+    let series = dir.path("series.csv");
+    std::fs::write(&series, "t,clusters,mean_radius\n1,10,1e-4\n2,5,2e-4\n").unwrap();
+    let series = series.to_str().unwrap();
+    input_error(
+        edgran(&["coarsening", series, "--from", "5", "--to", "2"]),
+        &["series.csv: the fit window", "is empty"],
+    );
+    input_error(edgran(&["coarsening", series, "--t0", "inf"]), &["--t0"]);
 }

@@ -4,7 +4,7 @@
 
 use crate::analysis::{cluster_turnover, state_clusters, summarize};
 use crate::error::{Error, Result};
-use crate::output::{read_state_csv, write_top_view, GrainState, PictureOptions, State};
+use crate::output::{counted, read_state_csv, write_top_view, GrainState, PictureOptions, State};
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::PathBuf;
@@ -67,9 +67,9 @@ pub fn clusters_report(state: &State, origin: &str, reach: f64, min_cluster: usi
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "# {origin}: t = {:?} s, {} grains, {} resting; box {:?} x {:?} m; reach {reach:?}, min cluster {min_cluster}",
+        "# {origin}: t = {:?} s, {}, {} resting; box {:?} x {:?} m; reach {reach:?}, min cluster {min_cluster}",
         state.time,
-        state.grains.len(),
+        counted(state.grains.len() as u64, "grain"),
         summary.resting,
         state.cell[0],
         state.cell[1],
@@ -92,8 +92,13 @@ pub fn clusters_report(state: &State, origin: &str, reach: f64, min_cluster: usi
     }
     let _ = writeln!(
         out,
-        "# clusters of at least {min_cluster} grains: {}; mean radius {:?} m; largest {} grains; {} of {} resting grains in them",
-        summary.clusters, summary.mean_radius, summary.largest, summary.in_clusters, summary.resting
+        "# clusters of at least {}: {}; mean radius {:?} m; largest {}; {} of {} in them",
+        counted(min_cluster as u64, "grain"),
+        summary.clusters,
+        summary.mean_radius,
+        counted(summary.largest as u64, "grain"),
+        summary.in_clusters,
+        counted(summary.resting as u64, "resting grain"),
     );
     out
 }
@@ -101,7 +106,7 @@ pub fn clusters_report(state: &State, origin: &str, reach: f64, min_cluster: usi
 /// Runs `edgran clusters`.
 pub fn run(args: ClustersArgs) -> Result<()> {
     if !(args.reach >= 0.0 && args.reach.is_finite()) {
-        return Err(Error::Output(format!(
+        return Err(Error::Input(format!(
             "--reach must be a non-negative number, got {}",
             args.reach
         )));
@@ -109,7 +114,7 @@ pub fn run(args: ClustersArgs) -> Result<()> {
     let state = load_state(&args.state, args.cell)?;
     for (key, value) in [("--amplitude", args.amplitude), ("--e1", args.e1)] {
         if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
-            return Err(Error::Output(format!(
+            return Err(Error::Input(format!(
                 "{key} must be a positive field in V/m, got {}",
                 value.unwrap_or_default()
             )));
@@ -134,7 +139,7 @@ pub fn run(args: ClustersArgs) -> Result<()> {
         Some(path) => {
             let early = load_state(path, args.cell)?;
             if early.grains.len() != state.grains.len() {
-                return Err(Error::Output(format!(
+                return Err(Error::Input(format!(
                     "--since {}: {} grains, but {} has {}: not states of the same run",
                     path.display(),
                     early.grains.len(),
@@ -144,15 +149,15 @@ pub fn run(args: ClustersArgs) -> Result<()> {
             }
             let t = cluster_turnover(&early, &state, args.reach, args.min_cluster);
             format!(
-                "{text}# since {} (t = {:?} s): of {} grains in clusters then, {} are in clusters, {} rest alone, {} fly; of {} grains in clusters now, {} were flying then\n",
+                "{text}# since {} (t = {:?} s): of {} in clusters then, {} in clusters, {} alone, {}; of {} in clusters now, {} flying then\n",
                 path.display(),
                 early.time,
-                t.early_in_clusters,
-                t.stayed,
-                t.resting_alone,
-                t.left,
-                t.late_in_clusters,
-                t.arrived_from_gas
+                counted(t.early_in_clusters as u64, "grain"),
+                verb(t.stayed, "is", "are"),
+                verb(t.resting_alone, "rests", "rest"),
+                verb(t.left, "flies", "fly"),
+                counted(t.late_in_clusters as u64, "grain"),
+                verb(t.arrived_from_gas, "was", "were"),
             )
         }
     };
@@ -163,6 +168,11 @@ pub fn run(args: ClustersArgs) -> Result<()> {
         .map_err(|e| Error::Output(format!("standard output: {e}")))
 }
 
+/// `n` and the verb agreeing with it: `1 is`, `2 are`.
+fn verb(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// Reads a state CSV with its box: `--box` or the file's `# box` line.
 fn load_state(path: &std::path::Path, cell: Option<[f64; 2]>) -> Result<State> {
     let file = read_state_csv(path)?;
@@ -170,7 +180,7 @@ fn load_state(path: &std::path::Path, cell: Option<[f64; 2]>) -> Result<State> {
         (Some([lx, ly]), file_cell) => [lx, ly, file_cell.map_or(f64::NAN, |c| c[2])],
         (None, Some(c)) => c,
         (None, None) => {
-            return Err(Error::Output(format!(
+            return Err(Error::Input(format!(
                 "{}: no `# box = Lx Ly H` line: give the box with --box LX,LY",
                 path.display()
             )))

@@ -61,8 +61,9 @@ impl StairArgs {
             1.0
         };
         let stairs = Staircase {
-            from: self.from * unit,
-            to: self.to * unit,
+            from: self.from,
+            to: self.to,
+            unit,
             steps: self.steps,
             dwell: self.dwell,
             frequency: frequency.unwrap_or(scene.field.frequency),
@@ -163,7 +164,7 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
         &scene,
         &stairs,
         &mut |step| {
-            writeln!(out, "{}", loop_row(step, model.e1))
+            writeln!(out, "{}", loop_row(step, &stairs, model.e1))
                 .and_then(|_| out.flush())
                 .map_err(io_error)
         },
@@ -171,11 +172,15 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
     )?;
     out.flush().map_err(io_error)?;
     let t = &lp.thresholds;
+    let spacing = if args.stairs.e1_units {
+        format!("{} E1", stairs.level_spacing())
+    } else {
+        format!("{} V/m", stairs.level_spacing())
+    };
     eprintln!(
-        "hysteresis loop at f = {} Hz, {} steps of {} V/m, dwell {} s{}",
+        "hysteresis loop at f = {} Hz, {} steps of {spacing}, dwell {} s{}",
         stairs.frequency,
         lp.steps.len(),
-        stairs.spacing(),
         stairs.dwell,
         if lp.interrupted { " (interrupted)" } else { "" }
     );
@@ -199,6 +204,15 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
         write_loop_plot(p, &lp, &model)?;
     }
     Ok(())
+}
+
+/// `1 frequency`, `3 frequencies`.
+fn frequencies_text(n: usize) -> String {
+    if n == 1 {
+        "1 frequency".into()
+    } else {
+        format!("{n} frequencies")
+    }
 }
 
 /// Runs `edgran phase-diagram`.
@@ -245,21 +259,21 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     out.flush().map_err(io_error)?;
     if done.len() < freqs.len() {
         eprintln!(
-            "interrupted: {} of {} frequencies written",
+            "interrupted: {} of {} written",
             done.len(),
-            freqs.len()
+            frequencies_text(freqs.len())
         );
     }
     eprintln!(
-        "phase diagram: {} frequencies from {} to {} Hz; model E1 = {:.6e} V/m, E2 = {:.6e} V/m",
-        done.len(),
+        "phase diagram: {} from {} to {} Hz; model E1 = {:.6e} V/m, E2 = {:.6e} V/m",
+        frequencies_text(done.len()),
         args.fmin,
         args.fmax,
         model.e1,
         model.e2
     );
     for p in &args.plot {
-        write_phase_diagram_plot(p, &done, &model, [stairs.from, stairs.to])?;
+        write_phase_diagram_plot(p, &done, &model, stairs.range())?;
     }
     Ok(())
 }
