@@ -201,10 +201,10 @@ fn an_interrupted_run_writes_whole_rows_and_says_so() {
     assert_eq!(counted as usize, times.len());
 }
 
+/// The monitor is asked every 4096 calendar entries counted across the
+/// engine's runs from sample to sample, so close samples do not hide a
+/// Ctrl-C.
 #[test]
-#[ignore = "bug: the engine consults its monitor every 4096 calendar entries of one \
-            Simulation::run call, and `run --series` runs from sample to sample, so \
-            with samples closer than that Ctrl-C is never seen"]
 fn an_interrupted_run_with_close_samples_stops() {
     // Samples 1 ms apart: fewer than 4096 calendar entries between two.
     let (_dir, err) = interrupted_run("run-close-samples", 0.001);
@@ -295,8 +295,9 @@ fn a_monitor_that_says_stop_ends_runs_sweeps_and_loops_as_interrupted() {
     assert!(lines.iter().all(|l| l.split(',').count() == 12));
     // A hysteresis loop stops at the step it is in and says so.
     let stairs = edgran::experiments::hysteresis::Staircase {
-        from: 1.2 * e1(),
-        to: 1.6 * e1(),
+        from: 1.2,
+        to: 1.6,
+        unit: e1(),
         steps: 5,
         dwell: 0.5,
         frequency: 40.0,

@@ -74,6 +74,10 @@ pub struct Simulation {
     /// A lone grain between plates: its plate contacts take the loop of
     /// `lone.rs`.
     lone: bool,
+    /// Calendar entries processed since the monitor was last asked, kept
+    /// across calls of [`Simulation::run`] so that a run made of many
+    /// short calls (one per sample) still asks it.
+    ticks: u32,
 }
 
 impl Simulation {
@@ -110,6 +114,7 @@ impl Simulation {
             audit_countdown: 0,
             prefetch: n >= PREFETCH_FROM_GRAINS,
             lone: false,
+            ticks: 0,
         };
         sim.lone = sim.is_lone_flier_run();
         for i in 0..n {
@@ -197,20 +202,19 @@ impl Simulation {
         monitor: &mut dyn RunMonitor,
     ) -> Result<RunEnd> {
         const TICK_EVERY: u32 = 4096;
-        let mut ticks = 0u32;
         loop {
             // A lone grain's plate contacts go back to back (lone.rs);
             // every other calendar entry through `step`.
-            let contacts = self.lone_plate_contacts(handler, TICK_EVERY - ticks)?;
+            let contacts = self.lone_plate_contacts(handler, TICK_EVERY - self.ticks)?;
             if contacts > 0 {
-                ticks += contacts;
+                self.ticks += contacts;
             } else if self.step(handler)? {
-                ticks += 1;
+                self.ticks += 1;
             } else {
                 break;
             }
-            if ticks == TICK_EVERY {
-                ticks = 0;
+            if self.ticks == TICK_EVERY {
+                self.ticks = 0;
                 if !monitor.tick(self.world.now, &self.sched.counters) {
                     return Ok(RunEnd::Interrupted);
                 }
