@@ -19,7 +19,7 @@
 //! --tool=callgrind`; x86_64, rustc 1.95, December 2026):
 //!
 //! - The straight-line pair test
-//!   ([`crate::predict::time_of_impact_grain_grain_linear_x2`]) in a
+//!   ([`crate::engine::predict::time_of_impact_grain_grain_linear_x2`]) in a
 //!   function of its own, 10^6 calls on random pairs (one component in
 //!   twenty a signed zero, an infinity, a NaN, a subnormal or 1e300):
 //!   the masks and times of all calls are the same to the bit; 54
