@@ -421,3 +421,43 @@ fn bad_arguments_give_clear_errors() {
         "--e1-units: needs gravity",
     );
 }
+
+/// `--from 0.8 --to 1.2` without `--e1-units` is a loop at about 1 V/m,
+/// far below the scene's E1 (about 2e5 V/m for 35 um copper, from
+/// [`exact_e1`]): the command says so and names `--e1-units`; a loop
+/// that reaches above E1 in V/m, or one in units of E1, is not warned of.
+#[test]
+fn a_loop_below_e1_in_volts_per_metre_is_warned_of() {
+    let small = input("hysteresis_small.toml");
+    let small = small.to_str().unwrap();
+    let e1 = exact_e1(17.5e-6, 8960.0, 9.81);
+    let run = |from: &str, to: &str, units: bool| {
+        let mut args = vec![
+            "hysteresis",
+            small,
+            "--from",
+            from,
+            "--to",
+            to,
+            "--steps",
+            "2",
+            "--dwell",
+            "0.01",
+            "--samples",
+            "1",
+        ];
+        if units {
+            args.push("--e1-units");
+        }
+        let out = edgran(&args);
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        common::stderr(&out)
+    };
+    let below = run("0.8", "1.2", false);
+    assert!(below.contains("warning: --to 1.2 V/m is below"), "{below}");
+    assert!(below.contains("--e1-units"), "{below}");
+    assert!(below.contains(&format!("E1 = {e1:.4e} V/m")), "{below}");
+    let above = format!("{}", (1.2 * e1).round());
+    assert!(!run("1e5", &above, false).contains("warning:"));
+    assert!(!run("0.8", "1.2", true).contains("warning:"));
+}

@@ -58,6 +58,7 @@ impl StairArgs {
             }
             model.e1
         } else {
+            warn_below_e1(self.to, model.e1);
             1.0
         };
         let stairs = Staircase {
@@ -71,6 +72,21 @@ impl StairArgs {
         };
         stairs.validate()?;
         Ok((scene, model, stairs))
+    }
+}
+
+/// Warns when the highest amplitude `to`, in V/m, is below the isolated
+/// grain's lift-off field `e1`: screening only raises a grain's threshold,
+/// so such a loop lifts nothing (unless a scattered threshold reaches
+/// below E1), and `--from 0.8 --to 1.2` was most likely meant in units of
+/// E1.
+fn warn_below_e1(to: f64, e1: f64) {
+    if e1 > 0.0 && to < e1 {
+        eprintln!(
+            "warning: --to {to} V/m is below the lift-off field of an isolated grain, \
+             E1 = {e1:.4e} V/m: no grain lifts unless a scattered threshold reaches below E1; \
+             for amplitudes in units of E1 give --e1-units"
+        );
     }
 }
 
