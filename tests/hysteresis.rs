@@ -322,6 +322,29 @@ fn fails(args: &[&str], code: i32, want: &str) {
     assert!(err.contains(want), "{args:?}: {err}");
 }
 
+/// The arguments of `edgran hysteresis SCENE --from A --to B --steps N
+/// --dwell T`.
+fn loop_args<'a>(
+    scene: &'a str,
+    from: &'a str,
+    to: &'a str,
+    steps: &'a str,
+    dwell: &'a str,
+) -> Vec<&'a str> {
+    vec![
+        "hysteresis",
+        scene,
+        "--from",
+        from,
+        "--to",
+        to,
+        "--steps",
+        steps,
+        "--dwell",
+        dwell,
+    ]
+}
+
 #[test]
 fn bad_arguments_give_clear_errors() {
     let small = input("hysteresis_small.toml");
@@ -335,22 +358,7 @@ fn bad_arguments_give_clear_errors() {
         v.extend_from_slice(extra);
         v
     };
-    // `edgran hysteresis` on the small scene with the staircase `--from A --to
-    // B --steps N --dwell T`.
-    let stairs_of = |from: &'static str, to, steps, dwell| -> Vec<&str> {
-        vec![
-            "hysteresis",
-            small,
-            "--from",
-            from,
-            "--to",
-            to,
-            "--steps",
-            steps,
-            "--dwell",
-            dwell,
-        ]
-    };
+    let stairs_of = |from, to, steps, dwell| loop_args(small, from, to, steps, dwell);
     fails(
         &stairs_of("3e5", "1e5", "3", "0.1"),
         1,
@@ -432,20 +440,8 @@ fn a_loop_below_e1_in_volts_per_metre_is_warned_of() {
     let small = small.to_str().unwrap();
     let e1 = exact_e1(17.5e-6, 8960.0, 9.81);
     let run = |from: &str, to: &str, units: bool| {
-        let mut args = vec![
-            "hysteresis",
-            small,
-            "--from",
-            from,
-            "--to",
-            to,
-            "--steps",
-            "2",
-            "--dwell",
-            "0.01",
-            "--samples",
-            "1",
-        ];
+        let mut args = loop_args(small, from, to, "2", "0.01");
+        args.extend(["--samples", "1"]);
         if units {
             args.push("--e1-units");
         }
