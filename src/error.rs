@@ -44,9 +44,18 @@ pub enum Error {
     /// Writing output failed.
     #[error("output: {0}")]
     Output(String),
-    /// Ctrl-C stopped a command before its end; what it wrote is valid.
+    /// SIGINT (Ctrl-C) or SIGTERM stopped a command before its end; what
+    /// it wrote is valid.
     #[error("interrupted: {0}")]
     Interrupted(String),
+    /// A checkpoint file is refused: corrupted, or from another build.
+    #[error("checkpoint {path}: {reason}")]
+    Checkpoint {
+        /// The file.
+        path: PathBuf,
+        /// Why it is refused.
+        reason: String,
+    },
 }
 
 impl Error {

@@ -566,9 +566,7 @@ fn write_file(path: &Path, text: &str) -> Result<()> {
         path: path.to_path_buf(),
         source,
     };
-    let mut f = std::fs::File::create(path).map_err(io)?;
-    f.write_all(text.as_bytes()).map_err(io)?;
-    f.flush().map_err(io)
+    crate::output::replace_file(path, false, |f| f.write_all(text.as_bytes()).map_err(io))
 }
 
 /// The picture's panels from the rows.
@@ -658,14 +656,28 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         }
         write_file(&csv_path, &text)
     };
+    // SIGINT and SIGTERM are seen between the cases: the rows of the
+    // finished cases stay in the CSV.
+    let stop = super::progress::interrupt_flag();
+    let check_stop = |rows: &[Row]| -> Result<()> {
+        write_rows(rows)?;
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(Error::Interrupted(format!(
+                "{} holds the {} rows of the finished cases",
+                csv_path.display(),
+                rows.len()
+            )));
+        }
+        Ok(())
+    };
     single_grain_hits(&scene, &methods, args.hits, &mut rows)?;
-    write_rows(&rows)?;
+    check_stop(&rows)?;
     let e1 = e1_onset(&scene, &methods, &mut rows)?;
-    write_rows(&rows)?;
+    check_stop(&rows)?;
     chaos(&args, e1, &methods, &mut rows)?;
-    write_rows(&rows)?;
+    check_stop(&rows)?;
     gas(&args, e1, &methods, &mut rows)?;
-    write_rows(&rows)?;
+    check_stop(&rows)?;
     let panels = panels(&rows);
     for ext in ["png", "svg"] {
         write_accuracy_plot(&args.out.join(format!("accuracy.{ext}")), &panels, 2)?;

@@ -11,8 +11,6 @@ use crate::output::picture::ImageFormat;
 use crate::scene::{self, Scene};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 /// The staircase options shared by both commands.
 #[derive(Debug, clap::Args)]
@@ -147,16 +145,6 @@ fn io_error(e: std::io::Error) -> Error {
     Error::Output(e.to_string())
 }
 
-/// A stop flag that Ctrl-C raises.
-fn ctrl_c_flag() -> Arc<AtomicBool> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let raised = stop.clone();
-    // A second handler cannot be installed in one process (tests): then
-    // Ctrl-C keeps its default meaning.
-    let _ = ctrlc::set_handler(move || raised.store(true, Ordering::Relaxed));
-    stop
-}
-
 fn field_text(e: Option<f64>, e1: f64) -> String {
     match e {
         Some(e) => format!("{e:.6e} V/m ({:.4} E1)", e / e1),
@@ -175,7 +163,7 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
         None => Box::new(std::io::stdout()),
     };
     writeln!(out, "{LOOP_HEADER}").map_err(io_error)?;
-    let stop = ctrl_c_flag();
+    let stop = super::progress::interrupt_flag();
     let lp = run_loop(
         &scene,
         &stairs,
@@ -219,6 +207,12 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
     for p in &args.plot {
         write_loop_plot(p, &lp, &model)?;
     }
+    if lp.interrupted {
+        return Err(Error::Interrupted(format!(
+            "the loop stopped after {} whole steps",
+            lp.steps.len()
+        )));
+    }
     Ok(())
 }
 
@@ -257,7 +251,7 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     }
     let mut out = create(&args.output)?;
     let freqs = frequencies(args.fmin, args.fmax, args.points);
-    let stop = ctrl_c_flag();
+    let stop = super::progress::interrupt_flag();
     let work = || phase_diagram(&scene, &stairs, &freqs, |_| StopFlag(&stop));
     let points = match args.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
@@ -273,13 +267,6 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
         writeln!(out, "{}", phase_row(p, &model)).map_err(io_error)?;
     }
     out.flush().map_err(io_error)?;
-    if done.len() < freqs.len() {
-        eprintln!(
-            "interrupted: {} of {} written",
-            done.len(),
-            frequencies_text(freqs.len())
-        );
-    }
     eprintln!(
         "phase diagram: {} from {} to {} Hz; model E1 = {:.6e} V/m, E2 = {:.6e} V/m",
         frequencies_text(done.len()),
@@ -290,6 +277,14 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     );
     for p in &args.plot {
         write_phase_diagram_plot(p, &done, &model, stairs.range())?;
+    }
+    if done.len() < freqs.len() {
+        return Err(Error::Interrupted(format!(
+            "{} holds {} of {}",
+            args.output.display(),
+            frequencies_text(done.len()),
+            freqs.len()
+        )));
     }
     Ok(())
 }

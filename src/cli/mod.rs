@@ -7,6 +7,7 @@ mod accuracy;
 mod clusters;
 mod coarsening;
 mod hysteresis;
+mod long_run;
 mod progress;
 mod run;
 mod sampling;
@@ -29,6 +30,9 @@ pub struct Cli {
 pub enum Command {
     /// Run a scene and stream its events.
     Run(run::RunArgs),
+    /// Continue a run from its checkpoint (`run --checkpoint`), bit for
+    /// bit as if it had not stopped.
+    Resume(long_run::ResumeArgs),
     /// Print the clusters of resting grains in a state CSV.
     Clusters(clusters::ClustersArgs),
     /// Fit N(t) and `<R>(t)` of a time series to power laws and plot them.
@@ -48,11 +52,13 @@ pub enum Command {
 }
 
 /// Parses the arguments, runs the command, and maps errors to exit code 1
-/// (clap exits with 2 on usage errors).
+/// (clap exits with 2 on usage errors) and an interruption by SIGINT or
+/// SIGTERM to 130 or 143.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Resume(args) => long_run::resume(args),
         Command::Clusters(args) => clusters::run(args),
         Command::Coarsening(args) => coarsening::run(args),
         Command::Sweep(args) => sweep::run(args),
@@ -63,6 +69,11 @@ pub fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // SIGINT or SIGTERM: what was written is whole; 128 + the signal.
+        Err(e @ crate::error::Error::Interrupted(_)) => {
+            eprintln!("{e}");
+            ExitCode::from(progress::interrupted_exit_code())
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(1)

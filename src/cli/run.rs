@@ -54,13 +54,27 @@ pub struct RunArgs {
     /// Contact duration of `--integrator timestep` in steps (default 20).
     #[arg(long, value_name = "N")]
     pub contact_steps: Option<f64>,
+    /// Write a checkpoint of the whole run to this file at its end, on
+    /// SIGINT or SIGTERM, and every `--checkpoint-every` seconds; `edgran
+    /// resume PATH` continues it bit for bit (docs/long-runs.md).
+    #[arg(long, value_name = "PATH")]
+    pub checkpoint: Option<PathBuf>,
+    /// Also write the checkpoint every T seconds of wall time (needs
+    /// `--checkpoint`).
+    #[arg(long, value_name = "T", requires = "checkpoint")]
+    pub checkpoint_every: Option<f64>,
 }
 
-/// Progress bar and Ctrl-C flag.
-struct Monitor {
+/// Progress bar, the flag of SIGINT and SIGTERM, and the clock of the
+/// periodic checkpoints.
+pub(super) struct Monitor {
     stop: Arc<AtomicBool>,
-    bar: Option<indicatif::ProgressBar>,
+    pub(super) bar: Option<indicatif::ProgressBar>,
     duration: f64,
+    /// Wall seconds between checkpoints, when periodic ones are asked.
+    checkpoint_every: Option<f64>,
+    /// Since the last checkpoint.
+    last_checkpoint: Instant,
 }
 
 impl RunMonitor for Monitor {
@@ -68,14 +82,33 @@ impl RunMonitor for Monitor {
         if let Some(bar) = &self.bar {
             bar.set_position((time / self.duration * 1000.0) as u64);
         }
-        !self.stop.load(Ordering::Relaxed)
+        let due = self
+            .checkpoint_every
+            .is_some_and(|every| self.last_checkpoint.elapsed().as_secs_f64() >= every);
+        !(due || self.stop.load(Ordering::Relaxed))
+    }
+}
+
+impl Monitor {
+    /// Asks for a checkpoint every `every` wall seconds from now.
+    pub(super) fn checkpoint_every(&mut self, every: Option<f64>) {
+        self.checkpoint_every = every;
+        self.last_checkpoint = Instant::now();
+    }
+
+    /// A checkpoint was written: the next is due `every` seconds later.
+    pub(super) fn checkpoint_written(&mut self) {
+        self.last_checkpoint = Instant::now();
     }
 }
 
 /// Where events go.
-enum Sink {
+pub(super) enum Sink {
+    /// No `--events`.
     None,
+    /// A file.
     File(EventCsvWriter<std::io::BufWriter<std::fs::File>>),
+    /// `--events -`.
     Stdout(EventCsvWriter<std::io::BufWriter<std::io::Stdout>>),
 }
 
@@ -90,7 +123,8 @@ impl EventHandler for Sink {
 }
 
 impl Sink {
-    fn flush(&mut self) -> Result<()> {
+    /// Flushes the rows written so far (whole rows).
+    pub(super) fn flush(&mut self) -> Result<()> {
         match self {
             Sink::None => Ok(()),
             Sink::File(w) => w.flush(),
@@ -101,7 +135,7 @@ impl Sink {
 
 /// `E1` of the scene's main species, `sqrt(m g / (kF a^2))`, to label
 /// pictures (none without gravity).
-fn isolated_liftoff_field(scene: &scene::Scene) -> Option<f64> {
+pub(super) fn isolated_liftoff_field(scene: &scene::Scene) -> Option<f64> {
     let g = scene.physics.gravity;
     let a = scene.grains.radius;
     let m = 4.0 / 3.0 * std::f64::consts::PI * a.powi(3) * scene.grains.density;
@@ -112,6 +146,9 @@ fn isolated_liftoff_field(scene: &scene::Scene) -> Option<f64> {
 /// Runs a scene: events to the CSV, summary to stderr (and a file).
 pub fn run(args: RunArgs) -> Result<()> {
     let scene = load_scene(&args)?;
+    if let Some(path) = &args.checkpoint {
+        return super::long_run::run_checkpointed(&args, scene, path);
+    }
     let mut sim = build_integrator(
         &scene,
         args.integrator,
@@ -185,11 +222,22 @@ pub fn run(args: RunArgs) -> Result<()> {
     if let Some(path) = &args.summary {
         summary.write(path)?;
     }
-    Ok(())
+    interrupted_error(end, t)
+}
+
+/// The error of a run that a signal stopped at `t` (exit 130 or 143), once
+/// its rows and summary are written.
+pub(super) fn interrupted_error(end: RunEnd, t: f64) -> Result<()> {
+    match end {
+        RunEnd::Completed => Ok(()),
+        RunEnd::Interrupted => Err(Error::Interrupted(format!(
+            "stopped at t = {t:?} s; the rows written are whole, the summary is marked interrupted"
+        ))),
+    }
 }
 
 /// The scene of `args`, with `--set`, `--duration` and `--seed` applied.
-fn load_scene(args: &RunArgs) -> Result<scene::Scene> {
+pub(super) fn load_scene(args: &RunArgs) -> Result<scene::Scene> {
     let mut overrides = args.set.clone();
     if let Some(d) = args.duration {
         overrides.push(format!("run.duration={d:?}"));
@@ -202,7 +250,7 @@ fn load_scene(args: &RunArgs) -> Result<scene::Scene> {
 
 impl Sink {
     /// The sink of `--events`: none, standard output for `-`, else a file.
-    fn open(events: Option<&Path>) -> Result<Sink> {
+    pub(super) fn open(events: Option<&Path>) -> Result<Sink> {
         Ok(match events {
             None => Sink::None,
             Some(p) if p.as_os_str() == "-" => Sink::Stdout(EventCsvWriter::new(
@@ -225,7 +273,7 @@ impl Sink {
 impl Monitor {
     /// The progress bar over a run of `duration` simulated seconds, and the
     /// Ctrl-C flag.
-    fn start(duration: f64) -> Monitor {
+    pub(super) fn start(duration: f64) -> Monitor {
         let stop = super::progress::interrupt_flag();
         let bar = super::progress::progress_bar(
             1000,
@@ -235,12 +283,14 @@ impl Monitor {
             stop,
             bar,
             duration,
+            checkpoint_every: None,
+            last_checkpoint: Instant::now(),
         }
     }
 }
 
 /// The writer of `--series`, if asked for.
-fn open_series(
+pub(super) fn open_series(
     path: Option<&Path>,
     scene: &scene::Scene,
 ) -> Result<Option<SeriesWriter<std::io::BufWriter<std::fs::File>>>> {
@@ -262,7 +312,7 @@ fn open_series(
 
 /// The writer of the snapshots at `snapshot_times` into `--snapshots`
 /// (default `snapshots`), if there are any.
-fn open_snapshots(
+pub(super) fn open_snapshots(
     dir: Option<&Path>,
     scene: &scene::Scene,
     snapshot_times: &[f64],

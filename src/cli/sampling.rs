@@ -48,12 +48,44 @@ pub fn run_with_samples<W: Write>(
     duration: f64,
     interval: Option<f64>,
     snapshots: &[f64],
-    mut series: Option<&mut SeriesWriter<W>>,
+    series: Option<&mut SeriesWriter<W>>,
     snapshot_writer: Option<&SnapshotWriter>,
     handler: &mut dyn EventHandler,
     monitor: &mut dyn RunMonitor,
 ) -> Result<RunEnd> {
-    for stop in stops(duration, interval, snapshots) {
+    let mut done_until = f64::NEG_INFINITY;
+    run_samples_after(
+        sim,
+        duration,
+        interval,
+        snapshots,
+        series,
+        snapshot_writer,
+        handler,
+        monitor,
+        &mut done_until,
+    )
+}
+
+/// [`run_with_samples`] for the pauses after `done_until` only, which it
+/// moves to each pause once its row and snapshot are written: an
+/// interrupted run called again (or resumed from a checkpoint) with the
+/// same `done_until` goes on where it stopped.
+#[allow(clippy::too_many_arguments)]
+pub fn run_samples_after<W: Write>(
+    sim: &mut Simulation,
+    duration: f64,
+    interval: Option<f64>,
+    snapshots: &[f64],
+    mut series: Option<&mut SeriesWriter<W>>,
+    snapshot_writer: Option<&SnapshotWriter>,
+    handler: &mut dyn EventHandler,
+    monitor: &mut dyn RunMonitor,
+    done_until: &mut f64,
+) -> Result<RunEnd> {
+    let after = *done_until;
+    let pauses = stops(duration, interval, snapshots);
+    for stop in pauses.into_iter().filter(|s| s.time > after) {
         sim.set_end(stop.time);
         let end = match series.as_deref_mut() {
             Some(s) => {
@@ -75,6 +107,7 @@ pub fn run_with_samples<W: Write>(
                 w.write(sim)?;
             }
         }
+        *done_until = stop.time;
     }
     sim.set_end(duration);
     match series {

@@ -5,7 +5,7 @@
 //! here acts on a run.
 
 /// Per-stage counters of a run (rapier's counters).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Counters {
     /// Stream events by kind (collisions counted once per pair), indexed by
     /// [`EventKind::index`](crate::model::events::EventKind::index).

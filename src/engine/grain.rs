@@ -6,7 +6,7 @@
 use crate::model::trajectory::Flight;
 
 /// Resting on the bottom plate or flying.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Phase {
     /// Immobile on the bottom plate, waiting for its lift-off instant.
     Resting,
@@ -24,7 +24,7 @@ pub enum Phase {
 /// hard-sphere gas then misses one line, not two. The rest (mass, charge,
 /// the flight's field terms, version) is read when a pair is taken or an
 /// event is applied.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[repr(C, align(128))]
 pub struct Grain {
     /// Radius `a`, m.

@@ -37,6 +37,7 @@ mod pair_scan;
 mod pending;
 pub mod predict;
 mod rules;
+mod saved_state;
 mod scheduler;
 mod setup;
 pub mod spatial;

@@ -10,7 +10,7 @@ use crate::engine::predict::PlateStatus;
 use crate::engine::spatial::neighbor_list::IMAGES;
 
 /// What a grain waits for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub(super) enum Pending {
     /// Nothing before the end of the run.
     Idle,
@@ -36,7 +36,7 @@ pub(super) enum Pending {
 }
 
 /// The best collision found for a grain in its last scan.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(super) struct PairCandidate {
     pub(super) time: f64,
     pub(super) partner: u32,
@@ -86,7 +86,7 @@ impl PairCandidate {
 /// since the scan meets it no earlier; a partner changed since has tested
 /// it in its own later scan, and one listed since in the scan after its
 /// rebuild, so their pairs are held by those partners' pending events.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(super) struct RunnerUp {
     /// Its time; with no partner, the scan's horizon.
     pub(super) time: f64,
@@ -136,7 +136,7 @@ impl RunnerUp {
 }
 
 /// A flier's last plate-hit search, valid for one trajectory.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(super) struct PlateCache {
     pub(super) version: u32,
     pub(super) t0: f64,

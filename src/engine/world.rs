@@ -49,7 +49,9 @@ fn wrap(x: f64, length: f64) -> f64 {
     }
 }
 
-/// The state of a running simulation.
+/// The state of a running simulation (serialized whole in a checkpoint,
+/// `saved_state.rs`).
+#[derive(serde::Serialize, serde::Deserialize)]
 pub(super) struct World {
     /// The run's parameters (`field` changes at the schedule's changes).
     pub(super) params: Parameters,

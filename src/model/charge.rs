@@ -8,7 +8,7 @@ use crate::model::constants::{charge_coefficient, contact_force_coefficient};
 use crate::scene::{ScreeningConfig, ScreeningKernelKind};
 
 /// The charging law of a run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ChargingLaw {
     /// `kq`, F/m.
     pub kq: f64,
@@ -19,7 +19,7 @@ pub struct ChargingLaw {
 }
 
 /// Screening parameters (docs/model.md, "Screening in clusters").
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Screening {
     /// `chi_min`.
     pub min_factor: f64,
@@ -34,7 +34,7 @@ pub struct Screening {
 /// The screening weight of one resting neighbour as a function of its
 /// planar distance `d` from the grain, `sigma = a_i + a_j` its contact
 /// distance (docs/model-extensions.md).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ScreeningKernel {
     /// docs/model.md: weight 1 within `sigma (1 + reach)`, 0 beyond; the
     /// engine keeps the count of such neighbours per resting grain.

@@ -11,7 +11,7 @@
 /// Waals or capillary bridges at the contact), so a grain with `B` bonds
 /// must be given `B` times that energy on top of what it needs to leave
 /// the plate at all.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Cohesion {
     /// `u_c`, m/s: the speed whose kinetic energy breaks one bond.
     pub bond_speed: f64,

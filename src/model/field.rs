@@ -6,7 +6,7 @@
 use std::f64::consts::TAU;
 
 /// The capacitor field: AC, DC (`frequency = 0`) or off (`amplitude = 0`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Field {
     /// Amplitude `E0`, V/m (may be negative for DC).
     pub amplitude: f64,

@@ -158,7 +158,7 @@ impl ImageForceConfig {
 
 /// The slabs and their factors, in grain radii (the same for every grain
 /// measured in its own radius).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ImageForceLaw {
     /// Slab tops, gap in radii, increasing.
     pub edges: Vec<f64>,
@@ -214,7 +214,7 @@ impl ImageForceLaw {
 }
 
 /// The zone law and each grain's current zone.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ImageZones {
     law: ImageForceLaw,
     zone: Vec<u8>,

@@ -15,7 +15,7 @@ use crate::numerics::roots::RootTolerance;
 use crate::scene::{ChargeExchange, Scene, Walls};
 
 /// Everything the engine needs to know about a scene except the grains.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Parameters {
     /// Plate spacing `H` (or periodic `z` length), m.
     pub gap: f64,

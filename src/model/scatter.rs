@@ -19,7 +19,7 @@ use crate::model::field::Field;
 use rand::RngExt;
 
 /// Threshold scatter of the resting grains, when on.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ThresholdScatter {
     /// `s / E1`: the width of the scatter in units of each grain's own
     /// isolated threshold `E1`.

@@ -10,7 +10,7 @@
 use crate::model::field::Field;
 
 /// One change of the field: from `start` on, `field` is in force.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FieldChange {
     /// The change instant, s (> 0).
     pub start: f64,
@@ -30,7 +30,7 @@ pub struct FieldSegment {
 }
 
 /// The field over a whole run: the field at `t = 0` and the changes after.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FieldSchedule {
     /// The field from `t = 0`.
     pub initial: Field,

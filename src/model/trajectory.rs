@@ -8,7 +8,7 @@
 use nalgebra::Vector3;
 
 /// What drives every flier alike: gravity and the field's time dependence.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Drive {
     /// Gravitational acceleration `g`, m/s^2 (pointing down).
     pub gravity: f64,
@@ -297,7 +297,7 @@ pub struct VerticalKinematics {
 /// trajectory is a pure function of the anchor, the charge and the drive.
 /// Laid out in this order (`repr(C)`): time, position and velocity first,
 /// what a straight-line pair test reads (see [`crate::engine::grain::Grain`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
 pub struct Flight {
     /// Anchor time, s.

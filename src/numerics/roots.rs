@@ -62,7 +62,7 @@ pub enum Direction {
 }
 
 /// How precisely roots are polished.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RootTolerance {
     /// Relative tolerance on the absolute event time; 0 means round-off.
     pub relative: f64,

@@ -27,6 +27,21 @@ impl<W: Write> EventCsvWriter<W> {
         })
     }
 
+    /// A writer that continues a stream whose header (and first rows) are
+    /// already in `out`: no header is written.
+    pub fn continuing(out: W) -> Self {
+        EventCsvWriter {
+            out,
+            row: Vec::with_capacity(256),
+            rows: 0,
+        }
+    }
+
+    /// The writer the rows go to.
+    pub fn get_ref(&self) -> &W {
+        &self.out
+    }
+
     /// Rows written so far.
     pub fn rows(&self) -> u64 {
         self.rows

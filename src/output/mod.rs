@@ -7,6 +7,8 @@
 //! change the simulation.
 
 pub mod accuracy_plot;
+mod atomic;
+pub mod checkpoint;
 mod cost_plot;
 mod events_csv;
 pub mod hysteresis_plot;
@@ -18,12 +20,13 @@ pub mod state;
 mod statistics;
 pub mod xyz;
 
+pub use atomic::{partial_name, rename_into_place, replace_file};
 pub use accuracy_plot::{write_accuracy_plot, AccuracyPanel, AccuracyPoint};
 pub use cost_plot::{write_cost_plot, CostCurve};
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, PictureOptions};
 pub use plot::write_coarsening_plot;
-pub use series::{sample_times, SeriesWriter, SERIES_HEADER};
+pub use series::{sample_times, SeriesCarry, SeriesWriter, SERIES_HEADER};
 pub use snapshots::SnapshotWriter;
 pub use state::{read_state_csv, GrainState, State, StateFile};
 pub use statistics::{Histogram, RunFacts, Statistics, Summary};

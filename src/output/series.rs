@@ -38,7 +38,53 @@ pub struct SeriesWriter<W: Write> {
     collisions: u64,
 }
 
+/// What a time series has summed since its last row: what a checkpoint
+/// keeps of it, so that a resumed run writes the rows the uninterrupted
+/// run would have written.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SeriesCarry {
+    /// Time of the last row, s.
+    pub last_time: f64,
+    /// Charge delivered to the top plate since, C.
+    pub charge_to_top: f64,
+    /// Collisions since.
+    pub collisions: u64,
+}
+
 impl<W: Write> SeriesWriter<W> {
+    /// A writer that continues a series whose header and first rows are
+    /// already in `out`, with the sums `carry` since its last row.
+    pub fn continuing(out: W, reach: f64, min_cluster: usize, carry: SeriesCarry) -> Self {
+        SeriesWriter {
+            out,
+            row: Vec::with_capacity(256),
+            reach,
+            min_cluster,
+            last_time: carry.last_time,
+            charge_to_top: carry.charge_to_top,
+            collisions: carry.collisions,
+        }
+    }
+
+    /// The sums since the last row.
+    pub fn carry(&self) -> SeriesCarry {
+        SeriesCarry {
+            last_time: self.last_time,
+            charge_to_top: self.charge_to_top,
+            collisions: self.collisions,
+        }
+    }
+
+    /// The writer the rows go to.
+    pub fn get_ref(&self) -> &W {
+        &self.out
+    }
+
+    /// Flushes everything written so far (the header before a first row).
+    pub fn flush(&mut self) -> Result<()> {
+        self.out.flush().map_err(|e| Error::Output(e.to_string()))
+    }
+
     /// Writes the header. `reach` and `min_cluster` define the clusters
     /// counted (docs/model.md, "Clusters").
     pub fn new(mut out: W, reach: f64, min_cluster: usize) -> Result<Self> {

@@ -4,7 +4,7 @@
 //! Owns the file names in the snapshot folder; the formats belong to
 //! `state`, `xyz` and `picture`.
 
-use super::{append_xyz_frame, write_top_view, PictureOptions, State};
+use super::{append_xyz_frame, partial_name, rename_into_place, write_top_view, PictureOptions, State};
 use crate::engine::Simulation;
 use crate::error::{Error, Result};
 use crate::model::schedule::FieldSchedule;
@@ -47,18 +47,20 @@ impl SnapshotWriter {
     pub fn write(&self, sim: &Simulation) -> Result<()> {
         let state = State::from_simulation(sim);
         let stem = Self::stem(state.time);
-        state.write_csv_file(&self.dir.join(format!("state-{stem}.csv")))?;
+        // Each file under a temporary name, renamed once whole: a run
+        // killed meanwhile leaves no half-written snapshot.
+        let csv = self.dir.join(format!("state-{stem}.csv"));
+        state.write_csv_file(&partial_name(&csv))?;
+        rename_into_place(&partial_name(&csv), &csv)?;
         append_xyz_frame(&self.dir.join("trajectory.xyz"), &state)?;
         let options = PictureOptions {
             amplitude: Some(self.field.field_at(state.time).amplitude),
             ..self.options.clone()
         };
         for ext in ["png", "svg"] {
-            write_top_view(
-                &state,
-                &self.dir.join(format!("top-{stem}.{ext}")),
-                &options,
-            )?;
+            let picture = self.dir.join(format!("top-{stem}.{ext}"));
+            write_top_view(&state, &partial_name(&picture), &options)?;
+            rename_into_place(&partial_name(&picture), &picture)?;
         }
         Ok(())
     }

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// A histogram of speeds on logarithmic bins.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct Histogram {
     /// Bin edges, m/s (`counts[k]` counts speeds in `[edges[k], edges[k+1])`).
     pub edges: Vec<f64>,
@@ -41,7 +41,7 @@ impl Histogram {
 }
 
 /// Running sums over the event stream.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct Statistics {
     counts: [u64; 5],
     grain_speed_sum: f64,

@@ -5,7 +5,7 @@ use crate::model::trajectory::VerticalMotion;
 use crate::numerics::roots::{earliest_crossing, Direction, RootTolerance};
 
 /// Which plate a flier meets first.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum PlateStatus {
     /// It lands on the bottom plate.
     Bottom,

@@ -23,7 +23,7 @@ pub struct NeighborCell {
 
 /// A regular grid of cells over `[0, Lx) x [0, Ly) x [0, H)`, periodic in
 /// `x, y` and, when asked, in `z`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct CellGrid {
     /// Cells per axis.
     pub dims: [usize; 3],
@@ -257,7 +257,7 @@ impl CellGrid {
 /// Intrusive doubly linked lists of grains, one per cell: insertion and
 /// removal in `O(1)` without allocation. Shared by the cell grid and the
 /// grid of resting grains.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct CellLists {
     head: Vec<u32>,
     next: Vec<u32>,

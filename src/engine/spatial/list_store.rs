@@ -18,7 +18,7 @@ const SHRINK: f64 = 0.125;
 const WINDOW: usize = 64;
 
 /// Where one grain's list lives in [`ListStore::entries`].
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub(super) struct Span {
     /// First slot; the list may fill the slots up to the next list's start.
     pub(super) start: u32,
@@ -38,7 +38,7 @@ pub(super) struct Span {
 /// again, each with [`SPARE`] free slots. The memory thus follows the
 /// lists' mean length. A list keeps the order of its entries through every
 /// move.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub(super) struct ListStore {
     /// Per grain, and one more whose start is the end of the array.
     pub(super) spans: Vec<Span>,

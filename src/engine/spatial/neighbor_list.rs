@@ -98,7 +98,7 @@ const fn images() -> [[i8; 3]; 27] {
 }
 
 /// The skin spheres and neighbour lists of all grains.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct NeighborLists {
     /// The skin `s`, m.
     skin: f64,

@@ -11,7 +11,7 @@ use crate::engine::spatial::cells::CellLists;
 use nalgebra::Vector3;
 
 /// The grains resting on the bottom plate, bucketed by planar cell.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RestingGrid {
     dims: [usize; 2],
     side: [f64; 2],
