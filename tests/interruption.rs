@@ -1,10 +1,12 @@
-//! Runs stopped before their end (Ctrl-C, or a monitor that says stop):
-//! what `run`, `sweep` and `hysteresis` wrote is whole rows, flushed, and
-//! the reports say the run was interrupted.
+//! Runs stopped before their end (SIGINT, SIGTERM, or a monitor that says
+//! stop): what `run`, `sweep`, `hysteresis`, `phase-diagram` and
+//! `accuracy` wrote is whole rows, flushed, the reports say the run was
+//! interrupted, and every command exits alike, with 128 + the signal's
+//! number (130 after SIGINT, 143 after SIGTERM), as a shell reports a
+//! process the signal killed.
 //!
-//! The commands are stopped with SIGINT once they have started writing;
-//! the library paths by a [`RunMonitor`] that returns false. Exit codes are
-//! not pinned here: an interrupted command's code is a decision of its own.
+//! The commands are stopped with a signal once they have started writing;
+//! the library paths by a [`RunMonitor`] that returns false.
 
 use edgran::engine::{Counters, RunEnd, RunMonitor, Simulation};
 use edgran::output::EventCsvWriter;
@@ -96,10 +98,21 @@ fn line_count(path: &Path) -> usize {
 }
 
 /// Starts `edgran args`, waits until `ready()` (at most a minute), sends
-/// SIGINT, and returns the stderr of the command once it has ended. A
-/// command still running `patience` after the signal is killed, and the
-/// test fails.
+/// SIGINT, and returns the stderr of the command once it has ended, after
+/// checking its exit code is 130.
 fn interrupt(args: &[&std::ffi::OsStr], ready: impl Fn() -> bool, patience: Duration) -> String {
+    signal(args, ready, patience, libc::SIGINT)
+}
+
+/// [`interrupt`] with `signal`: SIGINT (exit 130) or SIGTERM (exit 143).
+/// A command still running `patience` after the signal is killed, and the
+/// test fails.
+fn signal(
+    args: &[&std::ffi::OsStr],
+    ready: impl Fn() -> bool,
+    patience: Duration,
+    signal: libc::c_int,
+) -> String {
     let mut child: Child = Command::new(env!("CARGO_BIN_EXE_edgran"))
         .args(args)
         .stdout(Stdio::null())
@@ -120,8 +133,8 @@ fn interrupt(args: &[&std::ffi::OsStr], ready: impl Fn() -> bool, patience: Dura
         std::thread::sleep(Duration::from_millis(20));
     }
     // SAFETY: a signal to the child this test started and has not reaped.
-    let sent = unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
-    assert_eq!(sent, 0, "SIGINT sent");
+    let sent = unsafe { libc::kill(child.id() as libc::pid_t, signal) };
+    assert_eq!(sent, 0, "signal {signal} sent");
     let signalled = Instant::now();
     while child.try_wait().unwrap().is_none() {
         if signalled.elapsed() > patience {
@@ -132,13 +145,21 @@ fn interrupt(args: &[&std::ffi::OsStr], ready: impl Fn() -> bool, patience: Dura
         std::thread::sleep(Duration::from_millis(20));
     }
     let out = child.wait_with_output().expect("the command ends");
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    let code = if signal == libc::SIGINT { 130 } else { 143 };
+    assert_eq!(out.status.code(), Some(code), "stderr:\n{err}");
+    err
 }
 
 /// `edgran run` of a busy scene with events, series and summary files,
 /// stopped by SIGINT once rows are on disk; returns the scratch folder
 /// and the command's stderr.
 fn interrupted_run(name: &str, sample_interval: f64) -> (Scratch, String) {
+    interrupted_run_by(name, sample_interval, libc::SIGINT)
+}
+
+/// [`interrupted_run`] stopped by `sig`.
+fn interrupted_run_by(name: &str, sample_interval: f64, sig: libc::c_int) -> (Scratch, String) {
     let dir = Scratch::new(name);
     let scene = dir.path("busy.toml");
     std::fs::write(&scene, busy_scene(500, 20.0, sample_interval)).unwrap();
@@ -160,14 +181,21 @@ fn interrupted_run(name: &str, sample_interval: f64) -> (Scratch, String) {
     // The event writer flushes 64 KiB at a time: rows on disk mean the run
     // is under way.
     let ready = || line_count(&events) > 10 && line_count(&series) >= 2;
-    let err = interrupt(&args, ready, Duration::from_secs(30));
+    let err = signal(&args, ready, Duration::from_secs(30), sig);
     (dir, err)
 }
 
 #[test]
 fn an_interrupted_run_writes_whole_rows_and_says_so() {
+    for (name, sig) in [("run", libc::SIGINT), ("run-sigterm", libc::SIGTERM)] {
+        run_stopped_by(name, sig);
+    }
+}
+
+/// A run stopped by `sig`: whole rows, the summary marked interrupted.
+fn run_stopped_by(name: &str, sig: libc::c_int) {
     // Samples 50 ms apart: tens of thousands of events between samples.
-    let (dir, err) = interrupted_run("run", 0.05);
+    let (dir, err) = interrupted_run_by(name, 0.05, sig);
     let (events, series, summary) = (
         dir.path("events.csv"),
         dir.path("series.csv"),
@@ -213,7 +241,14 @@ fn an_interrupted_run_with_close_samples_stops() {
 
 #[test]
 fn an_interrupted_sweep_keeps_the_rows_of_its_finished_runs() {
-    let dir = Scratch::new("sweep");
+    for (name, sig) in [("sweep", libc::SIGINT), ("sweep-sigterm", libc::SIGTERM)] {
+        sweep_stopped_by(name, sig);
+    }
+}
+
+/// A sweep stopped by `sig`: the rows of its finished runs, in order.
+fn sweep_stopped_by(name: &str, sig: libc::c_int) {
+    let dir = Scratch::new(name);
     let scene = dir.path("busy.toml");
     std::fs::write(&scene, busy_scene(300, 0.5, 0.005)).unwrap();
     let out = dir.path("sweep.csv");
@@ -227,7 +262,7 @@ fn an_interrupted_sweep_keeps_the_rows_of_its_finished_runs() {
         "-o".as_ref(),
         out.as_os_str(),
     ];
-    let err = interrupt(&args, || line_count(&out) >= 2, Duration::from_secs(60));
+    let err = signal(&args, || line_count(&out) >= 2, Duration::from_secs(60), sig);
     assert!(err.contains("interrupted"), "stderr:\n{err}");
     let rows = whole_rows(&out);
     let written = rows.len() - 1;
@@ -247,7 +282,14 @@ fn an_interrupted_sweep_keeps_the_rows_of_its_finished_runs() {
 
 #[test]
 fn an_interrupted_hysteresis_loop_keeps_its_finished_steps() {
-    let dir = Scratch::new("hysteresis");
+    for (name, sig) in [("hysteresis", libc::SIGINT), ("hysteresis-sigterm", libc::SIGTERM)] {
+        hysteresis_stopped_by(name, sig);
+    }
+}
+
+/// A hysteresis loop stopped by `sig`: its finished steps, whole.
+fn hysteresis_stopped_by(name: &str, sig: libc::c_int) {
+    let dir = Scratch::new(name);
     let scene = dir.path("busy.toml");
     std::fs::write(&scene, busy_scene(300, 1.0, 0.01)).unwrap();
     let out = dir.path("loop.csv");
@@ -266,11 +308,88 @@ fn an_interrupted_hysteresis_loop_keeps_its_finished_steps() {
         "-o".as_ref(),
         out.as_os_str(),
     ];
-    let err = interrupt(&args, || line_count(&out) >= 2, Duration::from_secs(60));
+    let err = signal(&args, || line_count(&out) >= 2, Duration::from_secs(60), sig);
     assert!(err.contains("(interrupted)"), "stderr:\n{err}");
     let rows = whole_rows(&out);
     assert!(rows[0].starts_with("direction,amplitude"), "{}", rows[0]);
     assert!((2..101).contains(&rows.len()), "{} steps", rows.len() - 1);
+}
+
+#[test]
+fn an_interrupted_phase_diagram_keeps_its_finished_frequencies() {
+    for (k, sig) in [libc::SIGINT, libc::SIGTERM].into_iter().enumerate() {
+        let dir = Scratch::new(&format!("phase-diagram-{k}"));
+        let scene = dir.path("busy.toml");
+        std::fs::write(&scene, busy_scene(300, 1.0, 0.01)).unwrap();
+        let out = dir.path("pd.csv");
+        let args = [
+            "phase-diagram".as_ref(),
+            scene.as_os_str(),
+            "--fmin".as_ref(),
+            "20".as_ref(),
+            "--fmax".as_ref(),
+            "60".as_ref(),
+            "--points".as_ref(),
+            "20".as_ref(),
+            "--from".as_ref(),
+            "1.2".as_ref(),
+            "--to".as_ref(),
+            "1.6".as_ref(),
+            "--steps".as_ref(),
+            "50".as_ref(),
+            "--dwell".as_ref(),
+            "0.5".as_ref(),
+            "--e1-units".as_ref(),
+            "--threads".as_ref(),
+            "1".as_ref(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ];
+        // The table is written at the end: stop once the output exists
+        // and the loops are under way.
+        let started = Instant::now();
+        let ready = || out.exists() && started.elapsed() > Duration::from_millis(500);
+        let err = signal(&args, ready, Duration::from_secs(60), sig);
+        assert!(err.contains("interrupted"), "stderr:\n{err}");
+        let rows = whole_rows(&out);
+        assert!(rows.len() < 21, "{} rows of 20 frequencies", rows.len() - 1);
+    }
+}
+
+#[test]
+fn an_interrupted_accuracy_study_keeps_its_finished_cases() {
+    for (k, sig) in [libc::SIGINT, libc::SIGTERM].into_iter().enumerate() {
+        let dir = Scratch::new(&format!("accuracy-{k}"));
+        let out = dir.path("out");
+        let csv = out.join("accuracy.csv");
+        let args: Vec<&std::ffi::OsStr> = vec![
+            "accuracy".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--tolerances".as_ref(),
+            "0,1e-6".as_ref(),
+            "--dts".as_ref(),
+            "1e-5".as_ref(),
+            "--hits".as_ref(),
+            "10".as_ref(),
+            "--gas-grains".as_ref(),
+            "30".as_ref(),
+            "--gas-seeds".as_ref(),
+            "2".as_ref(),
+            "--gas-duration".as_ref(),
+            "0.005".as_ref(),
+            "--chaos-hits".as_ref(),
+            "20".as_ref(),
+            "--chaos-duration".as_ref(),
+            "0.01".as_ref(),
+        ];
+        // Stopped after its first case: the CSV holds whole rows.
+        let err = signal(&args, || csv.exists(), Duration::from_secs(120), sig);
+        assert!(err.contains("interrupted"), "stderr:\n{err}");
+        let rows = whole_rows(&csv);
+        assert!(rows.len() >= 2, "the first case's rows");
+        assert!(!out.join("accuracy.png").exists(), "stopped before the picture");
+    }
 }
 
 #[test]

@@ -56,6 +56,15 @@ pub enum Command {
 /// SIGTERM to 130 or 143.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // The long-running commands see SIGINT and SIGTERM from the start (a
+    // signal before the run begins stops it at its first check); the
+    // quick ones keep the signals' default meaning.
+    if !matches!(
+        cli.command,
+        Command::Clusters(_) | Command::Coarsening(_) | Command::Merge(_)
+    ) {
+        progress::interrupt_flag();
+    }
     let result = match cli.command {
         Command::Run(args) => run::run(args),
         Command::Resume(args) => long_run::resume(args),
