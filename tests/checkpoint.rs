@@ -193,7 +193,7 @@ fn a_split_hard_sphere_gas_and_a_lone_grain_equal_their_whole_runs() {
     let dir = Scratch::new("split-scenes");
     split_equals_whole("split-gas", &gas(&dir), 0.013, 0.011, &[], false);
     let interval = ["run.sample_interval=0.05"];
-    split_equals_whole("split-lone", &lone_grain(), 1.3, 1.7, &interval, true);
+    split_equals_whole("split-lone", &lone_grain(), 1.25, 1.75, &interval, true);
 }
 
 /// Starts `edgran args`, waits until `ready()`, then `delay` more, and
@@ -253,12 +253,7 @@ fn runs_stopped_by_signals_at_any_moment_resume_to_the_whole_stream() {
             no_snapshots[0],
             no_snapshots[1],
         ];
-        let status = signalled(
-            &args,
-            || events.exists(),
-            Duration::from_millis(ms),
-            first,
-        );
+        let status = signalled(&args, || events.exists(), Duration::from_millis(ms), first);
         assert_eq!(status.code(), Some(code(first)), "case {k}: run");
         // The resumed run, itself stopped once in the last case.
         let resume = ["resume".as_ref(), os(&ck), "--events".as_ref(), os(&events)];
@@ -301,7 +296,12 @@ fn a_run_killed_hard_resumes_from_its_last_periodic_checkpoint() {
     ];
     // SIGKILL: nothing is flushed or written at the kill; the event file
     // may hold rows (and a cut row) after the last checkpoint.
-    let status = signalled(&args, || ck.exists(), Duration::from_millis(300), libc::SIGKILL);
+    let status = signalled(
+        &args,
+        || ck.exists(),
+        Duration::from_millis(300),
+        libc::SIGKILL,
+    );
     assert_eq!(status.code(), None, "killed by the signal");
     ok(edgran(&[
         "resume".as_ref(),
@@ -352,7 +352,11 @@ fn corrupted_checkpoints_are_refused() {
     let bytes = std::fs::read(&ck).unwrap();
     // One byte changed in the payload, in the checksum, the file cut short.
     let bad = dir.path("bad");
-    for (k, cut) in [(bytes.len() / 2, None), (bytes.len() - 1, None), (0, Some(bytes.len() / 3))] {
+    for (k, cut) in [
+        (bytes.len() / 2, None),
+        (bytes.len() - 1, None),
+        (0, Some(bytes.len() / 3)),
+    ] {
         let mut b = bytes.clone();
         match cut {
             Some(n) => b.truncate(n),

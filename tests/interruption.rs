@@ -98,14 +98,9 @@ fn line_count(path: &Path) -> usize {
 }
 
 /// Starts `edgran args`, waits until `ready()` (at most a minute), sends
-/// SIGINT, and returns the stderr of the command once it has ended, after
-/// checking its exit code is 130.
-fn interrupt(args: &[&std::ffi::OsStr], ready: impl Fn() -> bool, patience: Duration) -> String {
-    signal(args, ready, patience, libc::SIGINT)
-}
-
-/// [`interrupt`] with `signal`: SIGINT (exit 130) or SIGTERM (exit 143).
-/// A command still running `patience` after the signal is killed, and the
+/// `signal`, and returns the stderr of the command once it has ended,
+/// after checking its exit code: 130 for SIGINT, 143 for SIGTERM. A
+/// command still running `patience` after the signal is killed, and the
 /// test fails.
 fn signal(
     args: &[&std::ffi::OsStr],
@@ -262,7 +257,12 @@ fn sweep_stopped_by(name: &str, sig: libc::c_int) {
         "-o".as_ref(),
         out.as_os_str(),
     ];
-    let err = signal(&args, || line_count(&out) >= 2, Duration::from_secs(60), sig);
+    let err = signal(
+        &args,
+        || line_count(&out) >= 2,
+        Duration::from_secs(60),
+        sig,
+    );
     assert!(err.contains("interrupted"), "stderr:\n{err}");
     let rows = whole_rows(&out);
     let written = rows.len() - 1;
@@ -282,7 +282,10 @@ fn sweep_stopped_by(name: &str, sig: libc::c_int) {
 
 #[test]
 fn an_interrupted_hysteresis_loop_keeps_its_finished_steps() {
-    for (name, sig) in [("hysteresis", libc::SIGINT), ("hysteresis-sigterm", libc::SIGTERM)] {
+    for (name, sig) in [
+        ("hysteresis", libc::SIGINT),
+        ("hysteresis-sigterm", libc::SIGTERM),
+    ] {
         hysteresis_stopped_by(name, sig);
     }
 }
@@ -308,7 +311,12 @@ fn hysteresis_stopped_by(name: &str, sig: libc::c_int) {
         "-o".as_ref(),
         out.as_os_str(),
     ];
-    let err = signal(&args, || line_count(&out) >= 2, Duration::from_secs(60), sig);
+    let err = signal(
+        &args,
+        || line_count(&out) >= 2,
+        Duration::from_secs(60),
+        sig,
+    );
     assert!(err.contains("(interrupted)"), "stderr:\n{err}");
     let rows = whole_rows(&out);
     assert!(rows[0].starts_with("direction,amplitude"), "{}", rows[0]);
@@ -388,7 +396,10 @@ fn an_interrupted_accuracy_study_keeps_its_finished_cases() {
         assert!(err.contains("interrupted"), "stderr:\n{err}");
         let rows = whole_rows(&csv);
         assert!(rows.len() >= 2, "the first case's rows");
-        assert!(!out.join("accuracy.png").exists(), "stopped before the picture");
+        assert!(
+            !out.join("accuracy.png").exists(),
+            "stopped before the picture"
+        );
     }
 }
 

@@ -21,8 +21,7 @@ use crate::engine::{RunEnd, Simulation};
 use crate::error::{Error, Result};
 use crate::output::checkpoint::{read_checkpoint, write_checkpoint};
 use crate::output::{
-    EventCsvWriter, RunFacts, SeriesCarry, SeriesWriter, SnapshotWriter, Statistics,
-    SERIES_HEADER,
+    EventCsvWriter, RunFacts, SeriesCarry, SeriesWriter, SnapshotWriter, Statistics, SERIES_HEADER,
 };
 use crate::reference::timestep::IntegratorKind;
 use crate::scene::{Scene, Walls};

@@ -34,13 +34,10 @@ fn signals() -> &'static Signals {
         for (signal, exit) in [(SIGINT, 130), (SIGTERM, 143)] {
             // Order matters: the shutdown is checked before the flag is
             // raised, so the first signal only raises it.
-            let installed = signal_hook::flag::register_conditional_shutdown(
-                signal,
-                exit as i32,
-                stop.clone(),
-            )
-            .and_then(|_| signal_hook::flag::register_usize(signal, code.clone(), exit))
-            .and_then(|_| signal_hook::flag::register(signal, stop.clone()));
+            let installed =
+                signal_hook::flag::register_conditional_shutdown(signal, exit as i32, stop.clone())
+                    .and_then(|_| signal_hook::flag::register_usize(signal, code.clone(), exit))
+                    .and_then(|_| signal_hook::flag::register(signal, stop.clone()));
             if let Err(e) = installed {
                 eprintln!("warning: cannot handle signal {signal}: {e}");
             }

@@ -83,7 +83,12 @@ pub fn run_samples_after<W: Write>(
     monitor: &mut dyn RunMonitor,
     done_until: &mut f64,
 ) -> Result<RunEnd> {
-    let after = *done_until;
+    // A pause within round-off of the last one written is that one (the
+    // last sample of a shorter run is its duration, `sample_times`).
+    let after = match *done_until {
+        t if t.is_finite() => t + 1e-12 * t.abs(),
+        t => t,
+    };
     let pauses = stops(duration, interval, snapshots);
     for stop in pauses.into_iter().filter(|s| s.time > after) {
         sim.set_end(stop.time);

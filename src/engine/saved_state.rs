@@ -105,7 +105,10 @@ impl Simulation {
         }
         let mut calendar = Calendar::new(saved.world.params.calendar, n);
         for &(k, t) in &saved.calendar {
-            calendar.schedule(k as usize, event_time(t, k as usize).map_err(|e| e.to_string())?);
+            calendar.schedule(
+                k as usize,
+                event_time(t, k as usize).map_err(|e| e.to_string())?,
+            );
         }
         let sched = Scheduler {
             calendar,

@@ -20,8 +20,8 @@ pub mod state;
 mod statistics;
 pub mod xyz;
 
-pub use atomic::{partial_name, rename_into_place, replace_file};
 pub use accuracy_plot::{write_accuracy_plot, AccuracyPanel, AccuracyPoint};
+pub use atomic::{partial_name, rename_into_place, replace_file};
 pub use cost_plot::{write_cost_plot, CostCurve};
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, PictureOptions};

@@ -4,7 +4,9 @@
 //! Owns the file names in the snapshot folder; the formats belong to
 //! `state`, `xyz` and `picture`.
 
-use super::{append_xyz_frame, partial_name, rename_into_place, write_top_view, PictureOptions, State};
+use super::{
+    append_xyz_frame, partial_name, rename_into_place, write_top_view, PictureOptions, State,
+};
 use crate::engine::Simulation;
 use crate::error::{Error, Result};
 use crate::model::schedule::FieldSchedule;
