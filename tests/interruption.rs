@@ -394,8 +394,14 @@ fn an_interrupted_accuracy_study_keeps_its_finished_cases() {
         // Stopped after its first case: the CSV holds whole rows.
         let err = signal(&args, || csv.exists(), Duration::from_secs(120), sig);
         assert!(err.contains("interrupted"), "stderr:\n{err}");
-        let rows = whole_rows(&csv);
-        assert!(rows.len() >= 2, "the first case's rows");
+        // Quoted notes hold commas: read as CSV, every record whole.
+        let text = std::fs::read_to_string(&csv).unwrap();
+        assert!(text.ends_with('\n'), "a cut row at the end");
+        let records: Vec<csv::StringRecord> = csv::Reader::from_reader(text.as_bytes())
+            .records()
+            .collect::<Result<_, _>>()
+            .expect("whole records of as many fields as the header");
+        assert!(!records.is_empty(), "the first case's rows");
         assert!(
             !out.join("accuracy.png").exists(),
             "stopped before the picture"
