@@ -75,7 +75,9 @@ struct FileMark {
     bytes: u64,
 }
 
-/// The payload of a checkpoint file.
+/// The run's record in a checkpoint file. The payload is its length (8
+/// bytes, little-endian), the record, then [`Simulation::saved_state`]:
+/// the engine's state, the bulk, is not copied into the record.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct SavedRun {
     /// The scene after `--set`, as TOML.
@@ -98,8 +100,6 @@ struct SavedRun {
     ke_start: f64,
     /// Wall time of the runs so far, s.
     wall_time: f64,
-    /// [`Simulation::saved_state`].
-    engine: Vec<u8>,
 }
 
 /// A run with its outputs, between pauses.
@@ -204,13 +204,20 @@ pub fn resume(args: ResumeArgs) -> Result<()> {
         path: args.checkpoint.clone(),
         reason,
     };
-    let payload = read_checkpoint(&args.checkpoint)?;
+    let file = read_checkpoint(&args.checkpoint)?;
+    let payload = file.payload();
+    let (len, rest) = payload
+        .split_first_chunk::<8>()
+        .ok_or_else(|| refused("no run record".into()))?;
+    let (record, engine) = rest
+        .split_at_checked(u64::from_le_bytes(*len) as usize)
+        .ok_or_else(|| refused("the run record is cut".into()))?;
     let saved: SavedRun =
-        postcard::from_bytes(&payload).map_err(|e| refused(format!("unreadable run: {e}")))?;
+        postcard::from_bytes(record).map_err(|e| refused(format!("unreadable run: {e}")))?;
     let mut scene: Scene =
         toml::from_str(&saved.scene).map_err(|e| refused(format!("unreadable scene: {e}")))?;
     scene.base_dir = saved.base_dir.clone();
-    let sim = Simulation::from_saved_state(&saved.engine)
+    let sim = Simulation::from_saved_state(engine)
         .map_err(|e| refused(format!("unreadable engine state: {e}")))?;
     let end = match args.duration {
         Some(t) if !(t.is_finite() && t >= 0.0) => {
@@ -480,10 +487,11 @@ impl LongRun {
             snapshots_dir: self.snapshots_dir.clone(),
             ke_start: self.ke_start,
             wall_time: self.wall_time(),
-            engine: self.sim.saved_state()?,
         };
-        let payload = postcard::to_allocvec(&saved)
+        let record = postcard::to_allocvec(&saved)
             .map_err(|e| Error::Output(format!("cannot encode the checkpoint: {e}")))?;
-        write_checkpoint(&self.checkpoint, &payload)
+        let engine = self.sim.saved_state()?;
+        let len = (record.len() as u64).to_le_bytes();
+        write_checkpoint(&self.checkpoint, &[&len, &record, &engine])
     }
 }

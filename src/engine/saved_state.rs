@@ -11,7 +11,9 @@
 //! caches of the last predictions, the counters). The calendar itself is
 //! rebuilt from its entries: every calendar pops by time and then by grain
 //! index, so its content alone decides the order. Predictions are not
-//! made again: they depend on the caches' history, which is kept.
+//! made again: the pending events and the caches of the last searches are
+//! kept as they are, so nothing rests on a new search finding what the
+//! first one found.
 //!
 //! Owns the encoding (postcard) of these records; it writes no file.
 

@@ -13,7 +13,7 @@
 //! | 1 + n | the crate version (`n` bytes of text after its length) |
 //! | 8 | the build id: a hash of the sources, the locked dependencies, the compiler, the target and the profile (`build.rs`) |
 //! | 8 | the payload's length `p` |
-//! | p | the payload: the run's state (postcard, `cli/resume.rs`) |
+//! | p | the payload (`cli/long_run.rs`): the length of the run's record (8 bytes), the record (postcard), the engine's state (postcard, `engine/saved_state.rs`) |
 //! | 4 | CRC-32 (IEEE, `crc32fast`) of every byte before it |
 //!
 //! A file is refused, with the reason, when it is too short, does not
@@ -47,28 +47,44 @@ pub fn build_id() -> u64 {
     u64::from_str_radix(env!("EDGRAN_BUILD_ID"), 16).unwrap_or(0)
 }
 
-/// The whole file for `payload`, framed and checksummed.
-pub fn frame(payload: &[u8]) -> Vec<u8> {
+/// The header before a payload of `len` bytes.
+fn header(len: usize) -> Vec<u8> {
     let version = crate_version().as_bytes();
-    let mut out = Vec::with_capacity(payload.len() + 64);
+    let mut out = Vec::with_capacity(64);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     out.push(version.len() as u8);
     out.extend_from_slice(version);
     out.extend_from_slice(&build_id().to_le_bytes());
-    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    out.extend_from_slice(payload);
-    let crc = crc32fast::hash(&out);
-    out.extend_from_slice(&crc.to_le_bytes());
+    out.extend_from_slice(&(len as u64).to_le_bytes());
     out
 }
 
-/// Writes the checkpoint of `payload` to `path` atomically (temporary
-/// name, fsync, rename).
-pub fn write_checkpoint(path: &Path, payload: &[u8]) -> Result<()> {
-    let bytes = frame(payload);
+/// Writes the file of the payload made of `parts` (one after the other)
+/// to `out`: header, parts, checksum. The parts are not copied (a large
+/// run's state is hundreds of megabytes).
+pub fn write_framed(out: &mut impl Write, parts: &[&[u8]]) -> std::io::Result<()> {
+    let head = header(parts.iter().map(|p| p.len()).sum());
+    let mut crc = crc32fast::Hasher::new();
+    for part in std::iter::once(&head[..]).chain(parts.iter().copied()) {
+        crc.update(part);
+        out.write_all(part)?;
+    }
+    out.write_all(&crc.finalize().to_le_bytes())
+}
+
+/// The whole file for `payload`, framed and checksummed.
+pub fn frame(payload: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(payload.len() + 64);
+    write_framed(&mut out, &[payload]).expect("a vector takes every write");
+    out
+}
+
+/// Writes the checkpoint of the payload made of `parts` to `path`
+/// atomically (temporary name, fsync, rename).
+pub fn write_checkpoint(path: &Path, parts: &[&[u8]]) -> Result<()> {
     super::replace_file(path, true, |out| {
-        out.write_all(&bytes).map_err(|source| Error::Io {
+        write_framed(out, parts).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
         })
@@ -117,19 +133,34 @@ pub fn unframe(bytes: &[u8]) -> std::result::Result<&[u8], String> {
     Ok(payload)
 }
 
-/// Reads the checkpoint at `path` and returns its payload; a refused file
-/// is an error naming it and the reason.
-pub fn read_checkpoint(path: &Path) -> Result<Vec<u8>> {
+/// A checkpoint file read and checked: its bytes, and where its payload
+/// lies in them.
+pub struct Checkpoint {
+    bytes: Vec<u8>,
+    payload: std::ops::Range<usize>,
+}
+
+impl Checkpoint {
+    /// The payload.
+    pub fn payload(&self) -> &[u8] {
+        &self.bytes[self.payload.clone()]
+    }
+}
+
+/// Reads the checkpoint at `path`; a refused file is an error naming it
+/// and the reason.
+pub fn read_checkpoint(path: &Path) -> Result<Checkpoint> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    unframe(&bytes)
-        .map(<[u8]>::to_vec)
-        .map_err(|reason| Error::Checkpoint {
-            path: path.to_path_buf(),
-            reason,
-        })
+    let payload = unframe(&bytes).map_err(|reason| Error::Checkpoint {
+        path: path.to_path_buf(),
+        reason,
+    })?;
+    let start = payload.as_ptr() as usize - bytes.as_ptr() as usize;
+    let payload = start..start + payload.len();
+    Ok(Checkpoint { bytes, payload })
 }
 
 #[cfg(test)]
