@@ -231,23 +231,9 @@ pub fn resume(args: ResumeArgs) -> Result<()> {
     };
     scene.run.duration = end;
     let (sink, events_path) = continued_events(args.events.as_deref(), saved.events.as_ref())?;
-    let series = match (&args.series, saved.series) {
-        (None, _) => None,
-        (Some(p), None) => {
-            return Err(Error::scene(
-                "--series",
-                format!(
-                    "{}: the checkpoint's run wrote no time series to continue",
-                    p.display()
-                ),
-            ))
-        }
-        (Some(p), Some(carry)) => Some(continued_series(
-            p,
-            saved.series_file.as_ref(),
-            &scene,
-            carry,
-        )?),
+    let series = match &args.series {
+        Some(p) => Some(continued_series(p, &saved, &scene)?),
+        None => None,
     };
     let snapshot_times = snapshot_times(&scene, end);
     let snapshots_dir = args
@@ -349,15 +335,23 @@ fn continued_events(
     }
 }
 
-/// The series writer of a resumed run.
+/// The series writer of a resumed run writing to `path`.
 fn continued_series(
     path: &Path,
-    mark: Option<&FileMark>,
+    saved: &SavedRun,
     scene: &Scene,
-    carry: SeriesCarry,
 ) -> Result<SeriesWriter<BufWriter<File>>> {
+    let Some(carry) = saved.series else {
+        return Err(Error::scene(
+            "--series",
+            format!(
+                "{}: the checkpoint's run wrote no time series to continue",
+                path.display()
+            ),
+        ));
+    };
     let (reach, min_cluster) = (scene.screening.reach, scene.analysis.min_cluster);
-    match is_marked_file(path, mark) {
+    match is_marked_file(path, saved.series_file.as_ref()) {
         Some(bytes) => Ok(SeriesWriter::continuing(
             cut_back(path, bytes)?,
             reach,
