@@ -98,10 +98,14 @@ fn summary_without_clock(path: &Path) -> serde_json::Value {
 }
 
 /// Runs `scene` for `t1 + t2` and for `t1` then resumed for `t2`; the
-/// event streams, and the series and summaries when `series`, are equal.
+/// event streams, and the series, summaries and snapshots when `series`,
+/// are equal.
 fn split_equals_whole(name: &str, scene: &Path, t1: f64, t2: f64, set: &[&str], series: bool) {
     let dir = Scratch::new(name);
-    let mut extra: Vec<std::ffi::OsString> = vec!["--set".into(), "run.snapshots=[]".into()];
+    let mut extra: Vec<std::ffi::OsString> = Vec::new();
+    if !series {
+        extra.extend(["--set".into(), "run.snapshots=[]".into()]);
+    }
     for s in set {
         extra.push("--set".into());
         extra.push(s.into());
@@ -109,6 +113,8 @@ fn split_equals_whole(name: &str, scene: &Path, t1: f64, t2: f64, set: &[&str], 
     let with = |tag: &str| -> Vec<std::ffi::OsString> {
         let mut e = extra.clone();
         if series {
+            e.push("--snapshots".into());
+            e.push(dir.path(&format!("{tag}-snapshots")).into());
             e.push("--series".into());
             e.push(dir.path(&format!("{tag}-series.csv")).into());
             e.push("--summary".into());
@@ -165,6 +171,41 @@ fn split_equals_whole(name: &str, scene: &Path, t1: f64, t2: f64, set: &[&str], 
             summary_without_clock(&dir.path("whole-summary.json")),
             "{name}: the resumed run's summary is the whole run's"
         );
+        same_snapshots(
+            name,
+            &dir.path("whole-snapshots"),
+            &dir.path("first-snapshots"),
+        );
+    }
+}
+
+/// The snapshot folders hold the same files, byte for byte, and no file
+/// left under a temporary name.
+fn same_snapshots(name: &str, whole: &Path, split: &Path) {
+    let names = |dir: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .map(|d| {
+                d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        v.sort();
+        v
+    };
+    let files = names(whole);
+    // A state CSV, two pictures per snapshot time and the XYZ trajectory.
+    assert!(files.len() >= 4, "{name}: snapshots {files:?}");
+    assert_eq!(files, names(split), "{name}: snapshot files");
+    assert!(
+        !files.iter().any(|f| f.starts_with(".partial")),
+        "{files:?}"
+    );
+    for f in &files {
+        assert_same(
+            &format!("{name}: snapshot {f}"),
+            &std::fs::read(split.join(f)).unwrap(),
+            &std::fs::read(whole.join(f)).unwrap(),
+        );
     }
 }
 
@@ -192,7 +233,7 @@ fn a_split_run_equals_the_whole_run_with_every_calendar() {
 fn a_split_hard_sphere_gas_and_a_lone_grain_equal_their_whole_runs() {
     let dir = Scratch::new("split-scenes");
     split_equals_whole("split-gas", &gas(&dir), 0.013, 0.011, &[], false);
-    let interval = ["run.sample_interval=0.05"];
+    let interval = ["run.sample_interval=0.05", "run.snapshots=[1.0, 2.5]"];
     split_equals_whole("split-lone", &lone_grain(), 1.25, 1.75, &interval, true);
 }
 
