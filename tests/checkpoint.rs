@@ -317,9 +317,22 @@ fn runs_stopped_by_signals_at_any_moment_resume_to_the_whole_stream() {
 fn a_run_killed_hard_resumes_from_its_last_periodic_checkpoint() {
     let dir = Scratch::new("killed-hard");
     let scene = everything();
-    let no_snapshots: [&std::ffi::OsStr; 2] = ["--set".as_ref(), "run.snapshots=[]".as_ref()];
+    // Snapshots every 0.05 s: some are written after the last checkpoint.
+    let times: Vec<String> = (1..30).map(|k| format!("{:?}", k as f64 * 0.05)).collect();
+    let snapshots = format!("run.snapshots=[{}]", times.join(","));
+    let (whole_snapshots, snapshot_dir) = (dir.path("whole-snapshots"), dir.path("snapshots"));
     let whole = dir.path("whole.csv");
-    run(&scene, 1.5, &whole, &no_snapshots);
+    run(
+        &scene,
+        1.5,
+        &whole,
+        &[
+            "--set".as_ref(),
+            snapshots.as_ref(),
+            "--snapshots".as_ref(),
+            os(&whole_snapshots),
+        ],
+    );
     let (events, ck) = (dir.path("events.csv"), dir.path("ck"));
     let args = [
         "run".as_ref(),
@@ -331,16 +344,19 @@ fn a_run_killed_hard_resumes_from_its_last_periodic_checkpoint() {
         "--checkpoint".as_ref(),
         os(&ck),
         "--checkpoint-every".as_ref(),
-        "0.02".as_ref(),
-        no_snapshots[0],
-        no_snapshots[1],
+        "0.25".as_ref(),
+        "--set".as_ref(),
+        snapshots.as_ref(),
+        "--snapshots".as_ref(),
+        os(&snapshot_dir),
     ];
     // SIGKILL: nothing is flushed or written at the kill; the event file
-    // may hold rows (and a cut row) after the last checkpoint.
+    // holds rows (and perhaps a cut row) after the last checkpoint, the
+    // trajectory perhaps frames.
     let status = signalled(
         &args,
         || ck.exists(),
-        Duration::from_millis(300),
+        Duration::from_millis(350),
         libc::SIGKILL,
     );
     assert_eq!(status.code(), None, "killed by the signal");
@@ -355,6 +371,7 @@ fn a_run_killed_hard_resumes_from_its_last_periodic_checkpoint() {
         &std::fs::read(&events).unwrap(),
         &std::fs::read(&whole).unwrap(),
     );
+    same_snapshots("killed hard", &whole_snapshots, &snapshot_dir);
 }
 
 /// A checkpoint of a short run of the scene with every option.

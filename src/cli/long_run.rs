@@ -96,6 +96,8 @@ struct SavedRun {
     events: Option<FileMark>,
     series_file: Option<FileMark>,
     snapshots_dir: Option<PathBuf>,
+    /// The snapshots' XYZ trajectory (appended to frame by frame).
+    trajectory: Option<FileMark>,
     /// Kinetic energy at `t = 0`, J.
     ke_start: f64,
     /// Wall time of the runs so far, s.
@@ -241,6 +243,12 @@ pub fn resume(args: ResumeArgs) -> Result<()> {
         .as_deref()
         .map(absolute)
         .or(saved.snapshots_dir.clone());
+    if let Some(mark) = &saved.trajectory {
+        // Frames appended after the checkpoint by a run killed hard.
+        if std::fs::metadata(&mark.path).is_ok_and(|m| m.len() > mark.bytes) {
+            cut_back(&mark.path, mark.bytes)?;
+        }
+    }
     let snapshots = match (&snapshots_dir, snapshot_times.is_empty()) {
         (Some(dir), false) => super::run::open_snapshots(Some(dir), &scene, &snapshot_times)?,
         _ => None,
@@ -449,6 +457,22 @@ impl LongRun {
         self.wall_before + self.started.elapsed().as_secs_f64()
     }
 
+    /// The length of the snapshots' XYZ trajectory, once it exists.
+    fn trajectory_mark(&self) -> Result<Option<FileMark>> {
+        let Some(dir) = &self.snapshots_dir else {
+            return Ok(None);
+        };
+        let path = dir.join("trajectory.xyz");
+        match std::fs::metadata(&path) {
+            Ok(m) => Ok(Some(FileMark {
+                path,
+                bytes: m.len(),
+            })),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(source) => Err(Error::Io { path, source }),
+        }
+    }
+
     /// Writes the checkpoint of now (the event file flushed).
     fn save(&mut self) -> Result<()> {
         let events = match (&self.sink, &self.events_path) {
@@ -479,6 +503,7 @@ impl LongRun {
             events,
             series_file,
             snapshots_dir: self.snapshots_dir.clone(),
+            trajectory: self.trajectory_mark()?,
             ke_start: self.ke_start,
             wall_time: self.wall_time(),
         };
