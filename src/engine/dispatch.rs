@@ -67,9 +67,16 @@ impl Simulation {
         }
     }
 
-    /// Predicts again each grain of `grains`, in order.
-    fn predict_each(&mut self, grains: &[usize]) -> Result<()> {
-        for &k in grains {
+    /// Predicts again each resting grain of `around`, whose screening has
+    /// just changed, in order. One that waits for nothing and still cannot
+    /// lift in this half-period keeps waiting: its prediction would say
+    /// so again.
+    fn predict_resting_around(&mut self, around: &[usize]) -> Result<()> {
+        let e0 = self.world.params.field.amplitude.abs();
+        for &k in around {
+            if self.sched.pending[k] == Pending::Idle && !self.world.may_lift_at(k, e0) {
+                continue;
+            }
             self.sched.predict(&self.world, k)?;
         }
         Ok(())
@@ -108,7 +115,7 @@ impl Simulation {
 
     fn on_liftoff(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let LiftOff { record, around } = self.world.lift_off(i);
-        self.predict_each(&around)?;
+        self.predict_resting_around(&around)?;
         self.sched.counters.events[EventKind::Liftoff.index()] += 1;
         handler.on_event(&record)?;
         self.sched.predict(&self.world, i)?;
@@ -166,7 +173,7 @@ impl Simulation {
     pub(super) fn after_bottom_contact(&mut self, i: usize, settles: bool) -> Result<()> {
         if settles {
             let around = self.world.update_resting_neighbors(i, true);
-            self.predict_each(&around)?;
+            self.predict_resting_around(&around)?;
         }
         self.sched.predict(&self.world, i)?;
         if settles {
@@ -191,7 +198,7 @@ impl Simulation {
             dislodged,
             around,
         } = self.world.collide(i, j, image)?;
-        self.predict_each(&around)?;
+        self.predict_resting_around(&around)?;
         if dislodged.is_some() {
             self.sched.counters.dislodged += 1;
         }

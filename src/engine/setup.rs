@@ -7,9 +7,11 @@
 
 use super::world::{lookahead, World};
 use crate::engine::grain::{Grain, Phase};
+use crate::engine::options::RunningWeights;
 use crate::engine::spatial::cells::CellGrid;
 use crate::engine::spatial::neighbor_list::{skin_factor, NeighborLists};
 use crate::engine::spatial::resting_grid::RestingGrid;
+use crate::model::charge::ScreeningKernel;
 use crate::model::image_zones::ImageZones;
 use crate::model::params::Parameters;
 use crate::model::scatter::ThresholdScatter;
@@ -74,8 +76,15 @@ impl World {
         }
         let scatter = (params.threshold_scatter > 0.0 && resting.is_some())
             .then(|| ThresholdScatter::new(params.threshold_scatter, n, &field));
+        let running_weights = match (&resting, params.charging.screening) {
+            (Some(_), Some(s)) if matches!(s.kernel, ScreeningKernel::Dipole { .. }) => {
+                Some(RunningWeights::new(n))
+            }
+            _ => None,
+        };
         let mut world = World {
             resting,
+            running_weights,
             image_zones,
             scatter,
             rng: dynamics_rng(params.seed),
@@ -95,6 +104,7 @@ impl World {
                 world.grains[i].resting_neighbors = world.count_resting_neighbors(i);
             }
         }
+        world.start_running_weights();
         world.draw_threshold_offsets();
         world
     }

@@ -10,6 +10,7 @@
 //! (`next_event.rs`) read it.
 
 use crate::engine::grain::{Grain, Phase};
+use crate::engine::options::RunningWeights;
 use crate::engine::predict::RelativeMotion;
 use crate::engine::spatial::cells::CellGrid;
 use crate::engine::spatial::neighbor_list::NeighborLists;
@@ -63,6 +64,9 @@ pub(super) struct World {
     pub(super) lists: Option<NeighborLists>,
     /// Resting grains by planar cell, when screening is on.
     pub(super) resting: Option<RestingGrid>,
+    /// Each resting grain's running screening weight, with the dipole
+    /// kernel (see `options/screening_bound.rs`).
+    pub(super) running_weights: Option<RunningWeights>,
     /// Each grain's image-force zone, when `image_force` is on.
     pub(super) image_zones: Option<ImageZones>,
     /// Each resting grain's threshold offset of the current half-period,

@@ -213,6 +213,14 @@ impl Statistics {
             ("rechecks", counters.rechecks),
             ("predictions", counters.predictions),
             ("pair_tests", counters.pair_tests),
+            ("full_scans", counters.full_scans),
+            ("plate_searches", counters.plate_searches),
+            ("calendar_updates", counters.calendar_updates),
+            ("calendar_pops", counters.calendar_pops),
+            ("list_rebuilds", counters.list_rebuilds),
+            ("zone_crossings", counters.zone_crossings),
+            ("runner_ups", counters.runner_ups),
+            ("field_zeros", counters.field_zeros),
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))

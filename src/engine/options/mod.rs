@@ -12,5 +12,8 @@ mod dislodge;
 mod image_zones;
 mod plate_rebound;
 mod screening;
+mod screening_bound;
 mod separation_floor;
 mod threshold_scatter;
+
+pub(super) use screening_bound::RunningWeights;

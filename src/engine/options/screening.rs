@@ -5,7 +5,8 @@
 //! the bookkeeping when a grain joins or leaves the resting ones.
 //!
 //! Owns the use of the resting grid and of each grain's neighbour count;
-//! the law `chi(n)` itself is `model::charge`.
+//! the law `chi(n)` itself is `model::charge`, the running sums that spare
+//! most fresh sums are `screening_bound.rs`.
 
 use crate::engine::world::World;
 use crate::model::charge::{Screening, ScreeningKernel};
@@ -32,6 +33,11 @@ impl World {
             return 1.0;
         };
         if let ScreeningKernel::Dipole { .. } = screening.kernel {
+            if !self.grains[i].is_flying() {
+                if let Some((chi, true)) = self.bounded_screening_factor(i) {
+                    return chi;
+                }
+            }
             return self
                 .params
                 .charging
@@ -99,8 +105,10 @@ impl World {
             return Vec::new();
         }
         let r = self.grains[i].flight.r0;
-        let mut around = Vec::new();
-        self.for_each_resting_neighbor(i, |k, _, _| around.push(k));
+        let mut near = Vec::new();
+        self.for_each_resting_neighbor(i, |k, d2, _| near.push((k, d2)));
+        self.update_running_weights(i, arrives, &near);
+        let around: Vec<usize> = near.iter().map(|&(k, _)| k).collect();
         let grid = self.resting.as_mut().expect("checked above");
         if arrives {
             grid.insert(i, &r);

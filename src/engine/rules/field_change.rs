@@ -60,11 +60,4 @@ impl World {
         scatter.next_zero = next_zero_of_field(&self.params.field, zero);
         self.draw_threshold_offsets();
     }
-
-    /// Whether resting grain `i` can reach its lift-off threshold in this
-    /// half-period, at amplitude `e0`.
-    pub(in crate::engine) fn may_lift_at(&self, i: usize, e0: f64) -> bool {
-        let chi = self.screening_factor(i);
-        self.liftoff_threshold(i, chi) <= e0
-    }
 }

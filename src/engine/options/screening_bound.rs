@@ -1,0 +1,157 @@
+//! A certified bound on each resting grain's screening weight (the dipole
+//! kernel, docs/model-extensions.md): a running sum, kept as neighbours
+//! join and leave the plate, with a bound on its round-off, so that a
+//! resting grain that cannot lift in this half-period is recognised
+//! without summing its neighbours afresh.
+//!
+//! Why: with a kernel of range 8 a resting grain in a cluster has about
+//! 200 neighbours. The engine sums them afresh (in grid order, so that a
+//! run is reproducible and no round-off accumulates) whenever it decides
+//! a lift-off; at every zero of the field for every resting grain, and
+//! for the 200 neighbours of every grain that lands or lifts. Almost all
+//! of these decisions are "cannot lift": the grain is screened to a
+//! threshold far above the field. The running sum decides those in a few
+//! operations and leaves the fresh sum to the grains that may lift, whose
+//! instants are then computed exactly as before. The event stream is
+//! unchanged to the bit: the bound only skips work whose outcome it
+//! proves.
+//!
+//! Owns the running sums; the kernel is `model::charge`, the fresh sum and
+//! the resting grid are `screening.rs`.
+
+use crate::engine::world::World;
+
+/// Each resting grain's summed kernel weight, kept incrementally, and a
+/// bound on how far it may lie from the exact sum of the same terms.
+#[derive(Debug, Clone)]
+pub(in crate::engine) struct RunningWeights {
+    /// Per grain, the running sum of its resting neighbours' weights
+    /// (meaningful while it rests).
+    weight: Vec<f64>,
+    /// Per grain, a bound on `|weight - S|`, `S` the exact (real) sum of
+    /// the same terms.
+    error: Vec<f64>,
+}
+
+impl RunningWeights {
+    /// Running sums for `n` grains, all zero.
+    pub(in crate::engine) fn new(n: usize) -> Self {
+        RunningWeights {
+            weight: vec![0.0; n],
+            error: vec![0.0; n],
+        }
+    }
+
+    /// Grain `k`'s sum is `weight`, a floating-point sum of `terms`
+    /// positive terms (recursive summation errs by at most `terms eps/2`
+    /// of the sum).
+    fn set(&mut self, k: usize, weight: f64, terms: u32) {
+        self.weight[k] = weight;
+        self.error[k] = f64::from(terms) * f64::EPSILON * weight;
+    }
+
+    /// Adds `term` (negative when a neighbour leaves) to grain `k`'s sum;
+    /// the addition's rounding, at most `eps/2` of the result, joins the
+    /// bound. The terms are computed exactly as the fresh sum computes
+    /// them, so they bring no error of their own.
+    fn add(&mut self, k: usize, term: f64) {
+        let w = self.weight[k] + term;
+        self.weight[k] = w;
+        self.error[k] += f64::EPSILON * w.abs();
+    }
+
+    /// A number no larger than the fresh sum of grain `k`'s `terms` resting
+    /// neighbours: the running sum less its own bound and the fresh sum's
+    /// round-off (at most `(terms + 1) eps` of the sum).
+    fn lower_bound(&self, k: usize, terms: u32) -> f64 {
+        let (w, e) = (self.weight[k], self.error[k]);
+        let fresh = (f64::from(terms) + 2.0) * f64::EPSILON * (w.abs() + e);
+        w - e - fresh
+    }
+}
+
+impl World {
+    /// A screening factor no smaller than that of resting grain `i`'s
+    /// fresh sum, and whether it is that factor exactly: every weight from
+    /// `full_neighbors` up gives the least factor, so a grain whose bound
+    /// lies there has its exact factor without a sum. `None` without the
+    /// running sums.
+    pub(in crate::engine) fn bounded_screening_factor(&self, i: usize) -> Option<(f64, bool)> {
+        let weights = self.running_weights.as_ref()?;
+        let screening = self.params.charging.screening?;
+        let low = weights.lower_bound(i, self.grains[i].resting_neighbors);
+        let saturated = low >= f64::from(screening.full_neighbors);
+        Some((
+            self.params.charging.screening_factor_of_weight(low),
+            saturated,
+        ))
+    }
+
+    /// Whether resting grain `i` can reach its lift-off threshold in this
+    /// half-period at amplitude `e0`: decided from the running sum's bound
+    /// when that suffices, else from the fresh sum. The answer is that of
+    /// the fresh sum always: the factor, the mean threshold and the
+    /// scattered threshold are each monotone in the weight, and so is
+    /// their floating-point evaluation (rounding is monotone).
+    pub(in crate::engine) fn may_lift_at(&self, i: usize, e0: f64) -> bool {
+        if let Some((chi, exact)) = self.bounded_screening_factor(i) {
+            let lowest = self.liftoff_threshold(i, chi);
+            if exact || lowest > e0 {
+                return lowest <= e0;
+            }
+        }
+        let chi = self.screening_factor(i);
+        self.liftoff_threshold(i, chi) <= e0
+    }
+
+    /// Every resting grain's running sum, from its fresh sum (at the
+    /// start of a run).
+    pub(in crate::engine) fn start_running_weights(&mut self) {
+        let Some(screening) = self.params.charging.screening else {
+            return;
+        };
+        if self.running_weights.is_none() {
+            return;
+        }
+        for i in 0..self.grains.len() {
+            if self.grains[i].is_flying() {
+                continue;
+            }
+            let weight = self.screening_weight(i, &screening);
+            let terms = self.grains[i].resting_neighbors;
+            if let Some(weights) = self.running_weights.as_mut() {
+                weights.set(i, weight, terms);
+            }
+        }
+    }
+
+    /// Grain `i` has just joined the resting grains (`arrives`) or left
+    /// them: the running sums of `around` (its resting neighbours, with
+    /// their squared planar distances, in grid order) gain or lose its
+    /// weight, and an arriving grain's own sum is theirs, summed in the
+    /// fresh sum's order (so it starts exact).
+    pub(in crate::engine) fn update_running_weights(
+        &mut self,
+        i: usize,
+        arrives: bool,
+        around: &[(usize, f64)],
+    ) {
+        let Some(screening) = self.params.charging.screening else {
+            return;
+        };
+        let Some(weights) = self.running_weights.as_mut() else {
+            return;
+        };
+        let radius = self.grains[i].radius;
+        let mut own = 0.0;
+        for &(k, d2) in around {
+            let rk = self.grains[k].radius;
+            let term = screening.neighbor_weight(d2, rk, radius);
+            weights.add(k, if arrives { term } else { -term });
+            own += screening.neighbor_weight(d2, radius, rk);
+        }
+        if arrives {
+            weights.set(i, own, around.len() as u32);
+        }
+    }
+}
