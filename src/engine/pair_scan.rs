@@ -41,6 +41,11 @@ pub(super) struct PairScan {
     /// The partner `i` has just collided with, if any: their contact now
     /// is resolved (see [`RelativeMotion::resolved`]).
     pub(super) resolved_partner: Option<usize>,
+    /// A height grain `i`'s centre stays above until its own next event:
+    /// the lower face of its image-force zone (`-inf` without zones). A
+    /// resting grain lower than `floor` by a contact distance cannot be
+    /// reached by a curved search, which stops at that event.
+    pub(super) floor: f64,
 }
 
 impl PairScan {
@@ -65,6 +70,7 @@ impl PairScan {
             undecided: None,
             force_free: world.grains[i].is_flying() && electric == 0.0 && gravity == 0.0,
             resolved_partner,
+            floor: world.zone_floor(i),
         }
     }
 
@@ -89,6 +95,7 @@ impl PairScan {
             undecided: None,
             force_free: true,
             resolved_partner,
+            floor: f64::NEG_INFINITY,
         }
     }
 
@@ -263,6 +270,12 @@ impl PairScan {
         // A curved search stops at the current best.
         self.scanned_until = self.scanned_until.min(*best_time);
         let limit = *best_time;
+        // Grain i stays in its zone until then, above `floor`: a resting
+        // grain a contact distance below is out of reach (the margin
+        // covers the round-off of the zone exit's instant).
+        if !gk.is_flying() && self.floor - gk.flight.r0.z >= sigma * (1.0 + 1e-9) {
+            return;
+        }
         // In the plane both move in straight lines: a planar closest
         // approach beyond sigma rules the pair out before its height
         // (the costly part) is evaluated.

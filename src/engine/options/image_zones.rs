@@ -27,4 +27,17 @@ impl World {
         g.flight.electric = electric;
         g.version = g.version.wrapping_add(1);
     }
+
+    /// The lower face of flier `i`'s image-force zone, as a centre height:
+    /// its centre stays above it until its zone exit (a predicted event).
+    /// `-inf` without zones or for a resting grain.
+    #[inline]
+    pub(in crate::engine) fn zone_floor(&self, i: usize) -> f64 {
+        match &self.image_zones {
+            Some(zones) if self.grains[i].is_flying() => {
+                zones.faces(i, self.grains[i].radius, self.params.gap).0
+            }
+            _ => f64::NEG_INFINITY,
+        }
+    }
 }

@@ -31,6 +31,9 @@ pub(in crate::engine) struct RunningWeights {
     /// Per grain, a bound on `|weight - S|`, `S` the exact (real) sum of
     /// the same terms.
     error: Vec<f64>,
+    /// Per grain, whether `weight` is the fresh sum itself, to the bit (no
+    /// neighbour has joined or left since it was summed).
+    fresh: Vec<bool>,
 }
 
 impl RunningWeights {
@@ -39,15 +42,17 @@ impl RunningWeights {
         RunningWeights {
             weight: vec![0.0; n],
             error: vec![0.0; n],
+            fresh: vec![false; n],
         }
     }
 
-    /// Grain `k`'s sum is `weight`, a floating-point sum of `terms`
-    /// positive terms (recursive summation errs by at most `terms eps/2`
-    /// of the sum).
-    fn set(&mut self, k: usize, weight: f64, terms: u32) {
+    /// Grain `k`'s sum is `weight`, its fresh sum of `terms` positive
+    /// terms (recursive summation errs by at most `terms eps/2` of the
+    /// sum).
+    fn set_fresh(&mut self, k: usize, weight: f64, terms: u32) {
         self.weight[k] = weight;
         self.error[k] = f64::from(terms) * f64::EPSILON * weight;
+        self.fresh[k] = true;
     }
 
     /// Adds `term` (negative when a neighbour leaves) to grain `k`'s sum;
@@ -58,6 +63,7 @@ impl RunningWeights {
         let w = self.weight[k] + term;
         self.weight[k] = w;
         self.error[k] += f64::EPSILON * w.abs();
+        self.fresh[k] = false;
     }
 
     /// A number no larger than the fresh sum of grain `k`'s `terms` resting
@@ -79,6 +85,13 @@ impl World {
     pub(in crate::engine) fn bounded_screening_factor(&self, i: usize) -> Option<(f64, bool)> {
         let weights = self.running_weights.as_ref()?;
         let screening = self.params.charging.screening?;
+        if weights.fresh[i] {
+            let chi = self
+                .params
+                .charging
+                .screening_factor_of_weight(weights.weight[i]);
+            return Some((chi, true));
+        }
         let low = weights.lower_bound(i, self.grains[i].resting_neighbors);
         let saturated = low >= f64::from(screening.full_neighbors);
         Some((
@@ -93,34 +106,44 @@ impl World {
     /// the fresh sum always: the factor, the mean threshold and the
     /// scattered threshold are each monotone in the weight, and so is
     /// their floating-point evaluation (rounding is monotone).
-    pub(in crate::engine) fn may_lift_at(&self, i: usize, e0: f64) -> bool {
+    ///
+    /// A fresh sum made here is kept as the grain's running sum, so that
+    /// the prediction that follows, and the next zero while no neighbour
+    /// moves, use it without summing again.
+    pub(in crate::engine) fn may_lift_at(&mut self, i: usize, e0: f64) -> bool {
         if let Some((chi, exact)) = self.bounded_screening_factor(i) {
             let lowest = self.liftoff_threshold(i, chi);
             if exact || lowest > e0 {
                 return lowest <= e0;
             }
+            self.refresh_running_weight(i);
         }
         let chi = self.screening_factor(i);
         self.liftoff_threshold(i, chi) <= e0
     }
 
-    /// Every resting grain's running sum, from its fresh sum (at the
-    /// start of a run).
-    pub(in crate::engine) fn start_running_weights(&mut self) {
+    /// Sums resting grain `i`'s weight afresh and keeps it as its running
+    /// sum.
+    fn refresh_running_weight(&mut self, i: usize) {
         let Some(screening) = self.params.charging.screening else {
             return;
         };
+        let weight = self.screening_weight(i, &screening);
+        let terms = self.grains[i].resting_neighbors;
+        if let Some(weights) = self.running_weights.as_mut() {
+            weights.set_fresh(i, weight, terms);
+        }
+    }
+
+    /// Every resting grain's running sum, from its fresh sum (at the
+    /// start of a run).
+    pub(in crate::engine) fn start_running_weights(&mut self) {
         if self.running_weights.is_none() {
             return;
         }
         for i in 0..self.grains.len() {
-            if self.grains[i].is_flying() {
-                continue;
-            }
-            let weight = self.screening_weight(i, &screening);
-            let terms = self.grains[i].resting_neighbors;
-            if let Some(weights) = self.running_weights.as_mut() {
-                weights.set(i, weight, terms);
+            if !self.grains[i].is_flying() {
+                self.refresh_running_weight(i);
             }
         }
     }
@@ -151,7 +174,7 @@ impl World {
             own += screening.neighbor_weight(d2, radius, rk);
         }
         if arrives {
-            weights.set(i, own, around.len() as u32);
+            weights.set_fresh(i, own, around.len() as u32);
         }
     }
 }
