@@ -178,3 +178,66 @@ impl World {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The recursive floating-point sum of `terms`, in their order (the
+    /// fresh sum's arithmetic).
+    fn fresh_sum(terms: &[f64]) -> f64 {
+        terms.iter().fold(0.0, |s, &t| s + t)
+    }
+
+    proptest! {
+        /// After any sequence of neighbours joining and leaving, the bound
+        /// lies at or below the fresh sum of the neighbours that remain,
+        /// in whatever order the grid visits them.
+        #[test]
+        fn lower_bound_never_exceeds_the_fresh_sum(
+            start in proptest::collection::vec(1e-3f64..1.0, 0..300),
+            changes in proptest::collection::vec((1e-3f64..1.0, any::<bool>()), 0..400),
+            order_seed in any::<u64>(),
+        ) {
+            let mut present = start.clone();
+            let mut weights = RunningWeights::new(1);
+            weights.set_fresh(0, fresh_sum(&present), present.len() as u32);
+            for (term, joins) in changes {
+                if joins || present.is_empty() {
+                    present.push(term);
+                    weights.add(0, term);
+                } else {
+                    let k = (term * present.len() as f64) as usize % present.len();
+                    let gone = present.swap_remove(k);
+                    weights.add(0, -gone);
+                }
+            }
+            // Another visiting order: a seeded shuffle.
+            let mut state = order_seed | 1;
+            for i in (1..present.len()).rev() {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                present.swap(i, (state % (i as u64 + 1)) as usize);
+            }
+            let fresh = fresh_sum(&present);
+            let low = weights.lower_bound(0, present.len() as u32);
+            prop_assert!(low <= fresh, "bound {low} above the fresh sum {fresh}");
+            // And it is a useful bound: within 1e-9 of the sum.
+            prop_assert!(fresh - low <= 1e-9 * (1.0 + fresh));
+        }
+    }
+
+    /// A grain summed afresh is exactly its fresh sum until a neighbour
+    /// moves.
+    #[test]
+    fn a_fresh_sum_stays_exact_until_a_neighbour_moves() {
+        let mut weights = RunningWeights::new(2);
+        weights.set_fresh(1, 2.5, 3);
+        assert!(weights.fresh[1] && weights.weight[1] == 2.5);
+        weights.add(1, 0.25);
+        assert!(!weights.fresh[1]);
+        assert!(weights.lower_bound(1, 4) <= 2.75);
+    }
+}
