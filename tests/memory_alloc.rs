@@ -48,6 +48,23 @@ fn scene(walls: &str, n: usize) -> edgran::scene::Scene {
     edgran::scene::from_toml_str(&text, "memory", Path::new("."), &[]).unwrap()
 }
 
+/// The letter's cell with every table of its condensed workload
+/// (`benches/scenes/letter-condensed.toml`): `n` grains resting on the
+/// plate of a cell of the same coverage, the dipole kernel of range 8,
+/// threshold scatter and image-force zones.
+fn condensed_scene(n: usize) -> edgran::scene::Scene {
+    let side = 7e-3 * (n as f64 / 3000.0).sqrt();
+    let text = format!(
+        "[cell]\ngap = 1.5e-3\nsize = [{side:?}, {side:?}]\n\
+         [grains]\ncount = {n}\nradius = 17.5e-6\ndensity = 8960.0\ninit = \"rest\"\n\
+         [field]\namplitude = 2.221452e5\nfrequency = 40.0\n\
+         [screening]\nenabled = true\nkernel = \"dipole\"\nkernel_range = 8.0\n\
+         threshold_scatter = 0.01\nreach = 0.3\n\
+         [image_force]\nenabled = true\n[run]\nduration = 1.0\n"
+    );
+    edgran::scene::from_toml_str(&text, "memory", Path::new("."), &[]).unwrap()
+}
+
 /// The bytes a simulation made by `build` holds once built, and its own
 /// count per grain.
 fn measure(build: impl FnOnce() -> Simulation) -> (f64, f64) {
@@ -69,7 +86,11 @@ fn real_allocations_per_grain_stay_under_the_bound_and_above_the_engines_count()
     allocator_statistics_see_a_block_of_known_size();
     let sizes = [5000usize, 10000, 20000];
     type Build = Box<dyn Fn(usize) -> Simulation>;
-    let systems: [(&str, Build); 3] = [
+    let systems: [(&str, Build); 4] = [
+        (
+            "letter's cell, condensed (dipole kernel, scatter, zones)",
+            Box::new(|n| Simulation::new(&condensed_scene(n)).unwrap()),
+        ),
         (
             "plates gas",
             Box::new(|n| Simulation::new(&scene("plates", n)).unwrap()),

@@ -168,7 +168,9 @@ impl Simulation {
             + if world.resting.is_some() { 3 * size_of::<u32>() } else { 0 }
             // threshold offsets, image-force zones
             + if world.scatter.is_some() { size_of::<f64>() } else { 0 }
-            + if world.image_zones.is_some() { size_of::<u8>() } else { 0 };
+            + if world.image_zones.is_some() { size_of::<u8>() } else { 0 }
+            // running screening weights: weight and its error bound
+            + if world.running_weights.is_some() { 2 * size_of::<f32>() } else { 0 };
         let tables = sched.pair_best.len() * size_of::<PairCandidate>()
             + sched.runner_up.len() * size_of::<RunnerUp>()
             + sched.plate_cache.len() * size_of::<PlateCache>()

@@ -21,20 +21,24 @@
 
 use crate::engine::world::World;
 
-/// Each resting grain's summed kernel weight, kept incrementally, and a
-/// bound on how far it may lie from the exact sum of the same terms.
+/// Each resting grain's summed kernel weight, kept incrementally in
+/// single precision (8 bytes a grain: the tables stay under the design
+/// bound of 300 bytes a grain), and a bound on how far it may lie from
+/// the exact sum of the same terms. Single precision is enough for a
+/// bound: it only decides the cases far from the threshold; the others
+/// take the fresh sum in double precision.
 #[derive(Debug, Clone)]
 pub(in crate::engine) struct RunningWeights {
     /// Per grain, the running sum of its resting neighbours' weights
     /// (meaningful while it rests).
-    weight: Vec<f64>,
+    weight: Vec<f32>,
     /// Per grain, a bound on `|weight - S|`, `S` the exact (real) sum of
     /// the same terms.
-    error: Vec<f64>,
-    /// Per grain, whether `weight` is the fresh sum itself, to the bit (no
-    /// neighbour has joined or left since it was summed).
-    fresh: Vec<bool>,
+    error: Vec<f32>,
 }
+
+/// The unit round-off of the running sums (`f32`), as an `f64`.
+const EPS32: f64 = f32::EPSILON as f64;
 
 impl RunningWeights {
     /// Running sums for `n` grains, all zero.
@@ -42,37 +46,45 @@ impl RunningWeights {
         RunningWeights {
             weight: vec![0.0; n],
             error: vec![0.0; n],
-            fresh: vec![false; n],
         }
     }
 
     /// Grain `k`'s sum is `weight`, its fresh sum of `terms` positive
     /// terms (recursive summation errs by at most `terms eps/2` of the
-    /// sum).
+    /// sum), kept in single precision (rounding by at most `eps32/2`).
     fn set_fresh(&mut self, k: usize, weight: f64, terms: u32) {
-        self.weight[k] = weight;
-        self.error[k] = f64::from(terms) * f64::EPSILON * weight;
-        self.fresh[k] = true;
+        self.weight[k] = weight as f32;
+        self.error[k] = as_bound((f64::from(terms) * f64::EPSILON + EPS32) * weight.abs());
     }
 
-    /// Adds `term` (negative when a neighbour leaves) to grain `k`'s sum;
-    /// the addition's rounding, at most `eps/2` of the result, joins the
-    /// bound. The terms are computed exactly as the fresh sum computes
-    /// them, so they bring no error of their own.
+    /// Adds `term` (negative when a neighbour leaves) to grain `k`'s sum.
+    /// The term is computed exactly as the fresh sum computes it; its
+    /// rounding to single precision and the addition's, each at most
+    /// `eps32/2` of the number rounded, join the bound.
     fn add(&mut self, k: usize, term: f64) {
-        let w = self.weight[k] + term;
+        let w = self.weight[k] + term as f32;
         self.weight[k] = w;
-        self.error[k] += f64::EPSILON * w.abs();
-        self.fresh[k] = false;
+        let rounding = EPS32 * (term.abs() + f64::from(w).abs());
+        self.error[k] = as_bound(f64::from(self.error[k]) + rounding);
     }
 
     /// A number no larger than the fresh sum of grain `k`'s `terms` resting
     /// neighbours: the running sum less its own bound and the fresh sum's
     /// round-off (at most `(terms + 1) eps` of the sum).
     fn lower_bound(&self, k: usize, terms: u32) -> f64 {
-        let (w, e) = (self.weight[k], self.error[k]);
+        let (w, e) = (f64::from(self.weight[k]), f64::from(self.error[k]));
         let fresh = (f64::from(terms) + 2.0) * f64::EPSILON * (w.abs() + e);
         w - e - fresh
+    }
+}
+
+/// `x` as an `f32` no smaller than `x` (a bound must not round down).
+fn as_bound(x: f64) -> f32 {
+    let y = x as f32;
+    if f64::from(y) >= x {
+        y
+    } else {
+        y.next_up()
     }
 }
 
@@ -85,13 +97,6 @@ impl World {
     pub(in crate::engine) fn bounded_screening_factor(&self, i: usize) -> Option<(f64, bool)> {
         let weights = self.running_weights.as_ref()?;
         let screening = self.params.charging.screening?;
-        if weights.fresh[i] {
-            let chi = self
-                .params
-                .charging
-                .screening_factor_of_weight(weights.weight[i]);
-            return Some((chi, true));
-        }
         let low = weights.lower_bound(i, self.grains[i].resting_neighbors);
         let saturated = low >= f64::from(screening.full_neighbors);
         Some((
@@ -107,9 +112,8 @@ impl World {
     /// scattered threshold are each monotone in the weight, and so is
     /// their floating-point evaluation (rounding is monotone).
     ///
-    /// A fresh sum made here is kept as the grain's running sum, so that
-    /// the prediction that follows, and the next zero while no neighbour
-    /// moves, use it without summing again.
+    /// A fresh sum made here restarts the grain's running sum, so that its
+    /// bound stays tight.
     pub(in crate::engine) fn may_lift_at(&mut self, i: usize, e0: f64) -> bool {
         if let Some((chi, exact)) = self.bounded_screening_factor(i) {
             let lowest = self.liftoff_threshold(i, chi);
@@ -224,20 +228,18 @@ mod tests {
             let fresh = fresh_sum(&present);
             let low = weights.lower_bound(0, present.len() as u32);
             prop_assert!(low <= fresh, "bound {low} above the fresh sum {fresh}");
-            // And it is a useful bound: within 1e-9 of the sum.
-            prop_assert!(fresh - low <= 1e-9 * (1.0 + fresh));
+            // And it is a useful bound: within 1e-3 of the sum (single
+            // precision, after up to 700 terms and changes).
+            prop_assert!(fresh - low <= 1e-3 * (1.0 + fresh));
         }
     }
 
-    /// A grain summed afresh is exactly its fresh sum until a neighbour
-    /// moves.
+    /// A bound rounds up, never down.
     #[test]
-    fn a_fresh_sum_stays_exact_until_a_neighbour_moves() {
-        let mut weights = RunningWeights::new(2);
-        weights.set_fresh(1, 2.5, 3);
-        assert!(weights.fresh[1] && weights.weight[1] == 2.5);
-        weights.add(1, 0.25);
-        assert!(!weights.fresh[1]);
-        assert!(weights.lower_bound(1, 4) <= 2.75);
+    fn a_bound_in_single_precision_rounds_up() {
+        for x in [0.1, 1.0 / 3.0, 1e-30, 7.123456789] {
+            assert!(f64::from(as_bound(x)) >= x, "{x}");
+            assert!(f64::from(as_bound(x)) <= x * (1.0 + 2.0 * EPS32));
+        }
     }
 }
