@@ -66,7 +66,7 @@ fn letter(c: &mut Criterion) {
         20_000,
     );
     // Every grain has lifted at the first half-period and flies.
-    bench(c, "letter_gas", scene("letter-gas.toml", 0.02), 100_000);
+    bench(c, "letter_gas", scene("letter-gas.toml", 0.02), 20_000);
 }
 
 criterion_group!(benches, letter);
