@@ -77,7 +77,9 @@ impl World {
         let scatter = (params.threshold_scatter > 0.0 && resting.is_some())
             .then(|| ThresholdScatter::new(params.threshold_scatter, n, &field));
         let running_weights = match (&resting, params.charging.screening) {
-            (Some(_), Some(s)) if matches!(s.kernel, ScreeningKernel::Dipole { .. }) => {
+            (Some(_), Some(s))
+                if params.screening_bound && matches!(s.kernel, ScreeningKernel::Dipole { .. }) =>
+            {
                 Some(RunningWeights::new(n))
             }
             _ => None,

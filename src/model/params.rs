@@ -63,6 +63,9 @@ pub struct Parameters {
     pub tolerance: RootTolerance,
     /// Which event calendar.
     pub calendar: CalendarKind,
+    /// Whether resting grains keep a running bound on their screening
+    /// weight (`numerics.screening_bound`).
+    pub screening_bound: bool,
     /// Width of the scatter of the resting grains' lift-off thresholds, in
     /// units of each grain's isolated threshold `E1`
     /// (`screening.threshold_scatter`; 0: off).
@@ -103,6 +106,7 @@ impl Parameters {
                 relative: scene.numerics.root_tolerance,
             },
             calendar: scene.numerics.calendar,
+            screening_bound: scene.numerics.screening_bound,
             threshold_scatter: scene.screening.threshold_scatter,
             image_force: scene.image_force.law(),
         }

@@ -350,7 +350,7 @@ pub struct SpeciesConfig {
 }
 
 /// `[numerics]`.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct NumericsConfig {
     /// Relative tolerance of root polishing on event times (default 0:
@@ -362,6 +362,26 @@ pub struct NumericsConfig {
     /// `"tournament"` or `"reference"`.
     #[serde(default)]
     pub calendar: crate::engine::calendar::CalendarKind,
+    /// With the dipole screening kernel, decide "cannot lift" from a
+    /// running bound on each resting grain's weight instead of a fresh
+    /// sum (default true). The events are the same either way, to the
+    /// bit; `false` is for comparisons and tests, and is slower.
+    #[serde(default = "default_true")]
+    pub screening_bound: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+impl Default for NumericsConfig {
+    fn default() -> Self {
+        NumericsConfig {
+            root_tolerance: 0.0,
+            calendar: Default::default(),
+            screening_bound: true,
+        }
+    }
 }
 
 /// The name of `init` as written in a scene file (for messages).
