@@ -27,7 +27,7 @@ use crate::engine::world::World;
 /// the exact sum of the same terms. Single precision is enough for a
 /// bound: it only decides the cases far from the threshold; the others
 /// take the fresh sum in double precision.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub(in crate::engine) struct RunningWeights {
     /// Per grain, the running sum of its resting neighbours' weights
     /// (meaningful while it rests).
