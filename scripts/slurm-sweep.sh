@@ -9,7 +9,7 @@
 #   scripts/slurm-sweep.sh submit
 #
 # Settings (environment variables, all optional):
-#   SCENE       scene file                  (data/scenes/aranson2000-fig5.toml)
+#   SCENE       scene file                  (data/scenes/aranson2000-fig5-first-model.toml)
 #   SWEEP_ARGS  what to vary and how long   (see DEFAULT_SWEEP below)
 #   SHARDS      array tasks N               (8)
 #   OUT         results folder              (results/sweep)
@@ -25,7 +25,7 @@
 set -euo pipefail
 
 DEFAULT_SWEEP="--vary field.amplitude=2.06e5:3.1e5:9 --vary field.frequency=20,40,80 --seeds 4 --duration 2 --set grains.count=1000"
-SCENE=${SCENE:-data/scenes/aranson2000-fig5.toml}
+SCENE=${SCENE:-data/scenes/aranson2000-fig5-first-model.toml}
 SWEEP_ARGS=${SWEEP_ARGS:-$DEFAULT_SWEEP}
 SHARDS=${SHARDS:-8}
 OUT=${OUT:-results/sweep}

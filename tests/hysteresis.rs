@@ -66,7 +66,7 @@ fn loop_of_a_screened_scene_has_e1_below_e2() {
     // above the model's E2.
     let sim = edgran::engine::Simulation::new(&scene).unwrap();
     let state = edgran::output::State::from_simulation(&sim);
-    let at_rest = edgran::analysis::state_clusters(&state, scene.screening.reach);
+    let at_rest = edgran::analysis::state_clusters(&state, scene.cluster_reach());
     assert!(
         edgran::analysis::summarize(&at_rest, 2).clusters > 0,
         "clusters at the start"

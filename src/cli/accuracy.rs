@@ -30,26 +30,22 @@ use std::path::{Path, PathBuf};
 /// Arguments of `edgran accuracy`.
 #[derive(Debug, clap::Args)]
 pub struct AccuracyArgs {
-    /// Output folder: `accuracy.csv`, `accuracy.png`, `accuracy.svg`,
-    /// `chaos_growth.csv`, `chaos_fit.csv`.
-    #[arg(long, value_name = "DIR", default_value = "data/results/accuracy")]
+    /// Output folder, created if missing: `accuracy.csv`, `accuracy.png`,
+    /// `accuracy.svg`, `chaos_growth.csv`, `chaos_fit.csv` (default
+    /// `accuracy` in the current folder).
+    #[arg(long, value_name = "DIR", default_value = "accuracy")]
     pub out: PathBuf,
     /// The single-grain AC scene (cases `single_grain_hits`, `e1_onset`,
-    /// and, at 3 E1 and 10 kHz, `chaos`).
-    #[arg(
-        long,
-        value_name = "SCENE",
-        default_value = "data/scenes/letter-single-grain.toml"
-    )]
-    pub scene: PathBuf,
+    /// and, at 3 E1 and 10 kHz, `chaos`); default the shipped
+    /// `letter-single-grain.toml`, built into the binary.
+    #[arg(long, value_name = "SCENE")]
+    pub scene: Option<PathBuf>,
     /// The scene the gas is made from (its cell, grains and contacts; the
-    /// command sets the count, 3 E1, `init = "gas"` and screening off).
-    #[arg(
-        long,
-        value_name = "SCENE",
-        default_value = "data/scenes/aranson2000-fig5.toml"
-    )]
-    pub gas_scene: PathBuf,
+    /// command sets the count, 3 E1, `init = "gas"` and screening off);
+    /// default the shipped `aranson2000-fig5-first-model.toml`, built
+    /// into the binary.
+    #[arg(long, value_name = "SCENE")]
+    pub gas_scene: Option<PathBuf>,
     /// Root tolerances of the event engine, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "0,1e-12,1e-9,1e-6,1e-3")]
     pub tolerances: Vec<f64>,
@@ -84,6 +80,32 @@ pub struct AccuracyArgs {
     /// Simulated time of the chaos statistics runs, s.
     #[arg(long, default_value_t = 1.0)]
     pub chaos_duration: f64,
+}
+
+/// The default single-grain scene, as shipped.
+const SINGLE_GRAIN_SCENE: (&str, &str) = (
+    "letter-single-grain.toml",
+    include_str!("../../data/scenes/letter-single-grain.toml"),
+);
+
+/// The default scene of the gas, as shipped.
+const GAS_SCENE: (&str, &str) = (
+    "aranson2000-fig5-first-model.toml",
+    include_str!("../../data/scenes/aranson2000-fig5-first-model.toml"),
+);
+
+/// The scene in `path` with `overrides`, or the built-in `default` (its
+/// name and text) when no path is given.
+fn load_scene(path: Option<&Path>, default: (&str, &str), overrides: &[String]) -> Result<Scene> {
+    match path {
+        Some(path) => scene::load(path, overrides),
+        None => scene::from_toml_str(
+            default.1,
+            &format!("{} (built in)", default.0),
+            Path::new("."),
+            overrides,
+        ),
+    }
 }
 
 /// One row of `accuracy.csv`.
@@ -305,7 +327,7 @@ fn gas_scene(args: &AccuracyArgs, e1: f64) -> Result<Scene> {
         format!("run.duration={:?}", args.gas_duration),
         "run.snapshots=[]".to_string(),
     ];
-    scene::load(&args.gas_scene, &overrides)
+    load_scene(args.gas_scene.as_deref(), GAS_SCENE, &overrides)
 }
 
 /// A gas quantity's CSV name and how to read it from the statistics.
@@ -388,7 +410,7 @@ fn chaos_scene(args: &AccuracyArgs, e1: f64, amplitude_factor: f64) -> Result<Sc
         "contact.settle_speed=1e-4".to_string(),
         format!("run.duration={:?}", args.chaos_duration),
     ];
-    scene::load(&args.scene, &overrides)
+    load_scene(args.scene.as_deref(), SINGLE_GRAIN_SCENE, &overrides)
 }
 
 /// Relative change of `E0` in the chaos measurement.
@@ -571,49 +593,58 @@ fn write_file(path: &Path, text: &str) -> Result<()> {
     f.flush().map_err(io)
 }
 
-/// The picture's panels from the rows.
-fn panels(rows: &[Row]) -> Vec<AccuracyPanel> {
-    let spec: [(&str, &str, &str, &str); 6] = [
+/// The panels' titles and y axes, in order: each panel has its own
+/// letter, and the titles give the run's own numbers (`--hits`, the
+/// scene's frequency and amplitude, the gas's grains and duration).
+fn panel_texts(args: &AccuracyArgs, scene: &Scene, e1: f64) -> [(String, &'static str); 6] {
+    let amplitude = scene.field.amplitude / e1;
+    let hits = crate::output::counted(args.hits as u64, "plate hit");
+    let gas = format!(
+        "{} grains, {} s",
+        args.gas_grains, args.gas_duration
+    );
+    [
         (
-            "single_grain_hits",
-            "hit_time_abs_error_s",
-            "(a) first 100 plate hits, 40 Hz, 1.5 E1",
+            format!(
+                "(a) first {hits}, {} Hz, {amplitude:.2} E1",
+                scene.field.frequency
+            ),
             "max |t - t_ref| (s)",
         ),
         (
-            "e1_onset",
-            "relative_error",
-            "(b) lift-off onset by bisection",
+            "(b) lift-off onset by bisection".into(),
             "|E_onset / E1 - 1|",
         ),
+        (format!("(c) gas ({gas}): collisions"), "relative difference"),
         (
-            "gas",
-            "collisions",
-            "(c) gas: collision count",
+            format!("(d) gas ({gas}): mean impact speed"),
             "relative difference",
         ),
         (
-            "gas",
-            "mean_impact_speed",
-            "(c) gas: mean impact speed",
-            "relative difference",
-        ),
-        (
-            "chaos",
-            "impact_speed_ks",
-            "(d) chaos, 3 E1, 10 kHz: impact speeds",
+            format!("(e) chaos, 3 E1, 10 kHz, {} s: impact speeds", args.chaos_duration),
             "KS distance",
         ),
-        (
-            "chaos",
-            "hit_rate",
-            "(d) chaos: hit rate",
-            "relative difference",
-        ),
-    ];
-    spec.iter()
-        .map(|&(case, quantity, title, y)| AccuracyPanel {
-            title: title.to_string(),
+        ("(f) chaos: hit rate".into(), "relative difference"),
+    ]
+}
+
+/// The case and quantity of each panel, in the order of [`panel_texts`].
+const PANEL_ROWS: [(&str, &str); 6] = [
+    ("single_grain_hits", "hit_time_abs_error_s"),
+    ("e1_onset", "relative_error"),
+    ("gas", "collisions"),
+    ("gas", "mean_impact_speed"),
+    ("chaos", "impact_speed_ks"),
+    ("chaos", "hit_rate"),
+];
+
+/// The picture's panels from the rows.
+fn panels(rows: &[Row], texts: [(String, &'static str); 6]) -> Vec<AccuracyPanel> {
+    PANEL_ROWS
+        .iter()
+        .zip(texts)
+        .map(|(&(case, quantity), (title, y))| AccuracyPanel {
+            title,
             y_name: y.to_string(),
             points: rows
                 .iter()
@@ -643,7 +674,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         path: args.out.clone(),
         source,
     })?;
-    let mut scene = scene::load(&args.scene, &[])?;
+    let mut scene = load_scene(args.scene.as_deref(), SINGLE_GRAIN_SCENE, &[])?;
     // Long enough for the asked hits: the reference says if it is not.
     scene.run.duration = scene.run.duration.max(1.0);
     SingleGrainReference::new(&scene)?;
@@ -666,7 +697,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
     write_rows(&rows)?;
     gas(&args, e1, &methods, &mut rows)?;
     write_rows(&rows)?;
-    let panels = panels(&rows);
+    let panels = panels(&rows, panel_texts(&args, &scene, e1));
     for ext in ["png", "svg"] {
         write_accuracy_plot(&args.out.join(format!("accuracy.{ext}")), &panels, 2)?;
     }

@@ -2,8 +2,7 @@
 
 use crate::engine::{Counters, RunEnd, RunMonitor};
 use crate::error::{Error, Result};
-use crate::model::events::EventHandler;
-use crate::output::{EventCsvWriter, RunFacts, SeriesWriter, SnapshotWriter, Statistics};
+use crate::output::{EventFilter, EventSink, RunFacts, SeriesWriter, SnapshotWriter, Statistics};
 use crate::reference::timestep::{build_integrator, IntegratorKind};
 use crate::scene::{self, Walls};
 use std::io::Write;
@@ -20,9 +19,19 @@ pub struct RunArgs {
     /// Override a scene key, e.g. `--set field.amplitude=3e5` (repeatable).
     #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
     pub set: Vec<String>,
-    /// Write the event stream to this CSV file (`-` for standard output).
+    /// Write the event stream to this CSV file (`-` for standard output);
+    /// a name ending in `.gz` writes it gzip-compressed, `.zst`
+    /// Zstandard-compressed (pandas reads both as they are).
     #[arg(long, value_name = "PATH")]
     pub events: Option<PathBuf>,
+    /// With `--events`: keep only the rows of these kinds, comma-separated
+    /// (`liftoff`, `bottom`, `settle`, `top`, `collision`).
+    #[arg(long, value_name = "KIND,...", requires = "events")]
+    pub kinds: Option<String>,
+    /// With `--events`: keep only the rows of these grains (column `i`),
+    /// comma-separated indices and inclusive ranges, e.g. `0-99,200`.
+    #[arg(long, value_name = "I,J-K,...", requires = "events")]
+    pub grains: Option<String>,
     /// Simulated duration, s (overrides `run.duration`).
     #[arg(long, value_name = "T")]
     pub duration: Option<f64>,
@@ -72,33 +81,6 @@ impl RunMonitor for Monitor {
     }
 }
 
-/// Where events go.
-enum Sink {
-    None,
-    File(EventCsvWriter<std::io::BufWriter<std::fs::File>>),
-    Stdout(EventCsvWriter<std::io::BufWriter<std::io::Stdout>>),
-}
-
-impl EventHandler for Sink {
-    fn on_event(&mut self, e: &crate::model::events::EventRecord) -> Result<()> {
-        match self {
-            Sink::None => Ok(()),
-            Sink::File(w) => w.on_event(e),
-            Sink::Stdout(w) => w.on_event(e),
-        }
-    }
-}
-
-impl Sink {
-    fn flush(&mut self) -> Result<()> {
-        match self {
-            Sink::None => Ok(()),
-            Sink::File(w) => w.flush(),
-            Sink::Stdout(w) => w.flush(),
-        }
-    }
-}
-
 /// `E1` of the scene's main species, `sqrt(m g / (kF a^2))`, to label
 /// pictures (none without gravity).
 fn isolated_liftoff_field(scene: &scene::Scene) -> Option<f64> {
@@ -119,8 +101,8 @@ pub fn run(args: RunArgs) -> Result<()> {
         args.contact_steps,
         args.audit,
     )?;
-    let mut sink = Sink::open(args.events.as_deref())?;
     let duration = scene.run.duration;
+    let mut sink = open_events(&args, sim.grain_count(), duration)?;
     let mut monitor = Monitor::start(duration);
     let mut stats = Statistics::default();
     let periodic = scene.cell.walls == Walls::Periodic;
@@ -161,8 +143,9 @@ pub fn run(args: RunArgs) -> Result<()> {
     if let Some(bar) = &monitor.bar {
         bar.finish_and_clear();
     }
-    // Whatever happened, what was written stays valid.
-    let flushed = sink.flush();
+    // Whatever happened, what was written stays valid (and a compressed
+    // stream complete).
+    let flushed = sink.finish();
     let end = match outcome {
         Ok(end) => end,
         Err(e) => {
@@ -188,6 +171,16 @@ pub fn run(args: RunArgs) -> Result<()> {
     Ok(())
 }
 
+/// The event stream of `--events` with the filter of `--kinds` and
+/// `--grains`, or none.
+fn open_events(args: &RunArgs, grain_count: usize, duration: f64) -> Result<EventSink> {
+    let filter = EventFilter::parse(args.kinds.as_deref(), args.grains.as_deref(), grain_count)?;
+    match &args.events {
+        None => Ok(EventSink::none()),
+        Some(path) => EventSink::open(path, filter, duration),
+    }
+}
+
 /// The scene of `args`, with `--set`, `--duration` and `--seed` applied.
 fn load_scene(args: &RunArgs) -> Result<scene::Scene> {
     let mut overrides = args.set.clone();
@@ -198,28 +191,6 @@ fn load_scene(args: &RunArgs) -> Result<scene::Scene> {
         overrides.push(format!("run.seed={s}"));
     }
     scene::load(&args.scene, &overrides)
-}
-
-impl Sink {
-    /// The sink of `--events`: none, standard output for `-`, else a file.
-    fn open(events: Option<&Path>) -> Result<Sink> {
-        Ok(match events {
-            None => Sink::None,
-            Some(p) if p.as_os_str() == "-" => Sink::Stdout(EventCsvWriter::new(
-                std::io::BufWriter::with_capacity(1 << 16, std::io::stdout()),
-            )?),
-            Some(p) => {
-                let file = std::fs::File::create(p).map_err(|e| Error::Io {
-                    path: p.to_path_buf(),
-                    source: e,
-                })?;
-                Sink::File(EventCsvWriter::new(std::io::BufWriter::with_capacity(
-                    1 << 16,
-                    file,
-                ))?)
-            }
-        })
-    }
 }
 
 impl Monitor {
@@ -252,7 +223,7 @@ fn open_series(
             })?;
             Some(SeriesWriter::new(
                 std::io::BufWriter::new(file),
-                scene.screening.reach,
+                scene.cluster_reach(),
                 scene.analysis.min_cluster,
             )?)
         }
@@ -275,6 +246,10 @@ fn open_snapshots(
             dir,
             scene.field_schedule(),
             isolated_liftoff_field(scene),
+            crate::output::ClusterColours {
+                reach: scene.cluster_reach(),
+                min_cluster: scene.analysis.min_cluster,
+            },
         )?)
     })
 }

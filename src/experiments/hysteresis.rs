@@ -367,7 +367,7 @@ pub fn run_loop(
         ));
     }
     let n = sim.grains().len().max(1) as f64;
-    let reach = scene.screening.reach;
+    let reach = scene.cluster_reach();
     let min_cluster = scene.analysis.min_cluster;
     let mut steps = Vec::new();
     let mut interrupted = false;

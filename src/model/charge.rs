@@ -7,6 +7,18 @@
 use crate::model::constants::{charge_coefficient, contact_force_coefficient};
 use crate::scene::{ScreeningConfig, ScreeningKernelKind};
 
+/// The cluster reach of the dipole kernel, `2^(1/3) - 1`: two resting
+/// grains belong to one cluster when each screens the other with at least
+/// half the weight of a contact. With the dipole kernel an equal neighbour
+/// at planar distance `d` weighs `(sigma / d)^3`, which is 1/2 at
+/// `d = 2^(1/3) sigma`, so the analysis connects grains within
+/// `sigma (1 + reach)` with `reach = 2^(1/3) - 1 = 0.26`. The kernel holds
+/// grains that do not touch (a grain at the edge of a cluster sits a
+/// fraction of a radius from its neighbours), so the step kernel's reach
+/// of 0.1 cuts one visible patch into many fragments; counts at this reach
+/// hardly change out to a reach of 1 (docs/coarsening.md).
+pub const DIPOLE_CLUSTER_REACH: f64 = 0.259_921_049_894_873_2;
+
 /// The charging law of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChargingLaw {
@@ -162,5 +174,25 @@ impl ChargingLaw {
     /// True when the contact force beats gravity at field `e`.
     pub fn lifts(&self, radius: f64, mass: f64, gravity: f64, chi: f64, e: f64) -> bool {
         chi * self.kf * radius * radius * e * e >= mass * gravity
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Half a contact's weight at the cluster reach.
+    #[test]
+    fn dipole_cluster_reach_is_where_the_weight_halves() {
+        assert_eq!(DIPOLE_CLUSTER_REACH, 2f64.cbrt() - 1.0);
+        let s = Screening {
+            min_factor: 0.5,
+            full_neighbors: 6,
+            reach: 0.1,
+            kernel: ScreeningKernel::Dipole { range: 8.0 },
+        };
+        let a = 17.5e-6;
+        let d = 2.0 * a * (1.0 + DIPOLE_CLUSTER_REACH);
+        assert!((s.neighbor_weight(d * d, a, a) - 0.5).abs() < 1e-15);
     }
 }

@@ -38,7 +38,7 @@
 //! streams, which the engine keeps byte-identical across refactors.
 //! Measured: with `libm::sincos` in place of [`sin_cos`], 9 of the 20
 //! event CSVs of `scripts/event-streams.sh` differ (every
-//! `aranson2000-fig5*` scene: in `aranson2000-fig5` first at line 9797,
+//! `aranson2000-fig5*` scene: in `aranson2000-fig5-first-model` first at line 9797,
 //! a charge in its 16th digit); the audit scenes, the single grains and
 //! the hard-sphere gases stay the same. And
 //! neither crate has what the flight height needs besides `sin` and

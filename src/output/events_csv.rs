@@ -14,6 +14,7 @@ pub struct EventCsvWriter<W: Write> {
     out: W,
     row: Vec<u8>,
     rows: u64,
+    bytes: u64,
 }
 
 impl<W: Write> EventCsvWriter<W> {
@@ -24,12 +25,23 @@ impl<W: Write> EventCsvWriter<W> {
             out,
             row: Vec::with_capacity(256),
             rows: 0,
+            bytes: EVENT_HEADER.len() as u64 + 1,
         })
     }
 
     /// Rows written so far.
     pub fn rows(&self) -> u64 {
         self.rows
+    }
+
+    /// Bytes written so far, the header included.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// The writer, after the last row (to end a compressed stream).
+    pub fn into_inner(self) -> W {
+        self.out
     }
 
     /// Flushes everything written so far.
@@ -66,6 +78,7 @@ impl<W: Write> EventHandler for EventCsvWriter<W> {
         }
         r.push(b'\n');
         self.rows += 1;
+        self.bytes += r.len() as u64;
         self.out
             .write_all(r)
             .map_err(|e| Error::Output(e.to_string()))

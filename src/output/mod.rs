@@ -8,6 +8,7 @@
 
 pub mod accuracy_plot;
 mod cost_plot;
+mod event_stream;
 mod events_csv;
 pub mod hysteresis_plot;
 pub mod picture;
@@ -20,8 +21,9 @@ pub mod xyz;
 
 pub use accuracy_plot::{write_accuracy_plot, AccuracyPanel, AccuracyPoint};
 pub use cost_plot::{write_cost_plot, CostCurve};
+pub use event_stream::{Compression, EventFilter, EventSink, LARGE_STREAM_BYTES};
 pub use events_csv::EventCsvWriter;
-pub use picture::{write_top_view, PictureOptions};
+pub use picture::{write_top_view, ClusterColours, PictureOptions};
 pub use plot::write_coarsening_plot;
 pub use series::{sample_times, SeriesWriter, SERIES_HEADER};
 pub use snapshots::SnapshotWriter;

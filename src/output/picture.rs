@@ -1,13 +1,17 @@
 //! Top-view pictures of a state, like the letter's Fig. 5, as PNG or SVG.
 //!
 //! Owns the picture layout and the embedded font. Resting grains are filled
-//! black discs, fliers open circles, both at true scale in the box (a grain
-//! across a periodic edge shows on both sides); the box outline, a scale bar
-//! and a caption with the time, the field and the grain counts sit below.
+//! discs, fliers open circles, both at true scale in the box (a grain
+//! across a periodic edge shows on both sides); with
+//! [`PictureOptions::clusters`] each cluster of at least the smallest size
+//! has its own colour and other resting grains are black, so the counted
+//! clusters can be checked by eye. The box outline, a scale bar and a
+//! caption with the time, the field and the grain counts sit below.
 //! Text is rendered with DejaVu Sans, embedded in the binary
 //! (`assets/DejaVuSans.ttf`, licence beside it), so no system font is
 //! needed.
 
+use crate::analysis::clusters::state_clusters;
 use crate::error::{Error, Result};
 use crate::output::state::State;
 use plotters::coord::Shift;
@@ -76,6 +80,18 @@ pub struct PictureOptions {
     pub e1: Option<f64>,
     /// A first line of the caption (e.g. the scene name).
     pub title: Option<String>,
+    /// Colour the clusters found at this reach and of at least this many
+    /// grains, one colour each (`None`: every resting grain black).
+    pub clusters: Option<ClusterColours>,
+}
+
+/// Which clusters a top view colours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClusterColours {
+    /// Neighbour reach of the clusters, a fraction of the contact distance.
+    pub reach: f64,
+    /// Smallest cluster coloured, grains.
+    pub min_cluster: usize,
 }
 
 impl Default for PictureOptions {
@@ -85,8 +101,49 @@ impl Default for PictureOptions {
             amplitude: None,
             e1: None,
             title: None,
+            clusters: None,
         }
     }
+}
+
+/// The colour of the `k`-th cluster (largest first): hues a golden angle
+/// apart, in two lightnesses, so neighbouring indices never look alike.
+fn cluster_colour(k: usize) -> RGBColor {
+    let hue = (k as f64 * 137.507_764) % 360.0;
+    let lightness = if k % 2 == 0 { 0.42 } else { 0.55 };
+    let (s, l) = (0.85, lightness);
+    let c = (1.0 - (2.0 * l - 1.0_f64).abs()) * s;
+    let h = hue / 60.0;
+    let x = c * (1.0 - (h % 2.0 - 1.0).abs());
+    let (r, g, b) = match h as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = l - c / 2.0;
+    let byte = |v: f64| ((v + m) * 255.0).round().clamp(0.0, 255.0) as u8;
+    RGBColor(byte(r), byte(g), byte(b))
+}
+
+/// For each grain of `state`, the index of its coloured cluster (largest
+/// first), or `None`; and the number of coloured clusters.
+fn cluster_index(state: &State, colours: Option<ClusterColours>) -> (Vec<Option<usize>>, usize) {
+    let mut index = vec![None; state.grains.len()];
+    let Some(c) = colours else {
+        return (index, 0);
+    };
+    let clusters = state_clusters(state, c.reach);
+    let mut count = 0;
+    for cluster in clusters.iter().filter(|k| k.size() >= c.min_cluster) {
+        for &m in &cluster.members {
+            index[m] = Some(count);
+        }
+        count += 1;
+    }
+    (index, count)
 }
 
 /// Margin around the box, px.
@@ -146,7 +203,8 @@ fn draw<DB: DrawingBackend>(
     let bh = (ly * s).round();
     let line = line_height(options.width.max(1)) as i32;
     root.fill(&WHITE)?;
-    draw_grains(root, state, s, bh)?;
+    let (clusters, _) = cluster_index(state, options.clusters);
+    draw_grains(root, state, &clusters, s, bh)?;
     // Mask what lies outside the box, then the outline.
     let (x0, y0) = (MARGIN as i32, MARGIN as i32);
     let (x1, y1) = (x0 + bw as i32, y0 + bh as i32);
@@ -169,10 +227,12 @@ type DrawResult<DB> =
 
 /// The grains at `s` pixels per metre in a box `bh` pixels high, with
 /// their images across the periodic edges: fliers first (open), then
-/// resting grains (filled), so that the clusters stay visible.
+/// resting grains (filled, in their cluster's colour), so that the
+/// clusters stay visible.
 fn draw_grains<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     state: &State,
+    clusters: &[Option<usize>],
     s: f64,
     bh: f64,
 ) -> DrawResult<DB> {
@@ -181,7 +241,7 @@ fn draw_grains<DB: DrawingBackend>(
     // Grains, with images across the periodic edges.
     let px = |x: f64| (m + x * s).round() as i32;
     let py = |y: f64| (m + bh - y * s).round() as i32;
-    let draw_grain = |x: f64, y: f64, a: f64, resting: bool| {
+    let draw_grain = |x: f64, y: f64, a: f64, fill: Option<RGBColor>| {
         let r = (a * s).round().max(1.0) as i32;
         let xs = [x - lx, x, x + lx];
         let ys = [y - ly, y, y + ly];
@@ -194,8 +254,8 @@ fn draw_grains<DB: DrawingBackend>(
                     continue;
                 }
                 let c = (px(xi), py(yi));
-                if resting {
-                    root.draw(&Circle::new(c, r, BLACK.filled()))?;
+                if let Some(colour) = fill {
+                    root.draw(&Circle::new(c, r, colour.filled()))?;
                 } else {
                     root.draw(&Circle::new(c, r, BLACK.stroke_width(1)))?;
                 }
@@ -204,10 +264,11 @@ fn draw_grains<DB: DrawingBackend>(
         Ok(())
     };
     for g in state.grains.iter().filter(|g| !g.resting) {
-        draw_grain(g.position.x, g.position.y, g.radius, false)?;
+        draw_grain(g.position.x, g.position.y, g.radius, None)?;
     }
-    for g in state.grains.iter().filter(|g| g.resting) {
-        draw_grain(g.position.x, g.position.y, g.radius, true)?;
+    for (g, cluster) in state.grains.iter().zip(clusters).filter(|(g, _)| g.resting) {
+        let colour = cluster.map_or(BLACK, cluster_colour);
+        draw_grain(g.position.x, g.position.y, g.radius, Some(colour))?;
     }
     Ok(())
 }
@@ -271,10 +332,21 @@ fn caption_lines(state: &State, options: &PictureOptions) -> Vec<String> {
         state.time,
         field_text(state, options)
     ));
-    lines.push(format!(
-        "{resting} resting (filled), {} flying (open)",
-        state.grains.len() - resting
-    ));
+    let flying = state.grains.len() - resting;
+    match options.clusters {
+        None => lines.push(format!("{resting} resting (filled), {flying} flying (open)")),
+        Some(c) => {
+            let (index, count) = cluster_index(state, Some(c));
+            let clustered = index.iter().filter(|k| k.is_some()).count();
+            lines.push(format!(
+                "{} of >= {} (one colour each, reach {:.2}): {clustered} grains; {} other resting (black); {flying} flying (open)",
+                super::counted(count as u64, "cluster"),
+                super::counted(c.min_cluster as u64, "grain"),
+                c.reach,
+                resting - clustered
+            ));
+        }
+    }
     lines
 }
 

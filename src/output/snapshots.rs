@@ -4,7 +4,7 @@
 //! Owns the file names in the snapshot folder; the formats belong to
 //! `state`, `xyz` and `picture`.
 
-use super::{append_xyz_frame, write_top_view, PictureOptions, State};
+use super::{append_xyz_frame, write_top_view, ClusterColours, PictureOptions, State};
 use crate::engine::Simulation;
 use crate::error::{Error, Result};
 use crate::model::schedule::FieldSchedule;
@@ -22,8 +22,14 @@ pub struct SnapshotWriter {
 
 impl SnapshotWriter {
     /// Creates the folder. The amplitude of `field` at each snapshot's time
-    /// and `e1` label the pictures.
-    pub fn new(dir: &Path, field: FieldSchedule, e1: Option<f64>) -> Result<Self> {
+    /// and `e1` label the pictures; `clusters` says which clusters they
+    /// colour.
+    pub fn new(
+        dir: &Path,
+        field: FieldSchedule,
+        e1: Option<f64>,
+        clusters: ClusterColours,
+    ) -> Result<Self> {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {
             path: dir.to_path_buf(),
             source: e,
@@ -33,6 +39,7 @@ impl SnapshotWriter {
             field,
             options: PictureOptions {
                 e1,
+                clusters: Some(clusters),
                 ..PictureOptions::default()
             },
         })

@@ -323,12 +323,17 @@ pub struct AnalysisConfig {
     /// time series (default 2).
     #[serde(default = "default_min_cluster")]
     pub min_cluster: usize,
+    /// Reach of the cluster analysis as a fraction of the contact distance
+    /// (default: the kernel's, [`crate::scene::Scene::cluster_reach`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reach: Option<f64>,
 }
 
 impl Default for AnalysisConfig {
     fn default() -> Self {
         AnalysisConfig {
             min_cluster: default_min_cluster(),
+            reach: None,
         }
     }
 }

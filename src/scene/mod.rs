@@ -120,6 +120,18 @@ pub struct GrainInit {
 }
 
 impl Scene {
+    /// The reach at which the analysis (time series, snapshot pictures)
+    /// connects resting grains into clusters: `analysis.reach` if given,
+    /// else the kernel's own: [`crate::model::charge::DIPOLE_CLUSTER_REACH`]
+    /// for the dipole kernel, `screening.reach` (the neighbours that screen
+    /// each other) for the step kernel.
+    pub fn cluster_reach(&self) -> f64 {
+        self.analysis.reach.unwrap_or(match self.screening.kernel {
+            ScreeningKernelKind::Dipole => crate::model::charge::DIPOLE_CLUSTER_REACH,
+            ScreeningKernelKind::Step => self.screening.reach,
+        })
+    }
+
     /// The field over the run: `[field]` and its `[[field.schedule]]`.
     pub fn field_schedule(&self) -> crate::model::schedule::FieldSchedule {
         let base = crate::model::field::Field {

@@ -163,6 +163,14 @@ impl Scene {
                 "must be at least 1, got 0",
             ));
         }
+        if let Some(r) = self.analysis.reach {
+            if !(r.is_finite() && r >= 0.0) {
+                return Err(Error::scene(
+                    "analysis.reach",
+                    format!("must be a number >= 0, got {}", num(r)),
+                ));
+            }
+        }
         Ok(())
     }
 

@@ -109,7 +109,7 @@ pub fn measure_run(scene: &Scene, monitor: &mut dyn RunMonitor) -> Result<RunSta
 
     let end_state = State::from_simulation(&sim);
     let clusters = summarize(
-        &state_clusters(&end_state, scene.screening.reach),
+        &state_clusters(&end_state, scene.cluster_reach()),
         scene.analysis.min_cluster,
     );
     let facts = RunFacts::of_scene(scene, grains, window_end - window_start);
