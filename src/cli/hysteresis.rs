@@ -7,6 +7,7 @@ use crate::experiments::hysteresis::{
     StopFlag, LOOP_HEADER, PHASE_HEADER,
 };
 use crate::output::hysteresis_plot::{write_loop_plot, write_phase_diagram_plot};
+use crate::output::counted;
 use crate::output::picture::ImageFormat;
 use crate::scene::{self, Scene};
 use std::io::Write;
@@ -176,10 +177,25 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
     };
     writeln!(out, "{LOOP_HEADER}").map_err(io_error)?;
     let stop = ctrl_c_flag();
+    let total = stairs.levels().len();
+    let started = std::time::Instant::now();
+    let mut done = 0;
+    let unit = if args.stairs.e1_units { " E1" } else { " V/m" };
     let lp = run_loop(
         &scene,
         &stairs,
         &mut |step| {
+            done += 1;
+            // One line a step, so that a batch job's log shows it too.
+            eprintln!(
+                "hysteresis: step {done} of {total} ({} {}{unit}): gas {:.3}, {:.1} clusters, {}; {:.1} s wall",
+                step.direction.name(),
+                step.level,
+                step.gas_fraction,
+                step.clusters,
+                counted(step.liftoffs, "lift-off"),
+                started.elapsed().as_secs_f64()
+            );
             writeln!(out, "{}", loop_row(step, &stairs, model.e1))
                 .and_then(|_| out.flush())
                 .map_err(io_error)
@@ -258,7 +274,23 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     let mut out = create(&args.output)?;
     let freqs = frequencies(args.fmin, args.fmax, args.points);
     let stop = ctrl_c_flag();
-    let work = || phase_diagram(&scene, &stairs, &freqs, |_| StopFlag(&stop));
+    let started = std::time::Instant::now();
+    let finished = std::sync::atomic::AtomicUsize::new(0);
+    let total = freqs.len();
+    // One line a finished frequency, so that a batch job's log shows it too.
+    let report = |p: &crate::experiments::hysteresis::PhasePoint| {
+        let k = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        let field = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{:.4} E1", x / model.e1));
+        eprintln!(
+            "phase-diagram: {} Hz done ({k} of {total}){}: E1 {}, E2 {}; {:.1} s wall",
+            p.frequency,
+            if p.interrupted { ", interrupted" } else { "" },
+            field(p.measured.e1),
+            field(p.measured.e2),
+            started.elapsed().as_secs_f64()
+        );
+    };
+    let work = || phase_diagram(&scene, &stairs, &freqs, |_| StopFlag(&stop), report);
     let points = match args.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)

@@ -481,16 +481,20 @@ pub fn frequencies(fmin: f64, fmax: f64, points: usize) -> Vec<f64> {
 /// Runs the loop of `stairs` at each frequency, in parallel (rayon), the run
 /// of frequency `k` seeded with [`run_seed`]`(scene seed, k)` (the seeding of sweeps); the points come
 /// back in frequency order whatever the number of threads. `monitor` makes
-/// each run's monitor (e.g. one that watches a shared Ctrl-C flag).
-pub fn phase_diagram<M, F>(
+/// each run's monitor (e.g. one that watches a shared Ctrl-C flag);
+/// `on_point` sees each point as soon as its loop is done (in the order
+/// they finish), e.g. to report progress.
+pub fn phase_diagram<M, F, P>(
     base: &Scene,
     stairs: &Staircase,
     frequencies: &[f64],
     make_monitor: F,
+    on_point: P,
 ) -> Result<Vec<PhasePoint>>
 where
     M: RunMonitor,
     F: Fn(usize) -> M + Sync,
+    P: Fn(&PhasePoint) + Sync,
 {
     for (k, &f) in frequencies.iter().enumerate() {
         Staircase {
@@ -512,12 +516,14 @@ where
             };
             let mut monitor = make_monitor(k);
             let lp = run_loop(&scene, &here, &mut |_| Ok(()), &mut monitor)?;
-            Ok(PhasePoint {
+            let point = PhasePoint {
                 frequency: f,
                 seed: scene.run.seed,
                 measured: lp.thresholds,
                 interrupted: lp.interrupted,
-            })
+            };
+            on_point(&point);
+            Ok(point)
         })
         .collect()
 }

@@ -99,7 +99,8 @@ fn parse_grains(text: &str, grain_count: usize) -> Result<Vec<(usize, usize)>> {
             return Err(bad(
                 item,
                 format!(
-                    "grain {i} does not exist (the run has {grain_count} grains, 0 to {})",
+                    "grain {i} does not exist (the run has {}, 0 to {})",
+                    super::counted(grain_count as u64, "grain"),
                     grain_count.saturating_sub(1)
                 ),
             ));
