@@ -67,7 +67,7 @@ fn shows_clusters_and_gas(view: &TopView, grains: usize) -> Result<(), String> {
 #[test]
 fn the_letter_cell() {
     let s = scene("aranson2000-fig5.toml", 10.0);
-    assert_eq!(s.grains.count, 3000);
+    assert_eq!(s.grains.count, Some(3000));
     let diameters = s.cell.size.map(|l| l / (2.0 * s.grains.radius));
     for d in diameters {
         assert!((d - 200.0).abs() < 1e-9, "{d} diameters");

@@ -663,6 +663,17 @@ fn panels(rows: &[Row], texts: [(String, &'static str); 6]) -> Vec<AccuracyPanel
                     error_bar: r.error_bar.is_finite().then_some(r.error_bar),
                 })
                 .collect(),
+            missing: rows
+                .iter()
+                .filter(|r| r.case == case && r.quantity == quantity && r.status != "ok")
+                .map(|r| {
+                    let mut why: String = r.note.chars().take(60).collect();
+                    if r.note.chars().count() > 60 {
+                        why.push_str("...");
+                    }
+                    format!("{} {:e}: {} ({why})", r.method, r.knob, r.status)
+                })
+                .collect(),
         })
         .collect()
 }

@@ -15,8 +15,11 @@ pub struct ClustersArgs {
     /// The state CSV (a snapshot, or any init file with a `radius` column).
     pub state: PathBuf,
     /// Neighbour reach: resting grains are connected when their centres lie
-    /// within (a_i + a_j)(1 + reach) in the plane.
-    #[arg(long, value_name = "R", default_value_t = 0.1)]
+    /// within (a_i + a_j)(1 + reach) in the plane. Default 2^(1/3) - 1 =
+    /// 0.26, the reach of the dipole kernel (a neighbour screens with at
+    /// least half a contact's weight); the step kernel's own neighbours are
+    /// those within its `screening.reach` (0.1 in the shipped scenes).
+    #[arg(long, value_name = "R", default_value_t = crate::model::charge::DIPOLE_CLUSTER_REACH)]
     pub reach: f64,
     /// Smallest cluster (grains) listed and counted in the summary.
     #[arg(long = "min-cluster", value_name = "N", default_value_t = 2)]
@@ -30,7 +33,9 @@ pub struct ClustersArgs {
     #[arg(long, value_name = "EARLY.csv")]
     pub since: Option<PathBuf>,
     /// Also draw the state's top view (`.png` or `.svg`) like a snapshot's:
-    /// resting grains filled, fliers open, time and field in the caption.
+    /// each cluster of at least `--min-cluster` grains in its own colour,
+    /// other resting grains black, fliers open, time and field in the
+    /// caption.
     #[arg(long, value_name = "PICTURE")]
     pub picture: Option<PathBuf>,
     /// With `--picture`: the amplitude `E0` (V/m) for the caption (the
@@ -124,6 +129,10 @@ pub fn run(args: ClustersArgs) -> Result<()> {
         let options = PictureOptions {
             amplitude: args.amplitude,
             e1: args.e1,
+            clusters: Some(crate::output::ClusterColours {
+                reach: args.reach,
+                min_cluster: args.min_cluster,
+            }),
             ..PictureOptions::default()
         };
         write_top_view(&state, path, &options)?;

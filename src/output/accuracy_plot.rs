@@ -8,7 +8,8 @@
 
 use crate::error::{Error, Result};
 use crate::output::picture::{write_drawing, Drawing, ImageFormat};
-use crate::output::plot::{draw_legend, log_range, log_ticks, tick};
+use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
+use crate::output::plot::{log_range, log_ticks, tick};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::ops::Range;
@@ -38,10 +39,15 @@ pub struct AccuracyPanel {
     pub y_name: String,
     /// The points.
     pub points: Vec<AccuracyPoint>,
+    /// The measurements that gave no point (failed, skipped), each with
+    /// its reason: written under the panel.
+    pub missing: Vec<String>,
 }
 
 /// Panel size, px.
-const PANEL: (u32, u32) = (700, 520);
+const PANEL: (u32, u32) = (700, 560);
+/// Height of the legend strip above the panels, px.
+const LEGEND_HEIGHT: u32 = 60;
 
 /// Blue for the event engine, red for the time stepper, grey for
 /// references and noise floors.
@@ -107,8 +113,22 @@ fn draw_panel<DB: DrawingBackend>(
         area.titled(&format!("{} (no data)", panel.title), ("sans-serif", 20))?;
         return Ok(());
     }
+    let missing: Vec<String> = panel
+        .points
+        .iter()
+        .filter(|p| !usable.iter().any(|u| std::ptr::eq(*u, *p)))
+        .map(|p| format!("{} {}: no finite error or wall time", p.method, p.label))
+        .chain(panel.missing.iter().cloned())
+        .collect();
+    let notes: Vec<Entry> = missing
+        .iter()
+        .map(|m| Entry::new(Mark::Note, format!("not shown: {m}")))
+        .collect();
+    let (_, h) = area.dim_in_pixel();
+    let (area, notes_area) = area.split_vertically(h.saturating_sub(strip_height(notes.len(), 1, 13)));
+    draw_legend_strip(&notes_area, &notes, 1, 13)?;
     let (xr, yr, floor) = panel_ranges(&usable);
-    let mut chart = ChartBuilder::on(area)
+    let mut chart = ChartBuilder::on(&area)
         .caption(&panel.title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(45)
@@ -135,13 +155,10 @@ fn draw_panel<DB: DrawingBackend>(
             continue;
         }
         let at = |p: &AccuracyPoint| (p.wall_time, p.error.max(floor));
-        chart
-            .draw_series(LineSeries::new(
-                mine.iter().map(|p| at(p)),
-                color.mix(0.5).stroke_width(1),
-            ))?
-            .label(method.replace('_', " "))
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+        chart.draw_series(LineSeries::new(
+            mine.iter().map(|p| at(p)),
+            color.mix(0.5).stroke_width(1),
+        ))?;
         for p in &mine {
             let (x, y) = at(p);
             if let Some(bar) = p.error_bar.filter(|b| b.is_finite() && *b > 0.0) {
@@ -164,7 +181,7 @@ fn draw_panel<DB: DrawingBackend>(
             )))?;
         }
     }
-    draw_legend(&mut chart, 14, SeriesLabelPosition::UpperRight)
+    Ok(())
 }
 
 fn draw<DB: DrawingBackend>(
@@ -173,6 +190,27 @@ fn draw<DB: DrawingBackend>(
     columns: usize,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
+    // One legend for every panel, above them: the colours are the same.
+    let legend = [
+        Entry::new(
+            Mark::Dot { color: color_of("event"), filled: true, r: 4 },
+            "event engine (label: root tolerance)",
+        ),
+        Entry::new(
+            Mark::Dot { color: color_of("timestep"), filled: true, r: 4 },
+            "time stepper (label: dt, s)",
+        ),
+        Entry::new(
+            Mark::Dot { color: color_of("reference"), filled: true, r: 4 },
+            "reference (dd: double-double) or noise floor (E0(1+1e-13))",
+        ),
+        Entry::new(
+            Mark::Dot { color: color_of("event"), filled: false, r: 4 },
+            "open: error 0, drawn at the bottom edge",
+        ),
+    ];
+    let (legend_area, root) = root.split_vertically(LEGEND_HEIGHT);
+    draw_legend_strip(&legend_area, &legend, 2, 15)?;
     let rows = panels.len().div_ceil(columns);
     let areas = root.split_evenly((rows, columns));
     for (area, panel) in areas.iter().zip(panels) {
@@ -192,7 +230,7 @@ pub fn write_accuracy_plot(path: &Path, panels: &[AccuracyPanel], columns: usize
         )));
     }
     let rows = panels.len().div_ceil(columns) as u32;
-    let size = (PANEL.0 * columns as u32, PANEL.1 * rows);
+    let size = (PANEL.0 * columns as u32, PANEL.1 * rows + LEGEND_HEIGHT);
     struct Panels<'a>(&'a [AccuracyPanel], usize);
     impl Drawing for Panels<'_> {
         fn draw<DB: DrawingBackend>(

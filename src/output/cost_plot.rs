@@ -8,13 +8,14 @@
 
 use crate::error::{Error, Result};
 use crate::output::picture::{write_drawing, Drawing, ImageFormat};
-use crate::output::plot::{draw_legend, log_log_chart};
+use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
+use crate::output::plot::log_log_chart;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
 /// Plot size, px.
-const SIZE: (u32, u32) = (900, 620);
+const SIZE: (u32, u32) = (900, 680);
 
 /// One measured curve: `(N, ns per event)` points under a label.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,25 +56,34 @@ fn draw<DB: DrawingBackend>(
         })
         .unwrap_or_default();
     let ymax = reference.iter().fold(ymax, |m, p| m.max(p.1));
+    let colors = [BLUE, RED, GREEN, MAGENTA];
+    let mut entries: Vec<Entry> = curves
+        .iter()
+        .enumerate()
+        .map(|(k, c)| Entry::new(Mark::Line(colors[k % colors.len()]), c.label.as_str()))
+        .collect();
+    if !reference.is_empty() {
+        entries.push(Entry::new(
+            Mark::Dashed(RGBColor(100, 100, 100)),
+            "grows like log N (target bound)",
+        ));
+    }
+    let (_, h) = root.dim_in_pixel();
+    let (area, legend) = root.split_vertically(h.saturating_sub(strip_height(entries.len(), 2, 16)));
+    draw_legend_strip(&legend, &entries, 2, 16)?;
     let mut chart = log_log_chart(
-        root,
+        &area,
         title,
         (nmin, nmax),
         (ymin, ymax),
         ("number of grains N", "CPU time per event (ns)"),
     )?;
-    let colors = [BLUE, RED, GREEN, MAGENTA];
     for (k, curve) in curves.iter().enumerate() {
         let color = colors[k % colors.len()];
-        chart
-            .draw_series(LineSeries::new(
-                curve.points.iter().copied(),
-                color.stroke_width(2),
-            ))?
-            .label(curve.label.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        chart.draw_series(LineSeries::new(
+            curve.points.iter().copied(),
+            color.stroke_width(2),
+        ))?;
         chart.draw_series(
             curve
                 .points
@@ -82,17 +92,14 @@ fn draw<DB: DrawingBackend>(
         )?;
     }
     if !reference.is_empty() {
-        chart
-            .draw_series(DashedLineSeries::new(
-                reference,
-                6,
-                4,
-                BLACK.mix(0.6).stroke_width(1),
-            ))?
-            .label("grows like log N (target bound)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
+        chart.draw_series(DashedLineSeries::new(
+            reference,
+            6,
+            4,
+            RGBColor(100, 100, 100).stroke_width(1),
+        ))?;
     }
-    draw_legend(&mut chart, 16, SeriesLabelPosition::UpperLeft)
+    Ok(())
 }
 
 /// Writes the plot of `curves` under `title` to `path` (PNG or SVG by the

@@ -8,6 +8,7 @@
 
 use crate::error::{Error, Result};
 use crate::experiments::hysteresis::{Direction, HysteresisLoop, ModelThresholds, PhasePoint};
+use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
 use crate::output::picture::{write_drawing, Drawing};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -15,25 +16,27 @@ use plotters::prelude::*;
 use std::path::Path;
 
 /// Plot size, px.
-const SIZE: (u32, u32) = (1000, 680);
+const SIZE: (u32, u32) = (1000, 780);
 /// V/m per kV/cm.
 const KV_PER_CM: f64 = 1e5;
 
 type DrawResult<DB> =
     std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
-/// A vertical marker line at `x` over `[0, ymax]` with its legend entry.
-fn vertical(
-    x: f64,
-    ymax: f64,
-    style: ShapeStyle,
-    label: String,
-) -> (PathElement<(f64, f64)>, String, ShapeStyle) {
-    (
-        PathElement::new(vec![(x, 0.0), (x, ymax)], style),
-        label,
-        style,
-    )
+/// Font size of the legends below the charts, px.
+const LEGEND_FONT: u32 = 15;
+
+/// Splits `root` into the chart above and a legend strip of `entries` in
+/// two columns below it, draws the legend and returns the chart's area.
+fn with_legend_below<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    entries: &[Entry],
+) -> std::result::Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let (_, h) = root.dim_in_pixel();
+    let strip = strip_height(entries.len(), 2, LEGEND_FONT);
+    let (chart, legend) = root.split_vertically(h.saturating_sub(strip));
+    draw_legend_strip(&legend, entries, 2, LEGEND_FONT)?;
+    Ok(chart)
 }
 
 fn draw_loop<DB: DrawingBackend>(
@@ -52,7 +55,28 @@ fn draw_loop<DB: DrawingBackend>(
     let lo = lo.min(kv(model.e1));
     let hi = hi.max(kv(model.e2));
     let pad = 0.04 * (hi - lo).max(1e-3);
-    let mut chart = ChartBuilder::on(root)
+    let mut legend = vec![
+        Entry::new(
+            Mark::Dot { color: RED, filled: true, r: 5 },
+            "amplitude up",
+        ),
+        Entry::new(
+            Mark::Dot { color: BLUE, filled: false, r: 5 },
+            "amplitude down",
+        ),
+        Entry::new(
+            Mark::Line(BLACK),
+            format!("model E1 = {:.3} kV/cm", kv(model.e1)),
+        ),
+    ];
+    if model.e2 != model.e1 {
+        legend.push(Entry::new(
+            Mark::Line(RGBColor(128, 128, 128)),
+            format!("model E2 = E1/sqrt(chi_min) = {:.3} kV/cm", kv(model.e2)),
+        ));
+    }
+    let area = with_legend_below(root, &legend)?;
+    let mut chart = ChartBuilder::on(&area)
         .caption(
             format!("hysteresis loop at f = {} Hz", lp.frequency),
             ("sans-serif", 26),
@@ -72,13 +96,6 @@ fn draw_loop<DB: DrawingBackend>(
         .draw()?;
     draw_loop_branches(&mut chart, lp)?;
     draw_model_markers(&mut chart, model)?;
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()?;
     Ok(())
 }
 
@@ -105,10 +122,7 @@ fn draw_loop_branches<DB: DrawingBackend>(
             color.stroke_width(2)
         };
         chart.draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))?;
-        chart
-            .draw_series(points.iter().map(|&p| Circle::new(p, 5, style)))?
-            .label(format!("amplitude {}", direction.name()))
-            .legend(move |(x, y)| Circle::new((x + 10, y), 5, style));
+        chart.draw_series(points.iter().map(|&p| Circle::new(p, 5, style)))?;
     }
     Ok(())
 }
@@ -119,25 +133,13 @@ fn draw_model_markers<DB: DrawingBackend>(
     model: &ModelThresholds,
 ) -> DrawResult<DB> {
     let kv = |e: f64| e / KV_PER_CM;
-    let mut markers = vec![vertical(
-        kv(model.e1),
-        1.05,
-        BLACK.stroke_width(1),
-        format!("model E1 = {:.3} kV/cm", kv(model.e1)),
-    )];
+    let vertical = |x: f64, style: ShapeStyle| PathElement::new(vec![(x, 0.0), (x, 1.05)], style);
+    chart.draw_series(std::iter::once(vertical(kv(model.e1), BLACK.stroke_width(1))))?;
     if model.e2 != model.e1 {
-        markers.push(vertical(
+        chart.draw_series(std::iter::once(vertical(
             kv(model.e2),
-            1.05,
-            BLACK.mix(0.5).stroke_width(1),
-            format!("model E2 = E1/sqrt(chi_min) = {:.3} kV/cm", kv(model.e2)),
-        ));
-    }
-    for (line, label, style) in markers {
-        chart
-            .draw_series(std::iter::once(line))?
-            .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            RGBColor(128, 128, 128).stroke_width(1),
+        )))?;
     }
     Ok(())
 }
@@ -177,7 +179,8 @@ fn draw_phase<DB: DrawingBackend>(
     let xr = 0.0..fmax * 1.04;
     let ytop = kv(ymax) * 1.05;
     let ybottom = kv(ymin) * 0.9;
-    let mut chart = ChartBuilder::on(root)
+    let area = with_legend_below(root, &phase_legend(points, model))?;
+    let mut chart = ChartBuilder::on(&area)
         .caption("phase diagram in the (f, E0) plane", ("sans-serif", 26))
         .margin(16)
         .x_label_area_size(50)
@@ -193,16 +196,81 @@ fn draw_phase<DB: DrawingBackend>(
         .axis_desc_style(("sans-serif", 18))
         .draw()?;
     draw_phase_regions(&mut chart, points, ymax, [ybottom, ytop])?;
-    draw_measured_thresholds(&mut chart, points)?;
+    draw_measured_thresholds(&mut chart, points, kv(ymax))?;
     draw_model_thresholds(&mut chart, model, [fmin, fmax])?;
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 15))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()?;
     Ok(())
+}
+
+/// `1 frequency`, `3 frequencies`.
+fn frequencies_text(n: usize) -> String {
+    if n == 1 {
+        "1 frequency".into()
+    } else {
+        format!("{n} frequencies")
+    }
+}
+
+/// The colours of the phase-diagram regions: solid, coarsening, gas only.
+const REGIONS: [(RGBColor, &str); 3] = [
+    (RGBColor(200, 200, 200), "solid (way up: all grains at rest)"),
+    (RGBColor(250, 210, 160), "coarsening (clusters and gas)"),
+    (RGBColor(190, 215, 245), "gas only"),
+];
+
+/// The legend of the phase diagram: regions, measured and model lines,
+/// and the thresholds a loop did not reach (drawn open at the top of the
+/// scan).
+fn phase_legend(points: &[PhasePoint], model: &ModelThresholds) -> Vec<Entry> {
+    let kv = |e: f64| e / KV_PER_CM;
+    let mut v: Vec<Entry> = REGIONS
+        .iter()
+        .map(|&(c, name)| Entry::new(Mark::Swatch(c), name))
+        .collect();
+    v.push(Entry::new(
+        Mark::Dot { color: RED, filled: true, r: 5 },
+        "measured E1 (first lift-off, way up)",
+    ));
+    v.push(Entry::new(
+        Mark::Triangle { color: BLUE, filled: true },
+        "measured E2 (last cluster dissolves, way up)",
+    ));
+    v.push(Entry::new(Mark::Cross(GREEN), "clusters nucleate (way down)"));
+    v.push(Entry::new(
+        Mark::Dashed(BLACK),
+        format!("model E1 = {:.3} kV/cm", kv(model.e1)),
+    ));
+    if model.e2 != model.e1 {
+        v.push(Entry::new(
+            Mark::Dashed(RGBColor(128, 128, 128)),
+            format!("model E2 = E1/sqrt(chi_min) = {:.3} kV/cm", kv(model.e2)),
+        ));
+    }
+    let missing = |pick: fn(&PhasePoint) -> Option<f64>| points.iter().filter(|p| pick(p).is_none()).count();
+    for (n, mark, what) in [
+        (missing(|p| p.measured.e1), Mark::Dot { color: RED, filled: false, r: 5 }, "E1"),
+        (missing(|p| p.measured.e2), Mark::Triangle { color: BLUE, filled: false }, "E2"),
+    ] {
+        if n > 0 {
+            v.push(Entry::new(
+                mark,
+                format!(
+                    "{what} not reached within the scan at {} (drawn at its top)",
+                    frequencies_text(n)
+                ),
+            ));
+        }
+    }
+    let none = missing(|p| p.measured.nucleation);
+    if none > 0 {
+        v.push(Entry::new(
+            Mark::Note,
+            format!(
+                "no nucleation on the way down at {}",
+                frequencies_text(none)
+            ),
+        ));
+    }
+    v
 }
 
 /// The solid, coarsening and gas-only regions of the phase diagram,
@@ -232,30 +300,25 @@ fn draw_phase_regions<DB: DrawingBackend>(
     };
     let floor: Vec<(f64, f64)> = points.iter().map(|p| (p.frequency, ybottom)).collect();
     let roof: Vec<(f64, f64)> = points.iter().map(|p| (p.frequency, ytop)).collect();
-    let solid = RGBColor(200, 200, 200);
-    let coarsening = RGBColor(250, 210, 160);
-    let gas = RGBColor(190, 215, 245);
-    for (lower, upper, color, name) in [
-        (&floor, &e1, solid, "solid (way up: all grains at rest)"),
-        (&e1, &e2, coarsening, "coarsening (clusters and gas)"),
-        (&e2, &roof, gas, "gas only"),
-    ] {
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                band(lower, upper),
-                color.mix(0.8).filled(),
-            )))?
-            .label(name)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], color.filled()));
+    for ((lower, upper), (color, _)) in [(&floor, &e1), (&e1, &e2), (&e2, &roof)]
+        .into_iter()
+        .zip(REGIONS)
+    {
+        chart.draw_series(std::iter::once(Polygon::new(
+            band(lower, upper),
+            color.mix(0.8).filled(),
+        )))?;
     }
     Ok(())
 }
 
 /// The measured E1 and E2 against the frequency, and where clusters
-/// nucleate on the way down.
+/// nucleate on the way down; a threshold a loop did not reach is drawn
+/// open at `top` (kV/cm, the top of the scan).
 fn draw_measured_thresholds<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     points: &[PhasePoint],
+    top: f64,
 ) -> DrawResult<DB> {
     let kv = |e: f64| e / KV_PER_CM;
     let measured = |pick: fn(&PhasePoint) -> Option<f64>| -> Vec<(f64, f64)> {
@@ -264,31 +327,39 @@ fn draw_measured_thresholds<DB: DrawingBackend>(
             .filter_map(|p| pick(p).map(|e| (p.frequency, kv(e))))
             .collect()
     };
+    let unreached = |pick: fn(&PhasePoint) -> Option<f64>| -> Vec<(f64, f64)> {
+        points
+            .iter()
+            .filter(|p| pick(p).is_none())
+            .map(|p| (p.frequency, top))
+            .collect()
+    };
     let e1_points = measured(|p| p.measured.e1);
     chart.draw_series(LineSeries::new(e1_points.clone(), RED.stroke_width(2)))?;
-    chart
-        .draw_series(e1_points.iter().map(|&p| Circle::new(p, 5, RED.filled())))?
-        .label("measured E1 (first lift-off, way up)")
-        .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+    chart.draw_series(e1_points.iter().map(|&p| Circle::new(p, 5, RED.filled())))?;
+    chart.draw_series(
+        unreached(|p| p.measured.e1)
+            .into_iter()
+            .map(|p| Circle::new(p, 5, RED.stroke_width(2))),
+    )?;
     let e2_points = measured(|p| p.measured.e2);
     chart.draw_series(LineSeries::new(e2_points.clone(), BLUE.stroke_width(2)))?;
-    chart
-        .draw_series(
-            e2_points
-                .iter()
-                .map(|&p| TriangleMarker::new(p, 7, BLUE.filled())),
-        )?
-        .label("measured E2 (last cluster dissolves, way up)")
-        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, BLUE.filled()));
+    chart.draw_series(
+        e2_points
+            .iter()
+            .map(|&p| TriangleMarker::new(p, 7, BLUE.filled())),
+    )?;
+    chart.draw_series(
+        unreached(|p| p.measured.e2)
+            .into_iter()
+            .map(|p| TriangleMarker::new(p, 7, BLUE.stroke_width(2))),
+    )?;
     let nucleation = measured(|p| p.measured.nucleation);
-    chart
-        .draw_series(
-            nucleation
-                .iter()
-                .map(|&p| Cross::new(p, 6, GREEN.stroke_width(2))),
-        )?
-        .label("clusters nucleate (way down)")
-        .legend(|(x, y)| Cross::new((x + 10, y), 6, GREEN.stroke_width(2)));
+    chart.draw_series(
+        nucleation
+            .iter()
+            .map(|&p| Cross::new(p, 6, GREEN.stroke_width(2))),
+    )?;
     Ok(())
 }
 
@@ -301,30 +372,19 @@ fn draw_model_thresholds<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     let kv = |e: f64| e / KV_PER_CM;
     let line = |e: f64| vec![(fmin, kv(e)), (fmax, kv(e))];
-    chart
-        .draw_series(DashedLineSeries::new(
-            line(model.e1),
-            6,
-            4,
-            BLACK.stroke_width(2),
-        ))?
-        .label(format!("model E1 = {:.3} kV/cm", kv(model.e1)))
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    chart.draw_series(DashedLineSeries::new(
+        line(model.e1),
+        6,
+        4,
+        BLACK.stroke_width(2),
+    ))?;
     if model.e2 != model.e1 {
-        chart
-            .draw_series(DashedLineSeries::new(
-                line(model.e2),
-                14,
-                6,
-                BLACK.mix(0.6).stroke_width(2),
-            ))?
-            .label(format!(
-                "model E2 = E1/sqrt(chi_min) = {:.3} kV/cm",
-                kv(model.e2)
-            ))
-            .legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6).stroke_width(2))
-            });
+        chart.draw_series(DashedLineSeries::new(
+            line(model.e2),
+            14,
+            6,
+            RGBColor(128, 128, 128).stroke_width(2),
+        ))?;
     }
     Ok(())
 }

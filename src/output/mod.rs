@@ -11,6 +11,7 @@ mod cost_plot;
 mod event_stream;
 mod events_csv;
 pub mod hysteresis_plot;
+mod legend;
 pub mod picture;
 pub mod plot;
 mod series;

@@ -8,17 +8,18 @@
 
 use crate::analysis::coarsening::{CoarseningFit, CoarseningSeries, PowerLawFit};
 use crate::error::{Error, Result};
+use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
 use crate::output::picture::{write_drawing, Drawing, ImageFormat};
 use plotters::coord::combinators::{LogCoord, WithKeyPoints};
-use plotters::coord::CoordTranslate;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
 /// Plot size, px.
-const SIZE: (u32, u32) = (1400, 620);
+const SIZE: (u32, u32) = (1400, 720);
 
-/// A compact axis label: `0.01`, `2.5`, `300`, `1e-4`.
+/// A compact axis label: `0.01`, `2.5`, `300`, `1e-4`, `1.25e-4` (as many
+/// digits as the tick has, up to six).
 pub(crate) fn tick(x: &f64) -> String {
     let a = x.abs();
     if a == 0.0 {
@@ -27,8 +28,9 @@ pub(crate) fn tick(x: &f64) -> String {
         let s = format!("{x:.3}");
         s.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {
-        let s = format!("{x:.1e}");
-        s.replace(".0e", "e")
+        // Six significant digits at most, shortest form: 1.2e-4, not 1.2000e-4.
+        let rounded: f64 = format!("{x:.5e}").parse().unwrap_or(*x);
+        format!("{rounded:e}")
     }
 }
 
@@ -43,7 +45,9 @@ pub(crate) fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
 }
 
 /// Tick values on a log axis over `range`: the decades, with 2 and 5
-/// times them (or every digit) when the range holds few decades.
+/// times them (or every digit) when the range holds few decades; within
+/// less than a decade, evenly spaced round values (1, 2 or 5 times a power
+/// of ten apart), so that an axis always carries at least three labels.
 pub(crate) fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
     let (lo, hi) = (range.start, range.end);
     let ticks = |mantissas: &[f64]| -> Vec<f64> {
@@ -60,15 +64,40 @@ pub(crate) fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
         }
         v
     };
-    let decades = ticks(&[1.0]);
-    if decades.len() >= 3 {
-        return decades;
+    for mantissas in [
+        &[1.0][..],
+        &[1.0, 2.0, 5.0],
+        &[1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+    ] {
+        let v = ticks(mantissas);
+        if v.len() >= 3 {
+            return v;
+        }
     }
-    let coarse = ticks(&[1.0, 2.0, 5.0]);
-    if coarse.len() >= 3 {
-        return coarse;
+    linear_ticks(lo, hi)
+}
+
+/// Round values from `lo` to `hi`, 1, 2 or 5 times a power of ten apart,
+/// at least three and at most about eight.
+fn linear_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return vec![lo];
     }
-    ticks(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
+    let p = 10f64.powf(((hi - lo) / 3.0).log10().floor());
+    let step = [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|&d| (hi - lo) / d >= 3.0)
+        .unwrap_or(p);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last)
+        .map(|k| {
+            // The decimal nearest the round value, not k * step's round-off.
+            let x = k as f64 * step;
+            format!("{x:.12e}").parse().unwrap_or(x)
+        })
+        .collect()
 }
 
 /// A log axis with ticks at the decades (and 2, 5 times them when few).
@@ -111,63 +140,100 @@ pub(crate) fn log_log_chart<'a, DB: DrawingBackend>(
     Ok(chart)
 }
 
-/// The legend box of a chart at `position`, half-transparent.
-pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    font_size: u32,
-    position: SeriesLabelPosition,
-) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", font_size))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(position)
-        .draw()
-}
-
-/// One panel: `y(t)` with its fit.
+/// One panel: `y(t)` with its fit, and its legend below the chart. `rows`
+/// are every row's `(t, y)`; those with `t <= 0` cannot be drawn on a log
+/// axis and those with `y = 0` (no cluster counted) are drawn as open
+/// triangles on the time axis, both explained in the legend.
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     y_name: &str,
-    points: &[(f64, f64)],
+    rows: &[(f64, f64)],
     window: [f64; 2],
     fit: Option<&PowerLawFit>,
     time_axis: &str,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let (tmin, tmax) = points
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.0), b.max(p.0))
-        });
+    let drawable = |p: &&(f64, f64)| p.0.is_finite() && p.0 > 0.0 && p.1.is_finite();
+    let points: Vec<(f64, f64)> = rows.iter().filter(drawable).filter(|p| p.1 > 0.0).copied().collect();
+    let empty: Vec<f64> = rows.iter().filter(drawable).filter(|p| p.1 <= 0.0).map(|p| p.0).collect();
+    let not_drawable = rows.len() - points.len() - empty.len();
+    let inside = |t: f64| t >= window[0] && t <= window[1];
+    let mut entries = vec![Entry::new(
+        Mark::Dot { color: BLUE, filled: true, r: 3 },
+        "data (in fit window)",
+    )];
+    if points.iter().any(|p| !inside(p.0)) {
+        entries.push(Entry::new(
+            Mark::Dot { color: BLUE, filled: false, r: 3 },
+            "data (outside the fit window)",
+        ));
+    }
+    if let Some(f) = fit {
+        entries.push(Entry::new(
+            Mark::Line(RED),
+            format!(
+                "fit: t^({:.3} \u{b1} {:.3}), {} points",
+                f.exponent, f.exponent_error, f.points
+            ),
+        ));
+    }
+    if !empty.is_empty() {
+        entries.push(Entry::new(
+            Mark::Triangle { color: BLUE, filled: false },
+            format!(
+                "no cluster counted at {} (N = 0: not on a log axis), marked on the t axis",
+                crate::output::counted(empty.len() as u64, "time")
+            ),
+        ));
+    }
+    if not_drawable > 0 {
+        entries.push(Entry::new(
+            Mark::Note,
+            format!(
+                "{} with t <= 0 not drawn (log axis)",
+                crate::output::counted(not_drawable as u64, "row")
+            ),
+        ));
+    }
+    let (_, h) = area.dim_in_pixel();
+    let strip = strip_height(entries.len(), 1, 16);
+    let (chart_area, legend_area) = area.split_vertically(h.saturating_sub(strip));
+    draw_legend_strip(&legend_area, &entries, 1, 16)?;
+    let t_all = points.iter().map(|p| p.0).chain(empty.iter().copied());
+    let (tmin, tmax) = t_all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| (a.min(t), b.max(t)));
     let (ymin, ymax) = points
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.1), b.max(p.1))
         });
-    let mut chart = log_log_chart(area, title, (tmin, tmax), (ymin, ymax), (time_axis, y_name))?;
-    let inside = |t: f64| t >= window[0] && t <= window[1];
-    chart
-        .draw_series(
-            points
-                .iter()
-                .filter(|p| inside(p.0))
-                .map(|&p| Circle::new(p, 3, BLUE.filled())),
-        )?
-        .label("data (in fit window)")
-        .legend(|(x, y)| Circle::new((x + 10, y), 3, BLUE.filled()));
-    if points.iter().any(|p| !inside(p.0)) {
-        chart
-            .draw_series(
-                points
-                    .iter()
-                    .filter(|p| !inside(p.0))
-                    .map(|&p| Circle::new(p, 3, BLUE.stroke_width(1))),
-            )?
-            .label("data (outside)")
-            .legend(|(x, y)| Circle::new((x + 10, y), 3, BLUE.stroke_width(1)));
-    }
+    let (ymin, ymax) = if ymin.is_finite() { (ymin, ymax) } else { (1.0, 10.0) };
+    // The fit line stays inside the chart: its ends widen the range.
+    let (ymin, ymax) = fit.map_or((ymin, ymax), |f| {
+        f.span
+            .iter()
+            .map(|&t| f.value(t))
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .fold((ymin, ymax), |(a, b), v| (a.min(v), b.max(v)))
+    });
+    let mut chart = log_log_chart(&chart_area, title, (tmin, tmax), (ymin, ymax), (time_axis, y_name))?;
+    chart.draw_series(
+        points
+            .iter()
+            .filter(|p| inside(p.0))
+            .map(|&p| Circle::new(p, 3, BLUE.filled())),
+    )?;
+    chart.draw_series(
+        points
+            .iter()
+            .filter(|p| !inside(p.0))
+            .map(|&p| Circle::new(p, 3, BLUE.stroke_width(1))),
+    )?;
+    let bottom = chart.y_range().start;
+    chart.draw_series(
+        empty
+            .iter()
+            .map(|&t| TriangleMarker::new((t, bottom), 6, BLUE.stroke_width(1))),
+    )?;
     if let Some(f) = fit {
         let [t0, t1] = f.span;
         let n = 50;
@@ -175,15 +241,9 @@ fn panel<DB: DrawingBackend>(
             let t = t0 * (t1 / t0).powf(k as f64 / n as f64);
             (t, f.value(t))
         });
-        chart
-            .draw_series(LineSeries::new(line, RED.stroke_width(2)))?
-            .label(format!(
-                "fit: t^({:.3} \u{b1} {:.3}), {} points",
-                f.exponent, f.exponent_error, f.points
-            ))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+        chart.draw_series(LineSeries::new(line, RED.stroke_width(2)))?;
     }
-    draw_legend(&mut chart, 16, SeriesLabelPosition::UpperRight)
+    Ok(())
 }
 
 /// Draws both panels on `root`.
@@ -195,24 +255,15 @@ fn draw<DB: DrawingBackend>(
     time_axis: &str,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
-    let usable = |y: &[f64]| -> Vec<(f64, f64)> {
-        series
-            .t
-            .iter()
-            .zip(y)
-            .zip(series.clusters.iter().zip(&series.mean_radius))
-            .filter(|((t, y), (n, r))| {
-                t.is_finite() && y.is_finite() && **t > 0.0 && **y > 0.0 && **n > 0.0 && **r > 0.0
-            })
-            .map(|((&t, &y), _)| (t, y))
-            .collect()
+    let rows = |y: &[f64]| -> Vec<(f64, f64)> {
+        series.t.iter().copied().zip(y.iter().copied()).collect()
     };
     let panels = root.split_evenly((1, 2));
     panel(
         &panels[0],
         "number of clusters N(t)",
         "N",
-        &usable(&series.clusters),
+        &rows(&series.clusters),
         window,
         fit.clusters.as_ref(),
         time_axis,
@@ -221,7 +272,7 @@ fn draw<DB: DrawingBackend>(
         &panels[1],
         "mean cluster radius <R>(t)",
         "<R> (m)",
-        &usable(&series.mean_radius),
+        &rows(&series.mean_radius),
         window,
         fit.mean_radius.as_ref(),
         time_axis,
@@ -232,8 +283,9 @@ fn draw<DB: DrawingBackend>(
 /// Writes the log-log plot of `N(t)` and `<R>(t)` with their fits to
 /// `path` (PNG or SVG by the extension). `window = [from, to]` is the fit
 /// window (points inside it are filled); `time_axis` labels the time axis
-/// (e.g. `t (s)`). Rows with `t <= 0`, `N = 0` or
-/// `<R> = 0` are not drawn; with no row left, this is an error.
+/// (e.g. `t (s)`). Rows with `N = 0` (no cluster) are marked on the time
+/// axis, rows with `t <= 0` counted in the legend; with no row that has
+/// clusters at `t > 0`, this is an error.
 pub fn write_coarsening_plot(
     path: &Path,
     series: &CoarseningSeries,
