@@ -143,6 +143,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     if let Some(bar) = &monitor.bar {
         bar.finish_and_clear();
     }
+    let rows_written = sink.rows();
     // Whatever happened, what was written stays valid (and a compressed
     // stream complete).
     let flushed = sink.finish();
@@ -165,6 +166,12 @@ pub fn run(args: RunArgs) -> Result<()> {
     let summary = stats.summary(facts, sim.counters());
     let mut err = std::io::stderr();
     let _ = err.write_all(summary.to_text().as_bytes());
+    if args.kinds.is_some() || args.grains.is_some() {
+        let _ = writeln!(
+            err,
+            "event stream written: {rows_written} rows kept by --kinds/--grains"
+        );
+    }
     if let Some(path) = &args.summary {
         summary.write(path)?;
     }

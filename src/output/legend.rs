@@ -60,13 +60,13 @@ impl Entry {
 
 /// Height of one legend row for `font` px text.
 pub(crate) fn row_height(font: u32) -> u32 {
-    font * 3 / 2
+    font * 9 / 5
 }
 
 /// The height a strip of `entries` in `columns` columns needs, px.
 pub(crate) fn strip_height(entries: usize, columns: usize, font: u32) -> u32 {
     let rows = entries.div_ceil(columns.max(1)) as u32;
-    rows * row_height(font) + 8
+    rows * row_height(font) + font + 8
 }
 
 /// Draws `entries` on `area`, `columns` to a row, in `font` px text.
