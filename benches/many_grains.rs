@@ -28,7 +28,8 @@ fn hard_spheres(n: usize, eta: f64) -> Simulation {
 }
 
 fn letter_gas(n: usize) -> Simulation {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/aranson2000-fig5-first-model.toml");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/aranson2000-fig5-first-model.toml");
     let overrides = [
         format!("grains.count={n}"),
         "field.amplitude=6.1707e5".to_string(),

@@ -252,3 +252,52 @@ fn command_writes_csv_and_pictures_and_rejects_bad_arguments() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// From a folder outside the repository, without `--out` or `--scene`:
+/// the built-in scenes are used, the files land in `./accuracy` there
+/// (not in the repository's committed results), and the panel titles
+/// carry the run's own numbers, each panel with its own letter.
+#[test]
+fn command_runs_anywhere_and_titles_its_panels() {
+    let dir = std::env::temp_dir().join(format!("edgran-accuracy-cwd-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_edgran"))
+        .current_dir(&dir)
+        .args([
+            "accuracy",
+            "--tolerances",
+            "0",
+            "--dts",
+            "1e-5",
+            "--hits",
+            "7",
+            "--gas-grains",
+            "20",
+            "--gas-seeds",
+            "2",
+            "--gas-duration",
+            "0.004",
+            "--chaos-hits",
+            "20",
+            "--chaos-duration",
+            "0.01",
+        ])
+        .output()
+        .expect("runs");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let svg = std::fs::read_to_string(dir.join("accuracy/accuracy.svg")).expect("svg");
+    assert!(
+        svg.contains("first 7 plate hits, 40 Hz, 1.50 E1"),
+        "--hits and the scene in the title"
+    );
+    assert!(svg.contains("20 grains, 0.004 s"), "the gas in the titles");
+    for letter in ["(a)", "(b)", "(c)", "(d)", "(e)", "(f)"] {
+        assert_eq!(svg.matches(letter).count(), 1, "{letter} once");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -102,7 +102,10 @@ fn the_filter_keeps_exactly_the_chosen_rows() {
     assert!(want.len() > 10, "{} rows kept", want.len());
     let got: Vec<&str> = filtered.lines().collect();
     assert_eq!(got.len(), want.len());
-    assert!(got == want, "the filtered stream is not the plain one filtered");
+    assert!(
+        got == want,
+        "the filtered stream is not the plain one filtered"
+    );
 }
 
 #[test]
@@ -121,7 +124,10 @@ fn bad_filters_are_refused_before_the_run() {
         edgran(&a)
     };
     fails_with(with(&["--kinds", "liftof"]), &["--kinds", "liftof"]);
-    fails_with(with(&["--grains", "1"]), &["--grains", "grain 1", "1 grain"]);
+    fails_with(
+        with(&["--grains", "1"]),
+        &["--grains", "grain 1", "1 grain"],
+    );
     fails_with(with(&["--grains", "0-x"]), &["--grains", "0-x"]);
     // Without --events the filter has nothing to filter: a usage error.
     let out = edgran(&[

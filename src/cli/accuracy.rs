@@ -599,10 +599,7 @@ fn write_file(path: &Path, text: &str) -> Result<()> {
 fn panel_texts(args: &AccuracyArgs, scene: &Scene, e1: f64) -> [(String, &'static str); 6] {
     let amplitude = scene.field.amplitude / e1;
     let hits = crate::output::counted(args.hits as u64, "plate hit");
-    let gas = format!(
-        "{} grains, {} s",
-        args.gas_grains, args.gas_duration
-    );
+    let gas = format!("{} grains, {} s", args.gas_grains, args.gas_duration);
     [
         (
             format!(
@@ -615,13 +612,19 @@ fn panel_texts(args: &AccuracyArgs, scene: &Scene, e1: f64) -> [(String, &'stati
             "(b) lift-off onset by bisection".into(),
             "|E_onset / E1 - 1|",
         ),
-        (format!("(c) gas ({gas}): collisions"), "relative difference"),
+        (
+            format!("(c) gas ({gas}): collisions"),
+            "relative difference",
+        ),
         (
             format!("(d) gas ({gas}): mean impact speed"),
             "relative difference",
         ),
         (
-            format!("(e) chaos, 3 E1, 10 kHz, {} s: impact speeds", args.chaos_duration),
+            format!(
+                "(e) chaos, 3 E1, 10 kHz, {} s: impact speeds",
+                args.chaos_duration
+            ),
             "KS distance",
         ),
         ("(f) chaos: hit rate".into(), "relative difference"),

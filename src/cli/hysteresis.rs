@@ -6,8 +6,8 @@ use crate::experiments::hysteresis::{
     frequencies, loop_row, phase_diagram, phase_row, run_loop, ModelThresholds, Staircase,
     StopFlag, LOOP_HEADER, PHASE_HEADER,
 };
-use crate::output::hysteresis_plot::{write_loop_plot, write_phase_diagram_plot};
 use crate::output::counted;
+use crate::output::hysteresis_plot::{write_loop_plot, write_phase_diagram_plot};
 use crate::output::picture::ImageFormat;
 use crate::scene::{self, Scene};
 use std::io::Write;
@@ -280,7 +280,8 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     // One line a finished frequency, so that a batch job's log shows it too.
     let report = |p: &crate::experiments::hysteresis::PhasePoint| {
         let k = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        let field = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{:.4} E1", x / model.e1));
+        let field =
+            |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{:.4} E1", x / model.e1));
         eprintln!(
             "phase-diagram: {} Hz done ({k} of {total}){}: E1 {}, E2 {}; {:.1} s wall",
             p.frequency,

@@ -7,8 +7,8 @@
 //! the embedded font are shared with [`crate::output::plot`].
 
 use crate::error::{Error, Result};
-use crate::output::picture::{write_drawing, Drawing, ImageFormat};
 use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
+use crate::output::picture::{write_drawing, Drawing, ImageFormat};
 use crate::output::plot::{log_range, log_ticks, tick};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -125,7 +125,8 @@ fn draw_panel<DB: DrawingBackend>(
         .map(|m| Entry::new(Mark::Note, format!("not shown: {m}")))
         .collect();
     let (_, h) = area.dim_in_pixel();
-    let (area, notes_area) = area.split_vertically(h.saturating_sub(strip_height(notes.len(), 1, 13)));
+    let (area, notes_area) =
+        area.split_vertically(h.saturating_sub(strip_height(notes.len(), 1, 13)));
     draw_legend_strip(&notes_area, &notes, 1, 13)?;
     let (xr, yr, floor) = panel_ranges(&usable);
     let mut chart = ChartBuilder::on(&area)
@@ -193,19 +194,35 @@ fn draw<DB: DrawingBackend>(
     // One legend for every panel, above them: the colours are the same.
     let legend = [
         Entry::new(
-            Mark::Dot { color: color_of("event"), filled: true, r: 4 },
+            Mark::Dot {
+                color: color_of("event"),
+                filled: true,
+                r: 4,
+            },
             "event engine (label: root tolerance)",
         ),
         Entry::new(
-            Mark::Dot { color: color_of("timestep"), filled: true, r: 4 },
+            Mark::Dot {
+                color: color_of("timestep"),
+                filled: true,
+                r: 4,
+            },
             "time stepper (label: dt, s)",
         ),
         Entry::new(
-            Mark::Dot { color: color_of("reference"), filled: true, r: 4 },
+            Mark::Dot {
+                color: color_of("reference"),
+                filled: true,
+                r: 4,
+            },
             "reference (dd: double-double) or noise floor (E0(1+1e-13))",
         ),
         Entry::new(
-            Mark::Dot { color: color_of("event"), filled: false, r: 4 },
+            Mark::Dot {
+                color: color_of("event"),
+                filled: false,
+                r: 4,
+            },
             "open: error 0, drawn at the bottom edge",
         ),
     ];

@@ -385,7 +385,10 @@ mod tests {
     fn unknown_kind_is_named() {
         let e = EventFilter::parse(Some("liftoff,landing"), None, 1).unwrap_err();
         let text = e.to_string();
-        assert!(text.contains("landing") && text.contains("settle"), "{text}");
+        assert!(
+            text.contains("landing") && text.contains("settle"),
+            "{text}"
+        );
     }
 
     #[test]

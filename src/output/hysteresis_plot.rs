@@ -57,11 +57,19 @@ fn draw_loop<DB: DrawingBackend>(
     let pad = 0.04 * (hi - lo).max(1e-3);
     let mut legend = vec![
         Entry::new(
-            Mark::Dot { color: RED, filled: true, r: 5 },
+            Mark::Dot {
+                color: RED,
+                filled: true,
+                r: 5,
+            },
             "amplitude up",
         ),
         Entry::new(
-            Mark::Dot { color: BLUE, filled: false, r: 5 },
+            Mark::Dot {
+                color: BLUE,
+                filled: false,
+                r: 5,
+            },
             "amplitude down",
         ),
         Entry::new(
@@ -134,7 +142,10 @@ fn draw_model_markers<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     let kv = |e: f64| e / KV_PER_CM;
     let vertical = |x: f64, style: ShapeStyle| PathElement::new(vec![(x, 0.0), (x, 1.05)], style);
-    chart.draw_series(std::iter::once(vertical(kv(model.e1), BLACK.stroke_width(1))))?;
+    chart.draw_series(std::iter::once(vertical(
+        kv(model.e1),
+        BLACK.stroke_width(1),
+    )))?;
     if model.e2 != model.e1 {
         chart.draw_series(std::iter::once(vertical(
             kv(model.e2),
@@ -212,7 +223,10 @@ fn frequencies_text(n: usize) -> String {
 
 /// The colours of the phase-diagram regions: solid, coarsening, gas only.
 const REGIONS: [(RGBColor, &str); 3] = [
-    (RGBColor(200, 200, 200), "solid (way up: all grains at rest)"),
+    (
+        RGBColor(200, 200, 200),
+        "solid (way up: all grains at rest)",
+    ),
     (RGBColor(250, 210, 160), "coarsening (clusters and gas)"),
     (RGBColor(190, 215, 245), "gas only"),
 ];
@@ -227,14 +241,24 @@ fn phase_legend(points: &[PhasePoint], model: &ModelThresholds) -> Vec<Entry> {
         .map(|&(c, name)| Entry::new(Mark::Swatch(c), name))
         .collect();
     v.push(Entry::new(
-        Mark::Dot { color: RED, filled: true, r: 5 },
+        Mark::Dot {
+            color: RED,
+            filled: true,
+            r: 5,
+        },
         "measured E1 (first lift-off, way up)",
     ));
     v.push(Entry::new(
-        Mark::Triangle { color: BLUE, filled: true },
+        Mark::Triangle {
+            color: BLUE,
+            filled: true,
+        },
         "measured E2 (last cluster dissolves, way up)",
     ));
-    v.push(Entry::new(Mark::Cross(GREEN), "clusters nucleate (way down)"));
+    v.push(Entry::new(
+        Mark::Cross(GREEN),
+        "clusters nucleate (way down)",
+    ));
     v.push(Entry::new(
         Mark::Dashed(BLACK),
         format!("model E1 = {:.3} kV/cm", kv(model.e1)),
@@ -245,10 +269,26 @@ fn phase_legend(points: &[PhasePoint], model: &ModelThresholds) -> Vec<Entry> {
             format!("model E2 = E1/sqrt(chi_min) = {:.3} kV/cm", kv(model.e2)),
         ));
     }
-    let missing = |pick: fn(&PhasePoint) -> Option<f64>| points.iter().filter(|p| pick(p).is_none()).count();
+    let missing =
+        |pick: fn(&PhasePoint) -> Option<f64>| points.iter().filter(|p| pick(p).is_none()).count();
     for (n, mark, what) in [
-        (missing(|p| p.measured.e1), Mark::Dot { color: RED, filled: false, r: 5 }, "E1"),
-        (missing(|p| p.measured.e2), Mark::Triangle { color: BLUE, filled: false }, "E2"),
+        (
+            missing(|p| p.measured.e1),
+            Mark::Dot {
+                color: RED,
+                filled: false,
+                r: 5,
+            },
+            "E1",
+        ),
+        (
+            missing(|p| p.measured.e2),
+            Mark::Triangle {
+                color: BLUE,
+                filled: false,
+            },
+            "E2",
+        ),
     ] {
         if n > 0 {
             v.push(Entry::new(

@@ -131,7 +131,10 @@ fn draw_mark<DB: DrawingBackend>(
             area.draw(&TriangleMarker::new((x, y), 7, style(color, filled)))
         }
         Mark::Cross(c) => area.draw(&Cross::new((x, y), 6, c.stroke_width(2))),
-        Mark::Swatch(c) => area.draw(&Rectangle::new([(x - 12, y - 7), (x + 12, y + 7)], c.filled())),
+        Mark::Swatch(c) => area.draw(&Rectangle::new(
+            [(x - 12, y - 7), (x + 12, y + 7)],
+            c.filled(),
+        )),
         Mark::Note => Ok(()),
     }
 }

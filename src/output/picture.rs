@@ -334,7 +334,9 @@ fn caption_lines(state: &State, options: &PictureOptions) -> Vec<String> {
     ));
     let flying = state.grains.len() - resting;
     match options.clusters {
-        None => lines.push(format!("{resting} resting (filled), {flying} flying (open)")),
+        None => lines.push(format!(
+            "{resting} resting (filled), {flying} flying (open)"
+        )),
         Some(c) => {
             let (index, count) = cluster_index(state, Some(c));
             let clustered = index.iter().filter(|k| k.is_some()).count();

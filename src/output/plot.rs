@@ -154,17 +154,35 @@ fn panel<DB: DrawingBackend>(
     time_axis: &str,
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let drawable = |p: &&(f64, f64)| p.0.is_finite() && p.0 > 0.0 && p.1.is_finite();
-    let points: Vec<(f64, f64)> = rows.iter().filter(drawable).filter(|p| p.1 > 0.0).copied().collect();
-    let empty: Vec<f64> = rows.iter().filter(drawable).filter(|p| p.1 <= 0.0).map(|p| p.0).collect();
+    let points: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(drawable)
+        .filter(|p| p.1 > 0.0)
+        .copied()
+        .collect();
+    let empty: Vec<f64> = rows
+        .iter()
+        .filter(drawable)
+        .filter(|p| p.1 <= 0.0)
+        .map(|p| p.0)
+        .collect();
     let not_drawable = rows.len() - points.len() - empty.len();
     let inside = |t: f64| t >= window[0] && t <= window[1];
     let mut entries = vec![Entry::new(
-        Mark::Dot { color: BLUE, filled: true, r: 3 },
+        Mark::Dot {
+            color: BLUE,
+            filled: true,
+            r: 3,
+        },
         "data (in fit window)",
     )];
     if points.iter().any(|p| !inside(p.0)) {
         entries.push(Entry::new(
-            Mark::Dot { color: BLUE, filled: false, r: 3 },
+            Mark::Dot {
+                color: BLUE,
+                filled: false,
+                r: 3,
+            },
             "data (outside the fit window)",
         ));
     }
@@ -179,7 +197,10 @@ fn panel<DB: DrawingBackend>(
     }
     if !empty.is_empty() {
         entries.push(Entry::new(
-            Mark::Triangle { color: BLUE, filled: false },
+            Mark::Triangle {
+                color: BLUE,
+                filled: false,
+            },
             format!(
                 "no cluster counted at {} (N = 0: not on a log axis), marked on the t axis",
                 crate::output::counted(empty.len() as u64, "time")
@@ -200,13 +221,19 @@ fn panel<DB: DrawingBackend>(
     let (chart_area, legend_area) = area.split_vertically(h.saturating_sub(strip));
     draw_legend_strip(&legend_area, &entries, 1, 16)?;
     let t_all = points.iter().map(|p| p.0).chain(empty.iter().copied());
-    let (tmin, tmax) = t_all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| (a.min(t), b.max(t)));
+    let (tmin, tmax) = t_all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+        (a.min(t), b.max(t))
+    });
     let (ymin, ymax) = points
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.1), b.max(p.1))
         });
-    let (ymin, ymax) = if ymin.is_finite() { (ymin, ymax) } else { (1.0, 10.0) };
+    let (ymin, ymax) = if ymin.is_finite() {
+        (ymin, ymax)
+    } else {
+        (1.0, 10.0)
+    };
     // The fit line stays inside the chart: its ends widen the range.
     let (ymin, ymax) = fit.map_or((ymin, ymax), |f| {
         f.span
@@ -215,7 +242,13 @@ fn panel<DB: DrawingBackend>(
             .filter(|v| v.is_finite() && *v > 0.0)
             .fold((ymin, ymax), |(a, b), v| (a.min(v), b.max(v)))
     });
-    let mut chart = log_log_chart(&chart_area, title, (tmin, tmax), (ymin, ymax), (time_axis, y_name))?;
+    let mut chart = log_log_chart(
+        &chart_area,
+        title,
+        (tmin, tmax),
+        (ymin, ymax),
+        (time_axis, y_name),
+    )?;
     chart.draw_series(
         points
             .iter()
