@@ -465,6 +465,7 @@ fn pictures_and_plots_are_written() {
         amplitude: Some(2.26e5),
         e1: Some(2.0569e5),
         title: Some("test".into()),
+        clusters: None,
     };
     let png = dir.path("top.png");
     let svg = dir.path("top.svg");
@@ -476,6 +477,29 @@ fn pictures_and_plots_are_written() {
     assert!(svg_text.matches("<circle").count() >= state.grains.len());
     assert!(svg_text.contains("t = 1.235 s"));
     assert!(write_top_view(&state, &dir.path("top.jpg"), &options).is_err());
+    // Coloured clusters: the chain of six touching grains is one cluster
+    // of its own colour, the big grain rests alone in black.
+    let coloured = dir.path("coloured.svg");
+    let with_clusters = PictureOptions {
+        clusters: Some(edgran::output::ClusterColours {
+            reach: 0.26,
+            min_cluster: 2,
+        }),
+        ..PictureOptions::default()
+    };
+    write_top_view(&state, &coloured, &with_clusters).expect("svg");
+    let text = std::fs::read_to_string(&coloured).unwrap();
+    assert!(
+        text.contains("1 cluster of &gt;= 2 grains (one colour each, reach 0.26): 6 grains; 1 other resting (black); 3 flying (open)")
+            || text.contains("1 cluster of >= 2 grains (one colour each, reach 0.26): 6 grains; 1 other resting (black); 3 flying (open)"),
+        "caption"
+    );
+    let fills: std::collections::BTreeSet<&str> = text
+        .lines()
+        .filter(|l| l.contains("<circle") && l.contains("fill=\"#"))
+        .filter_map(|l| l.split("fill=\"").nth(1).map(|f| &f[..7]))
+        .collect();
+    assert_eq!(fills.len(), 2, "black and one cluster colour: {fills:?}");
 
     let t: Vec<f64> = (1..30).map(|k| k as f64 * 0.5).collect();
     let series = edgran::analysis::CoarseningSeries {

@@ -110,7 +110,7 @@ impl Default for PictureOptions {
 /// apart, in two lightnesses, so neighbouring indices never look alike.
 fn cluster_colour(k: usize) -> RGBColor {
     let hue = (k as f64 * 137.507_764) % 360.0;
-    let lightness = if k % 2 == 0 { 0.42 } else { 0.55 };
+    let lightness = if k.is_multiple_of(2) { 0.42 } else { 0.55 };
     let (s, l) = (0.85, lightness);
     let c = (1.0 - (2.0 * l - 1.0_f64).abs()) * s;
     let h = hue / 60.0;
