@@ -129,6 +129,15 @@ fn phase_diagram_does_not_depend_on_the_threads() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
+        // Progress: one line a finished frequency.
+        let err = String::from_utf8_lossy(&out.stderr);
+        for f in ["20", "40", "60"] {
+            assert!(
+                err.contains(&format!("phase-diagram: {f} Hz done (")),
+                "{err}"
+            );
+        }
+        assert!(err.contains("(3 of 3)"), "{err}");
         std::fs::read_to_string(&csv).unwrap()
     });
     let lines: Vec<&str> = output.lines().collect();
@@ -177,7 +186,15 @@ fn hysteresis_writes_its_csv_and_plots() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        assert!(String::from_utf8_lossy(&out.stderr).contains("E1 (first lift-off, up)"));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("E1 (first lift-off, up)"));
+        // Progress: one line a step, as each step ends (a batch log shows it).
+        for k in 1..=6 {
+            assert!(
+                err.contains(&format!("hysteresis: step {k} of 6 (")),
+                "{err}"
+            );
+        }
     }
     let text = std::fs::read_to_string(&csv).unwrap();
     let rows: Vec<&str> = text.lines().collect();

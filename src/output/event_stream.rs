@@ -373,7 +373,7 @@ mod tests {
 
     #[test]
     fn grain_ranges_merge_and_bound() {
-        let f = EventFilter::parse(None, Some("5-9, 0-2,3,20"), 30).unwrap();
+        let f = EventFilter::parse(None, Some("5-9, 0-2,3,4,20"), 30).unwrap();
         assert_eq!(f.grains, Some(vec![(0, 9), (20, 20)]));
         for bad in ["30", "4-2", "a", "1-", "-3"] {
             let e = EventFilter::parse(None, Some(bad), 30).unwrap_err();
@@ -389,6 +389,55 @@ mod tests {
             text.contains("landing") && text.contains("settle"),
             "{text}"
         );
+    }
+
+    fn record(time: f64) -> EventRecord {
+        let zero = nalgebra::Vector3::zeros();
+        EventRecord {
+            time,
+            kind: EventKind::Bottom,
+            grain: 7,
+            partner: None,
+            position: zero,
+            velocity: zero,
+            charge: 1e-15,
+            normal_speed: 0.01,
+            impulse: 0.0,
+            charge_delivered: 0.0,
+            mass: 1e-10,
+            contact_distance: 0.0,
+        }
+    }
+
+    /// 2^16 rows in 1 ms of a 1000 s run: a plain file of some 10 GB,
+    /// which warns; the same rows compressed, or in a run short enough,
+    /// do not.
+    #[test]
+    fn a_large_plain_stream_warns() {
+        let dir = std::env::temp_dir().join(format!("edgran-warn-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let rows = 1u64 << 16;
+        let warned = |name: &str, duration: f64| {
+            let mut sink = EventSink::open(&dir.join(name), EventFilter::all(), duration).unwrap();
+            for k in 0..rows {
+                sink.on_event(&record(1e-3 * (k + 1) as f64 / rows as f64))
+                    .unwrap();
+            }
+            let Target::File(f) = &sink.target else {
+                panic!("a file")
+            };
+            let (warned, bytes) = (f.warned, f.writer.bytes());
+            sink.finish().unwrap();
+            (warned, bytes)
+        };
+        let (big, bytes) = warned("e.csv", 1e3);
+        // The estimate the warning is about: bytes so far per simulated
+        // second times the duration.
+        assert!(bytes as f64 / 1e-3 * 1e3 > LARGE_STREAM_BYTES);
+        assert!(big);
+        assert!(!warned("e.csv.zst", 1e3).0);
+        assert!(!warned("short.csv", 1e-3).0);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
