@@ -106,44 +106,59 @@ impl Default for PictureOptions {
     }
 }
 
-/// The colour of the `k`-th cluster (largest first): hues a golden angle
-/// apart, in two lightnesses, so neighbouring indices never look alike.
-fn cluster_colour(k: usize) -> RGBColor {
-    let hue = (k as f64 * 137.507_764) % 360.0;
-    let lightness = if k.is_multiple_of(2) { 0.42 } else { 0.55 };
-    let (s, l) = (0.85, lightness);
-    let c = (1.0 - (2.0 * l - 1.0_f64).abs()) * s;
-    let h = hue / 60.0;
-    let x = c * (1.0 - (h % 2.0 - 1.0).abs());
-    let (r, g, b) = match h as u32 {
-        0 => (c, x, 0.0),
-        1 => (x, c, 0.0),
-        2 => (0.0, c, x),
-        3 => (0.0, x, c),
-        4 => (x, 0.0, c),
-        _ => (c, 0.0, x),
-    };
-    let m = l - c / 2.0;
-    let byte = |v: f64| ((v + m) * 255.0).round().clamp(0.0, 255.0) as u8;
-    RGBColor(byte(r), byte(g), byte(b))
-}
+/// Twelve colours far from black and from each other.
+const PALETTE: [RGBColor; 12] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+    RGBColor(0, 60, 140),
+    RGBColor(0, 128, 110),
+    RGBColor(230, 171, 2),
+];
 
-/// For each grain of `state`, the index of its coloured cluster (largest
-/// first), or `None`; and the number of coloured clusters.
-fn cluster_index(state: &State, colours: Option<ClusterColours>) -> (Vec<Option<usize>>, usize) {
+/// For each grain of `state`, the palette colour of its cluster, or
+/// `None` (fliers, resting grains outside the coloured clusters); and the
+/// number of coloured clusters. Clusters are coloured largest first, each
+/// with the first colour that no nearby cluster (closer than their radii
+/// and a margin of half of them plus four grain radii, periodic images
+/// included) has taken, so neighbours never look alike.
+fn cluster_index(state: &State, colours: Option<ClusterColours>) -> (Vec<Option<RGBColor>>, usize) {
     let mut index = vec![None; state.grains.len()];
     let Some(c) = colours else {
         return (index, 0);
     };
-    let clusters = state_clusters(state, c.reach);
-    let mut count = 0;
-    for cluster in clusters.iter().filter(|k| k.size() >= c.min_cluster) {
+    let clusters: Vec<_> = state_clusters(state, c.reach)
+        .into_iter()
+        .filter(|k| k.size() >= c.min_cluster)
+        .collect();
+    let [lx, ly, _] = state.cell;
+    let wrap = |d: f64, l: f64| d - l * (d / l).round();
+    let mut taken: Vec<usize> = Vec::with_capacity(clusters.len());
+    for (k, cluster) in clusters.iter().enumerate() {
+        let a = state.grains[cluster.members[0]].radius;
+        let near = |j: usize| {
+            let o = &clusters[j];
+            let dx = wrap(cluster.centre[0] - o.centre[0], lx);
+            let dy = wrap(cluster.centre[1] - o.centre[1], ly);
+            let reach = 1.5 * (cluster.radius + o.radius) + 4.0 * a;
+            dx * dx + dy * dy < reach * reach
+        };
+        let used: Vec<usize> = (0..k).filter(|&j| near(j)).map(|j| taken[j]).collect();
+        let colour = (0..PALETTE.len())
+            .find(|p| !used.contains(p))
+            .unwrap_or(k % PALETTE.len());
+        taken.push(colour);
         for &m in &cluster.members {
-            index[m] = Some(count);
+            index[m] = Some(PALETTE[colour]);
         }
-        count += 1;
     }
-    (index, count)
+    (index, clusters.len())
 }
 
 /// Margin around the box, px.
@@ -232,7 +247,7 @@ type DrawResult<DB> =
 fn draw_grains<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     state: &State,
-    clusters: &[Option<usize>],
+    clusters: &[Option<RGBColor>],
     s: f64,
     bh: f64,
 ) -> DrawResult<DB> {
@@ -267,7 +282,7 @@ fn draw_grains<DB: DrawingBackend>(
         draw_grain(g.position.x, g.position.y, g.radius, None)?;
     }
     for (g, cluster) in state.grains.iter().zip(clusters).filter(|(g, _)| g.resting) {
-        let colour = cluster.map_or(BLACK, cluster_colour);
+        let colour = cluster.unwrap_or(BLACK);
         draw_grain(g.position.x, g.position.y, g.radius, Some(colour))?;
     }
     Ok(())
