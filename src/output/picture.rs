@@ -124,10 +124,11 @@ const PALETTE: [RGBColor; 12] = [
 
 /// For each grain of `state`, the palette colour of its cluster, or
 /// `None` (fliers, resting grains outside the coloured clusters); and the
-/// number of coloured clusters. Clusters are coloured largest first, each
-/// with the first colour that no nearby cluster (closer than their radii
-/// and a margin of half of them plus four grain radii, periodic images
-/// included) has taken, so neighbours never look alike.
+/// number of coloured clusters. Clusters are coloured largest first, the
+/// `k`-th with the palette's `k`-th colour (cyclically) or the next one
+/// that no nearby cluster (closer than their radii and a margin of half of
+/// them plus four grain radii, periodic images included) has taken, so
+/// neighbours never look alike.
 fn cluster_index(state: &State, colours: Option<ClusterColours>) -> (Vec<Option<RGBColor>>, usize) {
     let mut index = vec![None; state.grains.len()];
     let Some(c) = colours else {
@@ -150,7 +151,9 @@ fn cluster_index(state: &State, colours: Option<ClusterColours>) -> (Vec<Option<
             dx * dx + dy * dy < reach * reach
         };
         let used: Vec<usize> = (0..k).filter(|&j| near(j)).map(|j| taken[j]).collect();
+        // The palette in turn, skipping the colours of near clusters.
         let colour = (0..PALETTE.len())
+            .map(|p| (k + p) % PALETTE.len())
             .find(|p| !used.contains(p))
             .unwrap_or(k % PALETTE.len());
         taken.push(colour);
