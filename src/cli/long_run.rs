@@ -16,9 +16,10 @@
 //! Owns this record and the order of things at a pause; the framing of
 //! the file is [`crate::output::checkpoint`].
 
-use super::run::{interrupted_error, Monitor, RunArgs, Sink};
+use super::run::{interrupted_error, Monitor, RunArgs};
 use crate::engine::{RunEnd, Simulation};
 use crate::error::{Error, Result};
+use crate::model::events::EventHandler;
 use crate::output::checkpoint::{read_checkpoint, write_checkpoint};
 use crate::output::{
     EventCsvWriter, RunFacts, SeriesCarry, SeriesWriter, SnapshotWriter, Statistics, SERIES_HEADER,
@@ -132,6 +133,32 @@ fn absolute(path: &Path) -> PathBuf {
 }
 
 /// Checks `--checkpoint-every`.
+/// A checkpointed run writes the plain, unfiltered event stream: its
+/// resume cuts the file back to the checkpoint's length and appends, which
+/// a compressed file does not allow, and a filter would have to be carried
+/// in the checkpoint.
+fn plain_stream_only(args: &RunArgs) -> Result<()> {
+    if args.kinds.is_some() || args.grains.is_some() {
+        return Err(Error::Input(
+            "--kinds and --grains: not with --checkpoint (a checkpointed run writes the whole \
+             event stream; filter it afterwards)"
+                .into(),
+        ));
+    }
+    let compressed = args.events.as_deref().is_some_and(|p| {
+        let name = p.to_string_lossy();
+        name.ends_with(".gz") || name.ends_with(".zst")
+    });
+    if compressed {
+        return Err(Error::Input(
+            "--events: a checkpointed run writes a plain CSV (its resume appends to it); \
+             compress it afterwards"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
 fn check_every(every: Option<f64>) -> Result<()> {
     match every {
         Some(t) if !(t.is_finite() && t > 0.0) => Err(Error::scene(
@@ -166,6 +193,7 @@ pub fn run_checkpointed(args: &RunArgs, scene: Scene, path: &Path) -> Result<()>
         ));
     }
     check_every(args.checkpoint_every)?;
+    plain_stream_only(args)?;
     scene_text(&scene)?;
     let mut sim = Simulation::new(&scene)?;
     sim.set_audit(args.audit);
@@ -512,5 +540,59 @@ impl LongRun {
         let engine = self.sim.saved_state()?;
         let len = (record.len() as u64).to_le_bytes();
         write_checkpoint(&self.checkpoint, &[&len, &record, &engine])
+    }
+}
+
+/// Where a checkpointed run's events go (a plain CSV: its resume cuts
+/// the file back and appends).
+pub(super) enum Sink {
+    /// No `--events`.
+    None,
+    /// A file.
+    File(EventCsvWriter<std::io::BufWriter<std::fs::File>>),
+    /// `--events -`.
+    Stdout(EventCsvWriter<std::io::BufWriter<std::io::Stdout>>),
+}
+
+impl EventHandler for Sink {
+    fn on_event(&mut self, e: &crate::model::events::EventRecord) -> Result<()> {
+        match self {
+            Sink::None => Ok(()),
+            Sink::File(w) => w.on_event(e),
+            Sink::Stdout(w) => w.on_event(e),
+        }
+    }
+}
+
+impl Sink {
+    /// Flushes the rows written so far (whole rows).
+    pub(super) fn flush(&mut self) -> Result<()> {
+        match self {
+            Sink::None => Ok(()),
+            Sink::File(w) => w.flush(),
+            Sink::Stdout(w) => w.flush(),
+        }
+    }
+}
+
+impl Sink {
+    /// The sink of `--events`: none, standard output for `-`, else a file.
+    pub(super) fn open(events: Option<&Path>) -> Result<Sink> {
+        Ok(match events {
+            None => Sink::None,
+            Some(p) if p.as_os_str() == "-" => Sink::Stdout(EventCsvWriter::new(
+                std::io::BufWriter::with_capacity(1 << 16, std::io::stdout()),
+            )?),
+            Some(p) => {
+                let file = std::fs::File::create(p).map_err(|e| Error::Io {
+                    path: p.to_path_buf(),
+                    source: e,
+                })?;
+                Sink::File(EventCsvWriter::new(std::io::BufWriter::with_capacity(
+                    1 << 16,
+                    file,
+                ))?)
+            }
+        })
     }
 }

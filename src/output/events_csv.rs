@@ -14,6 +14,7 @@ pub struct EventCsvWriter<W: Write> {
     out: W,
     row: Vec<u8>,
     rows: u64,
+    bytes: u64,
 }
 
 impl<W: Write> EventCsvWriter<W> {
@@ -24,6 +25,7 @@ impl<W: Write> EventCsvWriter<W> {
             out,
             row: Vec::with_capacity(256),
             rows: 0,
+            bytes: EVENT_HEADER.len() as u64 + 1,
         })
     }
 
@@ -34,6 +36,7 @@ impl<W: Write> EventCsvWriter<W> {
             out,
             row: Vec::with_capacity(256),
             rows: 0,
+            bytes: 0,
         }
     }
 
@@ -45,6 +48,17 @@ impl<W: Write> EventCsvWriter<W> {
     /// Rows written so far.
     pub fn rows(&self) -> u64 {
         self.rows
+    }
+
+    /// Bytes this writer has written so far (the header included when it
+    /// wrote one).
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// The writer, after the last row (to end a compressed stream).
+    pub fn into_inner(self) -> W {
+        self.out
     }
 
     /// Flushes everything written so far.
@@ -81,6 +95,7 @@ impl<W: Write> EventHandler for EventCsvWriter<W> {
         }
         r.push(b'\n');
         self.rows += 1;
+        self.bytes += r.len() as u64;
         self.out
             .write_all(r)
             .map_err(|e| Error::Output(e.to_string()))
