@@ -36,9 +36,15 @@ RUN_SETS=(--set grains.count=1000 --set 'run.snapshots=[]')
 RESUME_FOR=0.2
 T0=$SECONDS
 
+WORK=""
+LOGS=${SLURM_LOCAL_DIR:-/var/spool/slurm-local}
 fail() {
     echo "FAIL: $*" >&2
-    echo "(files kept in $WORK; cluster logs in ${SLURM_LOCAL_DIR:-/var/spool/slurm-local})" >&2
+    local log
+    for log in "$LOGS/slurmctld.log" "$LOGS/slurmd.log"; do
+        [[ -r $log ]] && { echo "--- the end of $log" >&2; tail -n 15 "$log" >&2; }
+    done
+    [[ -n $WORK ]] && echo "(the test's files are kept in $WORK)" >&2
     exit 1
 }
 skip() {
@@ -49,14 +55,15 @@ skip() {
 elapsed() { echo "[$((SECONDS - T0)) s] $*" >&2; }
 
 [[ -x $EDGRAN ]] || fail "no edgran binary at $EDGRAN (cargo build --release)"
-if [[ $(id -u) -ne 0 ]] && ! scripts/slurm-local.sh status >/dev/null 2>&1; then
-    skip "tests/slurm needs root to install and start a local Slurm"
+was_up=""
+[[ $(scripts/slurm-local.sh status 2>/dev/null) == *"slurmd: running"* ]] && was_up=yes
+if [[ -z $was_up ]]; then
+    [[ $(id -u) -eq 0 ]] || skip "tests/slurm needs root to install and start a local Slurm"
+    command -v slurmctld >/dev/null || command -v apt-get >/dev/null ||
+        skip "tests/slurm needs Slurm installed, or apt-get to install it"
 fi
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/edgran-slurm.XXXXXX")
 mkdir -p "$WORK/a" "$WORK/b" "$WORK/c"
-
-was_up=""
-[[ $(scripts/slurm-local.sh status 2>/dev/null) == *"slurmd: running"* ]] && was_up=yes
 scripts/slurm-local.sh start
 [[ -z $was_up ]] && trap 'scripts/slurm-local.sh stop' EXIT
 elapsed "cluster up"
