@@ -70,9 +70,10 @@ write_conf() {
     mkdir -p /etc/slurm "$STATE/ctld" "$STATE/d"
     cat >"$CONF" <<EOF
 $MARK
-# A one-node cluster on $HOST for testing; see the script.
+# A one-node cluster on $HOST for testing, reached at 127.0.0.1 (no name
+# lookup needed); see the script.
 ClusterName=local
-SlurmctldHost=$HOST
+SlurmctldHost=$HOST(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
@@ -99,7 +100,7 @@ KillWait=30
 MinJobAge=600
 InactiveLimit=0
 SlurmdTimeout=300
-NodeName=$HOST CPUs=$cpus RealMemory=$mem_mb State=UNKNOWN
+NodeName=$HOST NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$mem_mb State=UNKNOWN
 PartitionName=local Nodes=$HOST Default=YES MaxTime=INFINITE State=UP
 EOF
 }
