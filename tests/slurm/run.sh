@@ -19,7 +19,11 @@
 #      stops edgran with SIGSTOP once it is running; Slurm's SIGCONT at the
 #      limit wakes it to handle the SIGTERM.
 #
-# (b) and (c) need `edgran resume`; with a binary that has none they are
+#  (d) a job with --signal=B:TERM@20 and --time=1, as docs/cluster.md
+#      advises: edgran gets SIGTERM before the limit, writes its summary
+#      (interrupted) and checkpoint and exits 143 of itself.
+#
+# (b), (c) and (d) need `edgran resume`; with a binary that has none they are
 # skipped with a message. Needs root (to install and start Slurm), or a
 # cluster already started by scripts/slurm-local.sh. Outside CI (CI unset)
 # a machine that cannot run it skips it; under CI it fails.
@@ -63,7 +67,7 @@ if [[ -z $was_up ]]; then
         skip "tests/slurm needs Slurm installed, or apt-get to install it"
 fi
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/edgran-slurm.XXXXXX")
-mkdir -p "$WORK/a" "$WORK/b" "$WORK/c"
+mkdir -p "$WORK/a" "$WORK/b" "$WORK/c" "$WORK/d"
 scripts/slurm-local.sh start
 [[ -z $was_up ]] && trap 'scripts/slurm-local.sh stop' EXIT
 elapsed "cluster up"
@@ -120,6 +124,13 @@ if "$EDGRAN" resume --help >/dev/null 2>&1; then
     grep -qF "$WORK/c/run.ck" "/proc/$c_pid/cmdline" || fail "(c) process $c_pid is not the job's edgran"
     kill -STOP "$c_pid"
     elapsed "(c) job $c_job running, held until its time limit"
+    # (d) --signal=B:TERM@20: SIGTERM to the batch shell (edgran, after
+    # exec) 20 s before the limit. Slurm looks every 30 s and sends it
+    # early rather than late, so it comes 10 to 40 s after the start.
+    d_job=$(submit --job-name=edgran-signal --time=1 --signal=B:TERM@20 \
+        --output="$WORK/d/run.log" \
+        --wrap="exec '$EDGRAN' run $SCENE --set grains.count=300 --duration 1000 \
+            --summary '$WORK/d/s1.json' --checkpoint '$WORK/d/run.ck'")
 else
     has_resume=""
 fi
@@ -141,7 +152,7 @@ cmp "$WORK/a/sweep.csv" "$WORK/a/unsharded.csv" ||
 elapsed "(a) passed: array job $array_job (2 shards) and merge $merge_job equal the unsharded sweep"
 
 if [[ -z $has_resume ]]; then
-    echo "SKIPPED (b),(c): edgran has no resume subcommand yet" >&2
+    echo "SKIPPED (b),(c),(d): edgran has no resume subcommand yet" >&2
     rm -rf "$WORK"
     elapsed "done"
     exit 0
@@ -197,6 +208,16 @@ states=$(wait_job "$c_job" 150)
 [[ $(exit_code "$c_job") == 143:0 ]] || fail "(c) job $c_job exit code $(exit_code "$c_job"), not 143:0"
 check_and_resume "$WORK/c" c
 elapsed "(c) passed: job $c_job stopped at its time limit, then resumed"
+
+# (d) the signal before the limit: edgran stopped and exited 143 itself
+# (the job FAILED, as any non-zero exit), before the minute was up.
+states=$(wait_job "$d_job" 150)
+[[ $states == FAILED && $(exit_code "$d_job") == 143:0 ]] ||
+    fail "(d) job $d_job ended $states, exit code $(exit_code "$d_job"), not FAILED with 143:0"
+grep -q '"interrupted": true' "$WORK/d/s1.json" || fail "(d) the summary is not marked interrupted"
+[[ -s $WORK/d/run.ck ]] || fail "(d) no checkpoint at $WORK/d/run.ck"
+d_run=$(scontrol show job -o "$d_job" | grep -o 'RunTime=[0-9:]*' | cut -d= -f2)
+elapsed "(d) passed: job $d_job stopped by --signal=B:TERM@20 after $d_run, before its limit"
 
 rm -rf "$WORK"
 elapsed "done"
