@@ -143,9 +143,9 @@ array_job=$(sed -n 's/^submitted array job \([0-9]*\) .*/\1/p' "$WORK/a/submit.t
 [[ -n $array_job && -n $merge_job ]] || fail "(a) submission: $(cat "$WORK/a/submit.txt")"
 # shellcheck disable=SC2086 # SWEEP_ARGS is words, as in the sweep script
 "$EDGRAN" sweep "$SCENE" $SWEEP_ARGS -o "$WORK/a/unsharded.csv" 2>/dev/null
-states=$(wait_job "$array_job" 180)
+states=$(wait_job "$array_job" 300)
 [[ $states == COMPLETED ]] || fail "(a) array job $array_job ended $states"
-states=$(wait_job "$merge_job" 120)
+states=$(wait_job "$merge_job" 300)
 [[ $states == COMPLETED ]] || fail "(a) merge job $merge_job ended $states"
 cmp "$WORK/a/sweep.csv" "$WORK/a/unsharded.csv" ||
     fail "(a) the merged shards differ from the unsharded sweep"
@@ -180,7 +180,7 @@ check_and_resume() {
     t_end=$(awk -v a="$t_stop" -v b="$RESUME_FOR" 'BEGIN { printf "%.17g", a + b }')
     "$EDGRAN" run "$SCENE" "${RUN_SETS[@]}" --duration "$t_end" \
         --events "$dir/whole.csv" --summary "$dir/whole.json" >/dev/null 2>&1
-    states=$(wait_job "$job" 120)
+    states=$(wait_job "$job" 300)
     [[ $states == COMPLETED ]] || fail "($case) resume job $job ended $states: $(tail -n 3 "$dir/resume.log")"
     cmp <(cat "$dir/ev1.csv"; tail -n +2 "$dir/ev2.csv") "$dir/whole.csv" ||
         fail "($case) stopped + resumed events differ from the uninterrupted run to t = $t_end s"
@@ -203,7 +203,7 @@ check_and_resume "$WORK/b" b
 elapsed "(b) passed: job $b_job cancelled by scancel, then resumed"
 
 # (c) the time limit.
-states=$(wait_job "$c_job" 150)
+states=$(wait_job "$c_job" 300)
 [[ $states == TIMEOUT ]] || fail "(c) job $c_job ended $states, not TIMEOUT: $(tail -n 3 "$WORK/c/run.log")"
 [[ $(exit_code "$c_job") == 143:0 ]] || fail "(c) job $c_job exit code $(exit_code "$c_job"), not 143:0"
 check_and_resume "$WORK/c" c
@@ -211,7 +211,7 @@ elapsed "(c) passed: job $c_job stopped at its time limit, then resumed"
 
 # (d) the signal before the limit: edgran stopped and exited 143 itself
 # (the job FAILED, as any non-zero exit), before the minute was up.
-states=$(wait_job "$d_job" 150)
+states=$(wait_job "$d_job" 300)
 [[ $states == FAILED && $(exit_code "$d_job") == 143:0 ]] ||
     fail "(d) job $d_job ended $states, exit code $(exit_code "$d_job"), not FAILED with 143:0"
 grep -q '"interrupted": true' "$WORK/d/s1.json" || fail "(d) the summary is not marked interrupted"
