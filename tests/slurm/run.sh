@@ -69,7 +69,21 @@ fi
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/edgran-slurm.XXXXXX")
 mkdir -p "$WORK/a" "$WORK/b" "$WORK/c" "$WORK/d"
 scripts/slurm-local.sh start
-[[ -z $was_up ]] && trap 'scripts/slurm-local.sh stop' EXIT
+JOBS=()
+# On the way out: the test's jobs cancelled (a failure may leave one
+# running, or held by SIGSTOP), and the cluster stopped if it started it.
+cleanup() {
+    local i
+    if [[ ${#JOBS[@]} -gt 0 ]]; then
+        scancel "${JOBS[@]}" 2>/dev/null || true
+        for ((i = 0; i < 40; i++)); do
+            [[ -z $(squeue -h -j "$(IFS=,; echo "${JOBS[*]}")" 2>/dev/null) ]] && break
+            sleep 1
+        done
+    fi
+    [[ -n $was_up ]] || scripts/slurm-local.sh stop
+}
+trap cleanup EXIT
 elapsed "cluster up"
 
 # The state of job $1 (every task of an array): PENDING, RUNNING, COMPLETED, ...
@@ -108,6 +122,7 @@ simulated_time() {
 physics_of() {
     grep -vE '"(wall_time|events_per_second)"' "$1"
 }
+# Submits a job of one core; prints its id.
 submit() {
     sbatch --parsable --chdir="$REPO" --cpus-per-task=1 "$@"
 }
@@ -122,6 +137,7 @@ if "$EDGRAN" resume --help >/dev/null 2>&1; then
     wait_size "$WORK/c/ev1.csv" 120 1000000
     c_pid=$(<"$WORK/c/pid")
     grep -qF "$WORK/c/run.ck" "/proc/$c_pid/cmdline" || fail "(c) process $c_pid is not the job's edgran"
+    JOBS+=("$c_job")
     kill -STOP "$c_pid"
     elapsed "(c) job $c_job running, held until its time limit"
     # (d) --signal=B:TERM@20: SIGTERM to the batch shell (edgran, after
@@ -131,6 +147,7 @@ if "$EDGRAN" resume --help >/dev/null 2>&1; then
         --output="$WORK/d/run.log" \
         --wrap="exec '$EDGRAN' run $SCENE --set grains.count=300 --duration 1000 \
             --summary '$WORK/d/s1.json' --checkpoint '$WORK/d/run.ck'")
+    JOBS+=("$d_job")
 else
     has_resume=""
 fi
@@ -141,6 +158,7 @@ merge_job=$(SCENE=$SCENE SWEEP_ARGS=$SWEEP_ARGS SHARDS=2 OUT=$WORK/a EDGRAN=$EDG
     scripts/slurm-sweep.sh submit --cpus-per-task=1 --time=10 2>"$WORK/a/submit.txt")
 array_job=$(sed -n 's/^submitted array job \([0-9]*\) .*/\1/p' "$WORK/a/submit.txt")
 [[ -n $array_job && -n $merge_job ]] || fail "(a) submission: $(cat "$WORK/a/submit.txt")"
+JOBS+=("$array_job" "$merge_job")
 # shellcheck disable=SC2086 # SWEEP_ARGS is words, as in the sweep script
 "$EDGRAN" sweep "$SCENE" $SWEEP_ARGS -o "$WORK/a/unsharded.csv" 2>/dev/null
 states=$(wait_job "$array_job" 300)
@@ -175,6 +193,7 @@ check_and_resume() {
     job=$(submit --job-name=edgran-resume --output="$dir/resume.log" \
         --wrap="exec '$EDGRAN' resume '$dir/run.ck' --duration $RESUME_FOR \
             --events '$dir/ev2.csv' --summary '$dir/s2.json'")
+    JOBS+=("$job")
     # The uninterrupted run to the same end: resume runs to t_stop + 0.2
     # in f64; awk adds the same doubles and prints the sum exactly.
     t_end=$(awk -v a="$t_stop" -v b="$RESUME_FOR" 'BEGIN { printf "%.17g", a + b }')
@@ -193,6 +212,7 @@ check_and_resume() {
 b_job=$(submit --job-name=edgran-cancel --output="$WORK/b/run.log" \
     --wrap="exec '$EDGRAN' run $SCENE ${RUN_SETS[*]@Q} --duration 1000 \
         --events '$WORK/b/ev1.csv' --summary '$WORK/b/s1.json' --checkpoint '$WORK/b/run.ck'")
+JOBS+=("$b_job")
 wait_size "$WORK/b/ev1.csv" 120 1000000
 sleep 1
 scancel "$b_job"
