@@ -120,7 +120,7 @@ munge_works() {
     munge -n 2>/dev/null | unmunge >/dev/null 2>&1
 }
 
-# The pid in a pid file, if that process is alive.
+# True when the process of pid file $1 is alive.
 alive() {
     local pid
     [[ -s $1 ]] || return 1
@@ -128,11 +128,12 @@ alive() {
     kill -0 "$pid" 2>/dev/null
 }
 
+# The node's state as sinfo shows it: idle, mix, alloc, down, drain, ...
 node_state() {
     sinfo -h -N -n "$HOST" -o %t 2>/dev/null | head -n 1
 }
 
-# Waits up to $2 seconds until the node reports a usable state.
+# Waits up to $1 seconds until the node reports a usable state.
 wait_idle() {
     local state="" i
     for ((i = 0; i < $1 * 2; i++)); do
