@@ -23,10 +23,9 @@
 #      advises: edgran gets SIGTERM before the limit, writes its summary
 #      (interrupted) and checkpoint and exits 143 of itself.
 #
-# (b), (c) and (d) need `edgran resume`; with a binary that has none they are
-# skipped with a message. Needs root (to install and start Slurm), or a
-# cluster already started by scripts/slurm-local.sh. Outside CI (CI unset)
-# a machine that cannot run it skips it; under CI it fails.
+# Needs root (to install and start Slurm), or a cluster already started
+# by scripts/slurm-local.sh. Outside CI (CI unset) a machine that cannot
+# run it skips it; under CI it fails.
 #
 #   tests/slurm/run.sh              # the binary: $EDGRAN, else target/release/edgran
 set -euo pipefail
@@ -104,12 +103,15 @@ wait_job() {
     scontrol show job "$1" >&2
     fail "job $1 still '$states' after $2 s"
 }
-# Waits up to $2 s for file $1 to exist and hold at least $3 bytes.
+# Waits up to $2 s for file $1, written by job $4, to hold $3 bytes.
 wait_size() {
-    local i
-    for ((i = 0; i < $2 * 4; i++)); do
+    local i states
+    for ((i = 0; i < $2 * 2; i++)); do
         [[ -f $1 && $(stat -c %s "$1") -ge $3 ]] && return 0
-        sleep 0.25
+        states=$(job_states "$4")
+        grep -qE 'PENDING|RUNNING|CONFIGURING' <<<"$states" ||
+            fail "job $4 ended ($states) before writing $1: $(tail -n 3 "${1%/*}/run.log" 2>/dev/null)"
+        sleep 0.5
     done
     fail "$1 has not reached $3 bytes after $2 s"
 }
@@ -128,29 +130,24 @@ submit() {
 }
 
 # (c) is started first: its job waits a minute for its time limit.
-if "$EDGRAN" resume --help >/dev/null 2>&1; then
-    has_resume=yes
-    c_job=$(submit --job-name=edgran-limit --time=1 --output="$WORK/c/run.log" \
-        --wrap="echo \$\$ > '$WORK/c/pid'; exec '$EDGRAN' run $SCENE ${RUN_SETS[*]@Q} --duration 1000 \
-            --events '$WORK/c/ev1.csv' --summary '$WORK/c/s1.json' --checkpoint '$WORK/c/run.ck'")
-    # Held still once it runs, until Slurm's SIGCONT and SIGTERM at the limit.
-    wait_size "$WORK/c/ev1.csv" 120 1000000
-    c_pid=$(<"$WORK/c/pid")
-    grep -qF "$WORK/c/run.ck" "/proc/$c_pid/cmdline" || fail "(c) process $c_pid is not the job's edgran"
-    JOBS+=("$c_job")
-    kill -STOP "$c_pid"
-    elapsed "(c) job $c_job running, held until its time limit"
-    # (d) --signal=B:TERM@20: SIGTERM to the batch shell (edgran, after
-    # exec) 20 s before the limit. Slurm looks every 30 s and sends it
-    # early rather than late, so it comes 10 to 40 s after the start.
-    d_job=$(submit --job-name=edgran-signal --time=1 --signal=B:TERM@20 \
-        --output="$WORK/d/run.log" \
-        --wrap="exec '$EDGRAN' run $SCENE --set grains.count=300 --duration 1000 \
-            --summary '$WORK/d/s1.json' --checkpoint '$WORK/d/run.ck'")
-    JOBS+=("$d_job")
-else
-    has_resume=""
-fi
+c_job=$(submit --job-name=edgran-limit --time=1 --output="$WORK/c/run.log" \
+    --wrap="echo \$\$ > '$WORK/c/pid'; exec '$EDGRAN' run $SCENE ${RUN_SETS[*]@Q} --duration 1000 \
+        --events '$WORK/c/ev1.csv' --summary '$WORK/c/s1.json' --checkpoint '$WORK/c/run.ck'")
+JOBS+=("$c_job")
+# Held still once it runs, until Slurm's SIGCONT and SIGTERM at the limit.
+wait_size "$WORK/c/ev1.csv" 120 1000000 "$c_job"
+c_pid=$(<"$WORK/c/pid")
+grep -qF "$WORK/c/run.ck" "/proc/$c_pid/cmdline" || fail "(c) process $c_pid is not the job's edgran"
+kill -STOP "$c_pid"
+elapsed "(c) job $c_job running, held until its time limit"
+# (d) --signal=B:TERM@20: SIGTERM to the batch shell (edgran, after
+# exec) 20 s before the limit. Slurm looks every 30 s and sends it
+# early rather than late, so it comes 10 to 40 s after the start.
+d_job=$(submit --job-name=edgran-signal --time=1 --signal=B:TERM@20 \
+    --output="$WORK/d/run.log" \
+    --wrap="exec '$EDGRAN' run $SCENE --set grains.count=300 --duration 1000 \
+        --summary '$WORK/d/s1.json' --checkpoint '$WORK/d/run.ck'")
+JOBS+=("$d_job")
 
 # (a) The array of sweep shards and the merge.
 SWEEP_ARGS="--vary field.amplitude=2.06e5:3.1e5:3 --seeds 2 --duration 0.2 --set grains.count=300"
@@ -168,13 +165,6 @@ states=$(wait_job "$merge_job" 300)
 cmp "$WORK/a/sweep.csv" "$WORK/a/unsharded.csv" ||
     fail "(a) the merged shards differ from the unsharded sweep"
 elapsed "(a) passed: array job $array_job (2 shards) and merge $merge_job equal the unsharded sweep"
-
-if [[ -z $has_resume ]]; then
-    echo "SKIPPED (b),(c),(d): edgran has no resume subcommand yet" >&2
-    rm -rf "$WORK"
-    elapsed "done"
-    exit 0
-fi
 
 # The exit code Slurm recorded for job $1: 143:0 when edgran itself
 # exited 143 after handling SIGTERM (0:15 or 0:9 if a signal killed it).
@@ -213,7 +203,7 @@ b_job=$(submit --job-name=edgran-cancel --output="$WORK/b/run.log" \
     --wrap="exec '$EDGRAN' run $SCENE ${RUN_SETS[*]@Q} --duration 1000 \
         --events '$WORK/b/ev1.csv' --summary '$WORK/b/s1.json' --checkpoint '$WORK/b/run.ck'")
 JOBS+=("$b_job")
-wait_size "$WORK/b/ev1.csv" 120 1000000
+wait_size "$WORK/b/ev1.csv" 120 1000000 "$b_job"
 sleep 1
 scancel "$b_job"
 states=$(wait_job "$b_job" 60)
