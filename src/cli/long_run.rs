@@ -386,7 +386,7 @@ fn continued_series(
             ),
         ));
     };
-    let (reach, min_cluster) = (scene.screening.reach, scene.analysis.min_cluster);
+    let (reach, min_cluster) = (scene.cluster_reach(), scene.analysis.min_cluster);
     match is_marked_file(path, saved.series_file.as_ref()) {
         Some(bytes) => Ok(SeriesWriter::continuing(
             cut_back(path, bytes)?,
