@@ -13,7 +13,7 @@ use std::f64::consts::PI;
 
 mod common;
 use common::{
-    assert_time, e1, first_liftoff, folder, grains_csv, resting_sized, Events, Row, A, HEAVY, RHO,
+    assert_time, e1, first_liftoff, folder, grains_csv, resting_sized, Events, Row, A, G, HEAVY, RHO, ZETA3,
 };
 
 /// What a bounded run did.
@@ -174,16 +174,19 @@ fn lift_off_beside_a_touching_neighbour_slides_along_it() {
 }
 
 #[test]
-fn lift_off_under_a_bigger_neighbour_needs_a_separation_floor() {
+fn lift_off_under_a_bigger_neighbour_hops_apart_or_takes_the_floor() {
     // Grains of radii a and 2a touching on the plate: their centres are
     // a apart in height, so the contact normal is oblique. When the big
     // one lifts (the small one is heavy), the small one lies below its
     // contact, and they separate: no collision. When the small one lifts
     // under the big heavy one, it is pressed into it with no speed to get
     // away: hard spheres would collide for ever at the lift-off instant.
-    // Without contact.min_separation_speed that is an error naming the
-    // grains; with s > 0 the small grain leaves the contact at s along the
-    // normal (the big one is immobile), and the run goes on. (That push
+    // Without contact.min_separation_speed the small grain hops off along
+    // the normal at the speed that lifts it, against the acceleration A
+    // pressing it in, to a hundredth of the mean radius, sqrt(2 A h) (the
+    // run goes on; before, it stopped with an error naming the grains);
+    // with s > 0 it leaves the contact at s along the normal (the big one
+    // is immobile). (That push
     // sends it down onto the plate at its lift-off instant: it must not
     // settle there, for the lift-off condition holds then.)
     let d = (9.0f64 - 1.0).sqrt() * A; // planar distance of contact
@@ -211,16 +214,16 @@ fn lift_off_under_a_bigger_neighbour_needs_a_separation_floor() {
             resting_sized(x, y, HEAVY, 2.0 * A),
         ];
         let name = format!("small{deg}");
-        let out = run_bounded(&name, &small_lifts, &field_scene(""), 10_000);
-        let err = out.error.expect("pressed together without a floor");
-        let message = err.to_string();
-        assert!(
-            message.contains("grains 0 and 1") && message.contains("min_separation_speed"),
-            "{message}"
-        );
-        let s = 2e-3;
-        let floor = format!("min_separation_speed = {s:?}\n");
-        let events = run_to_end(&name, &small_lifts, &field_scene(&floor));
+        // At lift-off the contact force balances gravity; in flight q E =
+        // (kq / kF) m g: the small grain accelerates up at (kq/kF - 1) g,
+        // and along the normal from the big grain (n_z = -1/3) that
+        // presses the pair together at A = (kq/kF - 1) g / 3.
+        let kq_over_kf = (2.0 * PI.powi(3) / 3.0) / (4.0 * PI * (ZETA3 + 1.0 / 6.0));
+        let press = (kq_over_kf - 1.0) * G / 3.0;
+        let hop = (2.0 * press * 0.01 * 1.5 * A).sqrt();
+        let floor = format!("min_separation_speed = {:?}\n", 2e-3);
+        for (extra, s) in [(String::new(), hop), (floor, 2e-3)] {
+        let events = run_to_end(&name, &small_lifts, &field_scene(&extra));
         let hit = events
             .iter()
             .find(|e| e.kind == EventKind::Collision && e.grain == 0)
@@ -240,8 +243,11 @@ fn lift_off_under_a_bigger_neighbour_needs_a_separation_floor() {
             -1.0 / 3.0,
         ];
         let vn: f64 = (0..3).map(|k| hit.velocity[k] * n[k]).sum();
-        assert!((vn - s).abs() <= 1e-9 * s, "{name}: {vn} vs {s}");
+        // (The hop's acceleration is that of the lift-off instant, to
+        // round-off of the contact.)
+        assert!((vn - s).abs() <= 1e-6 * s, "{name}: {vn} vs {s}");
         assert!(most_collisions_at_one_instant(&events) <= 1);
+        }
     }
 }
 

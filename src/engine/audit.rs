@@ -8,6 +8,58 @@ use super::world::World;
 use crate::error::{Error, Result};
 
 impl World {
+    /// Grain `i`'s state after an event that changed it is finite: its
+    /// anchor position and velocity, charge and electric term (always on,
+    /// audit or not; one sum of eight numbers per changed grain). A NaN or
+    /// an infinity is an error naming the grain, the quantity and the
+    /// scene keys it comes from.
+    #[inline(always)]
+    pub(super) fn check_finite(&self, i: usize) -> Result<()> {
+        let g = &self.grains[i];
+        let f = &g.flight;
+        let sum = f.r0.x + f.r0.y + f.r0.z + f.v0.x + f.v0.y + f.v0.z + g.charge + f.electric;
+        if sum.is_finite() {
+            return Ok(());
+        }
+        self.non_finite(i)
+    }
+
+    /// The error of [`World::check_finite`]: which value of grain `i` is not
+    /// finite and the keys that most likely made it.
+    #[cold]
+    #[inline(never)]
+    fn non_finite(&self, i: usize) -> Result<()> {
+        let g = &self.grains[i];
+        let f = &g.flight;
+        let finite = |v: &nalgebra::Vector3<f64>| v.iter().all(|c| c.is_finite());
+        let (what, keys) = if !g.charge.is_finite() || !f.electric.is_finite() {
+            (
+                format!("charge {:?} C", g.charge),
+                "field.amplitude, grains.radius, grains.density, screening.* (threshold_scatter)",
+            )
+        } else if !finite(&f.v0) {
+            (
+                format!("velocity {:?} m/s", f.v0.as_slice()),
+                "contact.* (restitutions, plate_roughness, min_separation_speed), field.amplitude, \
+                 grains.density",
+            )
+        } else if !finite(&f.r0) {
+            (
+                format!("position {:?} m", f.r0.as_slice()),
+                "cell.*, grains.* (init file), numerics.root_tolerance",
+            )
+        } else {
+            // Finite values whose sum overflows: not an error.
+            return Ok(());
+        };
+        Err(Error::Simulation {
+            time: self.now,
+            message: format!(
+                "grain {i} has a non-finite {what} after this event (likely from {keys})"
+            ),
+        })
+    }
+
     /// Checks grain `i` against the gap and its neighbours.
     pub(super) fn audit_grain(&self, i: usize) -> Result<()> {
         let t = self.now;

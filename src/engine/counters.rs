@@ -41,6 +41,9 @@ pub struct Counters {
     /// Zeros of the field at which the resting grains drew new threshold
     /// offsets (`screening.threshold_scatter`; system events).
     pub field_zeros: u64,
+    /// Pairs pressed together after a collision that hopped apart (a Zeno
+    /// stall cut off; without `contact.min_separation_speed`).
+    pub pressed_hops: u64,
 }
 
 impl Counters {

@@ -196,10 +196,13 @@ impl Simulation {
             self.sched.counters.dislodged += 1;
         }
         self.sched.counters.events[EventKind::Collision.index()] += 1;
-        let world = &self.world;
-        if world.params.min_separation_speed == 0.0 && !world.all_force_free() {
-            world.check_not_pressed(i, j, world.image_shift(image))?;
+        if self.world.params.min_separation_speed == 0.0 && !self.world.all_force_free() {
+            let shift = self.world.image_shift(image);
+            if self.world.part_if_pressed(i, j, shift) {
+                self.sched.counters.pressed_hops += 1;
+            }
         }
+        let world = &self.world;
         if handler.wants_records() {
             let sigma = world.grains[i].radius + world.grains[j].radius;
             for (k, partner) in [(i, j), (j, i)] {
@@ -245,8 +248,12 @@ impl Simulation {
         }
     }
 
-    /// Audit after an event that involved `involved`.
+    /// After an event that involved `involved`: their states are finite
+    /// (always) and, with `--audit`, the audit.
     pub(super) fn after_event(&mut self, involved: &[usize]) -> Result<()> {
+        for &i in involved {
+            self.world.check_finite(i)?;
+        }
         if !self.audit {
             return Ok(());
         }

@@ -67,6 +67,7 @@ impl Simulation {
             {
                 break;
             }
+            self.watchdog.entry(I, time)?;
             self.world.now = time;
             self.sched.counters.calendar_pops += 1;
             done += 1;

@@ -40,6 +40,7 @@ mod rules;
 mod scheduler;
 mod setup;
 pub mod spatial;
+mod watchdog;
 mod world;
 
 pub use counters::{Counters, RunEnd, RunMonitor, Unmonitored};
@@ -53,6 +54,7 @@ use crate::scene::{GrainInit, Scene};
 use nalgebra::Vector3;
 use pending::{PairCandidate, Pending, PlateCache, RunnerUp};
 use scheduler::Scheduler;
+use watchdog::Watchdog;
 use world::World;
 
 /// From this many grains on a collision prefetches what it will read
@@ -78,6 +80,8 @@ pub struct Simulation {
     /// across calls of [`Simulation::run`] so that a run made of many
     /// short calls (one per sample) still asks it.
     ticks: u32,
+    /// Stops a run whose time no longer advances.
+    watchdog: Watchdog,
 }
 
 impl Simulation {
@@ -115,6 +119,7 @@ impl Simulation {
             prefetch: n >= PREFETCH_FROM_GRAINS,
             lone: false,
             ticks: 0,
+            watchdog: Watchdog::new(n),
         };
         sim.lone = sim.is_lone_flier_run();
         for i in 0..n {
@@ -251,6 +256,7 @@ impl Simulation {
                 message: format!("grain {i}: event at {t:?} s is in the past"),
             });
         }
+        self.watchdog.entry(i, t)?;
         self.world.now = t;
         self.sched.counters.calendar_pops += 1;
         self.dispatch(i, handler)?;

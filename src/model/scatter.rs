@@ -102,7 +102,12 @@ impl ThresholdScatter {
 /// force `chi kF a^2 E^2` balances gravity at `E = threshold`, so
 /// `chi_eff = chi (mean / threshold)^2`. The grain's flight charge is
 /// `chi_eff kq a^2 E`, which keeps the force continuous at lift-off.
+/// Without gravity both thresholds are zero (a grain lifts in any field)
+/// and the factor is `chi`.
 pub fn charge_factor_at_threshold(chi: f64, mean: f64, threshold: f64) -> f64 {
+    if mean == threshold {
+        return chi;
+    }
     let r = mean / threshold;
     chi * r * r
 }
@@ -110,6 +115,15 @@ pub fn charge_factor_at_threshold(chi: f64, mean: f64, threshold: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn without_gravity_the_charge_factor_is_the_screening_factor() {
+        // Zero gravity: E1 = 0, so mean and scattered thresholds are 0
+        // (0 / 0 before); a threshold equal to the mean changes nothing.
+        assert_eq!(charge_factor_at_threshold(0.7, 0.0, 0.0), 0.7);
+        assert_eq!(charge_factor_at_threshold(0.7, 2.0, 2.0), 0.7);
+        assert_eq!(charge_factor_at_threshold(0.5, 1.0, 2.0), 0.125);
+    }
 
     #[test]
     fn logistic_quantile_inverts_the_cdf() {

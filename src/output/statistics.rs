@@ -130,6 +130,9 @@ pub struct Summary {
     /// Resting grains knocked loose by impacts (`contact.dislodge`; each is
     /// also a `collision` row, never a `liftoff`).
     pub dislodged: u64,
+    /// Pairs pressed together after a collision that hopped apart instead
+    /// of stalling the run (docs/model.md, "Grain-grain collisions").
+    pub pressed_hops: u64,
     /// Grain-grain collisions per grain per simulated second.
     pub collisions_per_grain_per_second: f64,
     /// Mean normal approach speed of grain-grain collisions, m/s.
@@ -231,6 +234,7 @@ impl Statistics {
                 0.0
             },
             dislodged: counters.dislodged,
+            pressed_hops: counters.pressed_hops,
             collisions_per_grain_per_second: if facts.grains > 0 {
                 per_time(2.0 * self.grain_impacts as f64) / facts.grains as f64
             } else {
@@ -302,6 +306,12 @@ impl Summary {
                 self.dislodged
             ));
         }
+        if self.pressed_hops > 0 {
+            s.push_str(&format!(
+                "pressed pairs hopped apart: {}\n",
+                self.pressed_hops
+            ));
+        }
         if let Some(z) = self.compressibility {
             s.push_str(&format!("compressibility factor Z = {z:.6}\n"));
         }
@@ -323,7 +333,8 @@ impl Summary {
                 serde_json::to_string_pretty(self).map_err(|e| Error::Output(e.to_string()))?;
             std::fs::write(path, text + "\n").map_err(io)
         } else {
-            let mut w = csv::Writer::from_path(path).map_err(|e| Error::Output(e.to_string()))?;
+            let mut w = csv::Writer::from_path(path)
+                .map_err(|e| Error::Output(format!("{}: {e}", path.display())))?;
             let mut rows: Vec<(String, String)> = vec![
                 ("grains".into(), self.grains.to_string()),
                 (
@@ -344,6 +355,7 @@ impl Summary {
                     format!("{:?}", self.events_per_second),
                 ),
                 ("dislodged".into(), self.dislodged.to_string()),
+                ("pressed_hops".into(), self.pressed_hops.to_string()),
                 (
                     "collisions_per_grain_per_second".into(),
                     format!("{:?}", self.collisions_per_grain_per_second),

@@ -1,14 +1,13 @@
 //! Grains pressed together after a collision: the separation floor
-//! `contact.min_separation_speed`, and without it the check that stops a
-//! run that would stall (a Zeno sequence of collisions at one instant).
+//! `contact.min_separation_speed`, and without it the hop that parts a
+//! pair that would otherwise stall the run (a Zeno sequence of
+//! collisions at one instant).
 //!
-//! Owns that floor and that check; the collision is
-//! `rules/collision.rs`.
+//! Owns that floor and that hop; the collision is `rules/collision.rs`.
 
 use crate::engine::grain::{Grain, Phase};
 use crate::engine::predict::{contact_status_grain_grain, touch_gap, ContactStatus};
 use crate::engine::world::World;
-use crate::error::{Error, Result};
 use nalgebra::Vector3;
 
 impl World {
@@ -49,36 +48,63 @@ impl World {
         }
     }
 
-    /// After the collision of `i` and `j` (`j` shifted by `shift`): an
-    /// error if they are still pressed together (see
-    /// [`ContactStatus::Pressed`]). Without a separation floor the next
-    /// collision would come at this same instant, and the next, for ever.
-    pub(in crate::engine) fn check_not_pressed(
-        &self,
+    /// After the collision of `i` and `j` (`j` shifted by `shift`): if
+    /// they are still pressed together (see [`ContactStatus::Pressed`]),
+    /// the next collision would come at this same instant, and the next,
+    /// for ever (a Zeno stall). Then the pair hops apart along the line of
+    /// centres at the speed that carries it, against the acceleration `A`
+    /// pressing it together, to the height of a surface asperity, `h =`
+    /// [`HOP_HEIGHT`] times the mean radius: `s = sqrt(2 A h)`, the extra
+    /// impulse shared so that momentum is kept (all of it to a flier
+    /// against a resting grain). Returns whether it hopped.
+    pub(in crate::engine) fn part_if_pressed(
+        &mut self,
         i: usize,
         j: usize,
         shift: Vector3<f64>,
-    ) -> Result<()> {
+    ) -> bool {
         let phase = self.params.field.sin_cos_at(self.now);
         let rel = self.relative_motion(i, j, shift, phase);
         let sigma = self.grains[i].radius + self.grains[j].radius;
-        let status = contact_status_grain_grain(
-            rel.dr,
-            rel.dv,
-            rel.vertical.acceleration(0.0),
-            touch_gap(sigma),
-            true,
-        );
+        let accel = rel.vertical.acceleration(0.0);
+        let status = contact_status_grain_grain(rel.dr, rel.dv, accel, touch_gap(sigma), true);
         if status != ContactStatus::Pressed {
-            return Ok(());
+            return false;
         }
-        Err(Error::Simulation {
-            time: self.now,
-            message: format!(
-                "grains {i} and {j} are pressed together by the field or gravity with no speed to \
-                 separate: hard spheres would collide again and again at this instant (a Zeno \
-                 stall); set contact.min_separation_speed > 0"
-            ),
-        })
+        // The distance's second derivative (negative: pressed), at the
+        // radial speed the pair has now (none to speak of).
+        let dist = rel.dr.norm();
+        let radial = (rel.dr.dot(&rel.dv) / dist).max(0.0);
+        let parting =
+            (rel.dv.norm_squared() - radial * radial) / dist + rel.dr.z * accel / dist;
+        let hop = (2.0 * (-parting).max(0.0) * HOP_HEIGHT * 0.5 * sigma).sqrt();
+        let n = -rel.dr / dist;
+        let (gi, gj) = (self.grains[i], self.grains[j]);
+        let (ri, vi) = self.raw_state(i, self.now);
+        let (rj, vj) = self.raw_state(j, self.now);
+        let deficit = hop - radial;
+        let (vi, vj) = match (gi.phase, gj.phase) {
+            (Phase::Flying, Phase::Flying) => {
+                let total = gi.mass + gj.mass;
+                (
+                    vi + n * (deficit * gj.mass / total),
+                    vj - n * (deficit * gi.mass / total),
+                )
+            }
+            (Phase::Flying, Phase::Resting) => (vi + n * deficit, vj),
+            (Phase::Resting, Phase::Flying) => (vi, vj - n * deficit),
+            (Phase::Resting, Phase::Resting) => return false,
+        };
+        for (k, r, v, g) in [(i, ri, vi, gi), (j, rj, vj, gj)] {
+            if g.is_flying() {
+                self.relaunch(k, r, v, g.charge);
+            }
+        }
+        true
     }
 }
+
+/// The height, in mean radii, to which a pair pressed together hops apart
+/// (see [`World::part_if_pressed`]): the scale of the asperities of real
+/// grains, a hundredth of their size.
+pub(in crate::engine) const HOP_HEIGHT: f64 = 0.01;
