@@ -7,18 +7,32 @@
 use super::world::World;
 use crate::error::{Error, Result};
 
+/// The fraction of its radius a grain may move in one unit of round-off
+/// of the clock (the audit's tolerance on overlaps and on the gap).
+const RESOLVED_FRACTION: f64 = 1e-9;
+
+/// [`RESOLVED_FRACTION`] over the machine epsilon: the largest `|v| t` of
+/// a grain, in radii.
+const RESOLVED_PER_EPSILON: f64 = RESOLVED_FRACTION / f64::EPSILON;
+
 impl World {
     /// Grain `i`'s state after an event that changed it is finite: its
     /// anchor position and velocity, charge and electric term (always on,
-    /// audit or not; one sum of eight numbers per changed grain). A NaN or
-    /// an infinity is an error naming the grain, the quantity and the
-    /// scene keys it comes from.
+    /// audit or not; one sum of eight numbers per changed grain), and slow
+    /// enough that the clock's round-off still resolves its contacts. A
+    /// NaN, an infinity or a runaway speed is an error naming the grain,
+    /// the quantity and the scene keys it comes from.
     #[inline(always)]
     pub(super) fn check_finite(&self, i: usize) -> Result<()> {
         let g = &self.grains[i];
         let f = &g.flight;
         let sum = f.r0.x + f.r0.y + f.r0.z + f.v0.x + f.v0.y + f.v0.z + g.charge + f.electric;
-        if sum.is_finite() {
+        // In one unit of round-off of the clock, eps t, the grain moves
+        // |v| eps t: beyond RESOLVED_FRACTION of its radius its contacts are
+        // no longer exact (the audit's tolerance).
+        let reach = f.v0.norm_squared() * (self.now * self.now);
+        let allowed = RESOLVED_PER_EPSILON * g.radius;
+        if sum.is_finite() && reach <= allowed * allowed {
             return Ok(());
         }
         self.non_finite(i)
@@ -48,6 +62,18 @@ impl World {
                 format!("position {:?} m", f.r0.as_slice()),
                 "cell.*, grains.* (init file), numerics.root_tolerance",
             )
+        } else if f.v0.norm() * self.now > RESOLVED_PER_EPSILON * g.radius {
+            return Err(Error::Simulation {
+                time: self.now,
+                message: format!(
+                    "grain {i} moves at {:?} m/s: in one round-off of the clock ({:?} s) it moves \
+                     more than {RESOLVED_FRACTION:?} of its radius, so its contacts are no longer \
+                     exact (the field heating the grains without bound? look at \
+                     contact.plate_restitution = 1, contact.grain_restitution = 1, field.amplitude)",
+                    f.v0.norm(),
+                    f64::EPSILON * self.now
+                ),
+            });
         } else {
             // Finite values whose sum overflows: not an error.
             return Ok(());

@@ -24,6 +24,9 @@
 //! - `overrides.rs`: one `--set section.key=value`, checked against the schema;
 //! - `validate.rs`: the checks of every value and combination, section by
 //!   section;
+//! - `resolution.rs`: the resolutions of the clock and of the positions a
+//!   scene must leave the engine (field frequency, clearance of the gap,
+//!   smallest radius, root tolerance);
 //! - `placement.rs`: random (`rest`, `gas`) and lattice placement, species;
 //! - `init_file.rs`: the reader of initial-state CSV files;
 //! - `grid.rs`: the cell list behind the overlap checks of placement and
@@ -35,6 +38,7 @@ mod init_file;
 mod overrides;
 mod parse;
 mod placement;
+mod resolution;
 mod validate;
 
 pub use config::{
