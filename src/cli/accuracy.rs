@@ -639,10 +639,7 @@ fn panels(rows: &[Row]) -> Vec<AccuracyPanel> {
 /// Runs the study and writes its files.
 pub fn run(args: AccuracyArgs) -> Result<()> {
     let methods = check(&args)?;
-    std::fs::create_dir_all(&args.out).map_err(|source| Error::Io {
-        path: args.out.clone(),
-        source,
-    })?;
+    super::outputs::check_folder(&args.out)?;
     let mut scene = scene::load(&args.scene, &[])?;
     // Long enough for the asked hits: the reference says if it is not.
     scene.run.duration = scene.run.duration.max(1.0);

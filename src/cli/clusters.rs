@@ -111,6 +111,9 @@ pub fn run(args: ClustersArgs) -> Result<()> {
             args.reach
         )));
     }
+    if let Some(path) = &args.picture {
+        super::outputs::check_file(path)?;
+    }
     let state = load_state(&args.state, args.cell)?;
     for (key, value) in [("--amplitude", args.amplitude), ("--e1", args.e1)] {
         if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {

@@ -86,6 +86,9 @@ pub fn coarsening_report(origin: &str, window: [f64; 2], t0: f64, fit: &Coarseni
 
 /// Runs `edgran coarsening`.
 pub fn run(args: CoarseningArgs) -> Result<()> {
+    if let Some(path) = &args.output {
+        super::outputs::check_file(path)?;
+    }
     let series = read_series_csv(&args.series)?;
     let from = args.from.unwrap_or(f64::NEG_INFINITY);
     let to = args.to.unwrap_or(f64::INFINITY);

@@ -170,6 +170,7 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
     for p in &args.plot {
         ImageFormat::from_path(p)?;
     }
+    super::outputs::check_files(args.output.iter().chain(&args.plot).map(PathBuf::as_path))?;
     let mut out: Box<dyn Write> = match &args.output {
         Some(p) => Box::new(create(p)?),
         None => Box::new(std::io::stdout()),
@@ -255,6 +256,7 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     for p in &args.plot {
         ImageFormat::from_path(p)?;
     }
+    super::outputs::check_files(std::iter::once(&args.output).chain(&args.plot).map(PathBuf::as_path))?;
     let mut out = create(&args.output)?;
     let freqs = frequencies(args.fmin, args.fmax, args.points);
     let stop = ctrl_c_flag();

@@ -7,6 +7,7 @@ mod accuracy;
 mod clusters;
 mod coarsening;
 mod hysteresis;
+mod outputs;
 mod progress;
 mod run;
 mod sampling;

@@ -112,6 +112,7 @@ fn isolated_liftoff_field(scene: &scene::Scene) -> Option<f64> {
 /// Runs a scene: events to the CSV, summary to stderr (and a file).
 pub fn run(args: RunArgs) -> Result<()> {
     let scene = load_scene(&args)?;
+    check_outputs(&args, &scene)?;
     let mut sim = build_integrator(
         &scene,
         args.integrator,
@@ -184,6 +185,18 @@ pub fn run(args: RunArgs) -> Result<()> {
     let _ = err.write_all(summary.to_text().as_bytes());
     if let Some(path) = &args.summary {
         summary.write(path)?;
+    }
+    Ok(())
+}
+
+/// Every output of `args` can be written (folders made) before the run:
+/// the events, summary and series files, and the snapshot folder when the
+/// scene has snapshots within the run.
+fn check_outputs(args: &RunArgs, scene: &scene::Scene) -> Result<()> {
+    let files = [&args.events, &args.summary, &args.series];
+    super::outputs::check_files(files.into_iter().flatten().map(PathBuf::as_path))?;
+    if scene.run.snapshots.iter().any(|&t| t <= scene.run.duration) {
+        super::outputs::check_folder(args.snapshots.as_deref().unwrap_or(Path::new("snapshots")))?;
     }
     Ok(())
 }

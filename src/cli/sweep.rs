@@ -67,6 +67,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         sets.push(format!("run.duration={d:?}"));
     }
     let prepared = sweep::prepare_sweep(&args.scene, &sets, grid)?;
+    super::outputs::check_file(&args.output)?;
     let file = std::fs::File::create(&args.output).map_err(|source| Error::Io {
         path: args.output.clone(),
         source,
@@ -130,6 +131,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
 
 /// Reads the shard files, checks them and writes the merged file.
 pub fn merge(args: MergeArgs) -> Result<()> {
+    super::outputs::check_file(&args.output)?;
     let files = args
         .files
         .iter()

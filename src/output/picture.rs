@@ -309,6 +309,25 @@ pub fn write_top_view(state: &State, path: &Path, options: &PictureOptions) -> R
     write_drawing(path, picture_size(state, options), &TopView(state, options))
 }
 
+/// The error of a picture that could not be written to `path`: the
+/// operating system's reason when `path` cannot be opened for writing
+/// (the drawing library reports it only as its own debug text), else the
+/// library's message `e`.
+fn written_or(path: &Path, e: String) -> Error {
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+    {
+        Err(source) => Error::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        Ok(_) => Error::Output(format!("{}: {e}", path.display())),
+    }
+}
+
 /// Something drawn on a plotters area of any backend (PNG or SVG).
 pub trait Drawing {
     /// Draws on `root`.
@@ -323,7 +342,7 @@ pub trait Drawing {
 pub fn write_drawing(path: &Path, size: (u32, u32), drawing: &impl Drawing) -> Result<()> {
     let format = ImageFormat::from_path(path)?;
     register_embedded_font()?;
-    let fail = |e: String| Error::Output(format!("{}: {e}", path.display()));
+    let fail = |e: String| written_or(path, e);
     match format {
         ImageFormat::Png => {
             let root = BitMapBackend::new(path, size).into_drawing_area();

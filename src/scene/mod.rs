@@ -150,12 +150,45 @@ impl Scene {
     /// same grains on every machine; it takes O(N) expected time.
     pub fn initial_grains(&self) -> Result<Vec<GrainInit>> {
         self.validate()?;
+        self.check_memory(crate::platform::memory::available_bytes())?;
         match self.grains.init {
             Init::Rest => self.place_rest(),
             Init::Gas => self.place_gas(),
             Init::Lattice => self.place_lattice(),
             Init::File => self.read_init_file(),
         }
+    }
+}
+
+/// Bytes a grain takes at the peak of a run's setup, an upper bound: its
+/// placement record and the placement grid (about 100 bytes), the
+/// engine's tables (under 300 bytes, `tests/memory.rs`) and room for the
+/// calendar and lists to grow.
+pub const PEAK_BYTES_PER_GRAIN: u64 = 1024;
+
+impl Scene {
+    /// The grains of the scene (`grains.count` and the species) fit in
+    /// `available` bytes at [`PEAK_BYTES_PER_GRAIN`] each; an init file's
+    /// grains are counted when read.
+    pub fn check_memory(&self, available: Option<u64>) -> Result<()> {
+        let Some(available) = available else {
+            return Ok(());
+        };
+        let count = self.grains.count.unwrap_or(0) as u64
+            + self.grains.species.iter().map(|s| s.count as u64).sum::<u64>();
+        let needed = count.saturating_mul(PEAK_BYTES_PER_GRAIN);
+        if needed > available {
+            return Err(Error::scene(
+                "grains.count",
+                format!(
+                    "{count} grains need about {} GiB ({PEAK_BYTES_PER_GRAIN} bytes each), more \
+                     than the {} GiB of memory available",
+                    num(needed as f64 / (1u64 << 30) as f64),
+                    num(available as f64 / (1u64 << 30) as f64)
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
