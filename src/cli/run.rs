@@ -3,7 +3,9 @@
 use crate::engine::{Counters, RunEnd, RunMonitor};
 use crate::error::{Error, Result};
 use crate::model::events::EventHandler;
-use crate::output::{EventCsvWriter, RunFacts, SeriesWriter, SnapshotWriter, Statistics};
+use crate::output::{
+    EventCsvWriter, EventFile, RunFacts, SeriesWriter, SnapshotWriter, Statistics,
+};
 use crate::reference::timestep::{build_integrator, IntegratorKind};
 use crate::scene::{self, Walls};
 use std::io::Write;
@@ -75,7 +77,7 @@ impl RunMonitor for Monitor {
 /// Where events go.
 enum Sink {
     None,
-    File(EventCsvWriter<std::io::BufWriter<std::fs::File>>),
+    File(EventFile<std::fs::File>),
     Stdout(EventCsvWriter<std::io::BufWriter<std::io::Stdout>>),
 }
 
@@ -221,16 +223,7 @@ impl Sink {
             Some(p) if p.as_os_str() == "-" => Sink::Stdout(EventCsvWriter::new(
                 std::io::BufWriter::with_capacity(1 << 16, std::io::stdout()),
             )?),
-            Some(p) => {
-                let file = std::fs::File::create(p).map_err(|e| Error::Io {
-                    path: p.to_path_buf(),
-                    source: e,
-                })?;
-                Sink::File(EventCsvWriter::new(std::io::BufWriter::with_capacity(
-                    1 << 16,
-                    file,
-                ))?)
-            }
+            Some(p) => Sink::File(EventFile::create(p)?),
         })
     }
 }

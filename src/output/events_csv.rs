@@ -32,6 +32,11 @@ impl<W: Write> EventCsvWriter<W> {
         self.rows
     }
 
+    /// The writer, without flushing anything more.
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+
     /// Flushes everything written so far.
     pub fn flush(&mut self) -> Result<()> {
         self.out.flush().map_err(|e| Error::Output(e.to_string()))

@@ -1,4 +1,5 @@
-//! Output: the event CSV stream, the run statistics and summary, the time
+//! Output: the event CSV stream (and its file, cut back to whole rows after
+//! a write error), the run statistics and summary, the time
 //! series, grain states (CSV, extended XYZ), snapshots, top-view pictures,
 //! coarsening plots, the pictures of hysteresis loops and phase diagrams,
 //! the speed-against-error plot and the cost-per-event plot of the benches.
@@ -8,6 +9,7 @@
 
 pub mod accuracy_plot;
 mod cost_plot;
+mod event_file;
 mod events_csv;
 pub mod hysteresis_plot;
 pub mod picture;
@@ -20,6 +22,7 @@ pub mod xyz;
 
 pub use accuracy_plot::{write_accuracy_plot, AccuracyPanel, AccuracyPoint};
 pub use cost_plot::{write_cost_plot, CostCurve};
+pub use event_file::{end_on_whole_row, EventFile};
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, PictureOptions};
 pub use plot::write_coarsening_plot;
