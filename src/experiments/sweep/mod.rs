@@ -22,7 +22,9 @@ pub use grid::{run_seed, PlannedRun, Shard, SweepGrid, Vary};
 pub use measure::{
     check_window, measure_run, measuring_window, window_samples, RunMeasurement, RunStatus,
 };
-pub use table::{merge_results, parse_results, results_row, RowOrder, SweepDescription};
+pub use table::{
+    merge_results, parse_results, results_row, scene_content_hash, RowOrder, SweepDescription,
+};
 
 use crate::engine::{Counters, RunMonitor};
 use crate::error::{Error, Result};
@@ -64,7 +66,7 @@ pub fn prepare_sweep(path: &Path, sets: &[String], grid: SweepGrid) -> Result<Pr
         check_window(&scene).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
         Ok::<Scene, Error>(scene)
     };
-    load(sets)?;
+    let content = scene_content_hash(&load(sets)?)?;
     let scenes = (0..grid.point_count())
         .map(|point| {
             let point_sets = grid.point_overrides(point);
@@ -86,6 +88,7 @@ pub fn prepare_sweep(path: &Path, sets: &[String], grid: SweepGrid) -> Result<Pr
         keys: grid.varies.iter().map(|v| v.key.clone()).collect(),
         seeds: grid.seeds,
         runs: grid.run_count(),
+        content,
     };
     Ok(PreparedSweep {
         grid,

@@ -10,6 +10,7 @@
 //! # vary: field.amplitude=2e5:3e5:5
 //! # seeds: 2
 //! # runs: 10
+//! # scene content: 3f5a0c1d2e4b6a79
 //! run,replica,seed,field.amplitude,gas_fraction,clusters,mean_radius,current,collisions_per_grain_per_second,events
 //! 0,0,8846209437225779911,200000.0,0.0,0,0.0,0.0,0.0,0
 //! ```
@@ -51,6 +52,30 @@ pub struct SweepDescription {
     pub seeds: usize,
     /// Runs of the whole sweep.
     pub runs: usize,
+    /// A hash of the scene's content after `sets` ([`scene_content_hash`]),
+    /// so that shards run from an edited scene file do not merge.
+    pub content: u64,
+}
+
+/// The 64-bit FNV-1a hash of `bytes`, continuing from `hash`.
+fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(hash, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// A hash of what a scene says, independent of where its file lies: every
+/// key after the overrides (as JSON, floats in round-trip form) and, with
+/// `grains.init = "file"`, the init file's bytes.
+pub fn scene_content_hash(scene: &crate::scene::Scene) -> Result<u64> {
+    let text = serde_json::to_string(scene).map_err(|e| Error::Output(e.to_string()))?;
+    let mut hash = fnv1a(0xcbf2_9ce4_8422_2325, text.as_bytes());
+    if let (crate::scene::Init::File, Some(file)) = (scene.grains.init, &scene.grains.file) {
+        let path = scene.base_dir.join(file);
+        let bytes = std::fs::read(&path).map_err(|source| Error::Io { path, source })?;
+        hash = fnv1a(hash, &bytes);
+    }
+    Ok(hash)
 }
 
 /// `text` as one CSV field, quoted when it has to be.
@@ -79,6 +104,7 @@ impl SweepDescription {
             s.push_str(&format!("# vary: {}\n", one_line(vary)));
         }
         s.push_str(&format!("# seeds: {}\n# runs: {}\n", self.seeds, self.runs));
+        s.push_str(&format!("# scene content: {:016x}\n", self.content));
         let columns: Vec<String> = ["run", "replica", "seed"]
             .iter()
             .map(|c| c.to_string())
