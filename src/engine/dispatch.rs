@@ -108,6 +108,7 @@ impl Simulation {
 
     fn on_liftoff(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let LiftOff { record, around } = self.world.lift_off(i);
+        self.world.check_finite(i)?;
         self.predict_each(&around)?;
         self.sched.counters.events[EventKind::Liftoff.index()] += 1;
         handler.on_event(&record)?;
@@ -148,6 +149,7 @@ impl Simulation {
         handler: &mut dyn EventHandler,
         wants_records: bool,
     ) -> Result<()> {
+        self.world.check_finite(i)?;
         self.sched.counters.events[contact.kind.index()] += 1;
         if wants_records {
             let mut rec =
@@ -202,6 +204,8 @@ impl Simulation {
                 self.sched.counters.pressed_hops += 1;
             }
         }
+        self.world.check_finite(i)?;
+        self.world.check_finite(j)?;
         let world = &self.world;
         if handler.wants_records() {
             let sigma = world.grains[i].radius + world.grains[j].radius;
@@ -248,12 +252,8 @@ impl Simulation {
         }
     }
 
-    /// After an event that involved `involved`: their states are finite
-    /// (always) and, with `--audit`, the audit.
+    /// Audit after an event that involved `involved`.
     pub(super) fn after_event(&mut self, involved: &[usize]) -> Result<()> {
-        for &i in involved {
-            self.world.check_finite(i)?;
-        }
         if !self.audit {
             return Ok(());
         }

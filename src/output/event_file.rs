@@ -95,11 +95,16 @@ impl<W: Write> EventHandler for EventFile<W> {
     }
 }
 
-/// Cuts the file `path` after its last newline (rows end in one) and
-/// returns its new length.
+/// Cuts the regular file `path` after its last newline (rows end in one)
+/// and returns its new length.
 pub fn end_on_whole_row(path: &Path) -> std::io::Result<u64> {
     let mut file = std::fs::OpenOptions::new().read(true).write(true).open(path)?;
-    let len = file.metadata()?.len();
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        // A device or a pipe: nothing to cut (and reading it may not end).
+        return Err(std::io::Error::other("not a regular file, left as it is"));
+    }
+    let len = meta.len();
     let from = len.saturating_sub(LONGEST_ROW);
     file.seek(SeekFrom::Start(from))?;
     let mut tail = Vec::with_capacity((len - from) as usize);
