@@ -35,7 +35,11 @@ fn threshold_scatter_without_gravity_gives_finite_contact_charges() {
     let mut sim = Simulation::new(&scene).unwrap();
     let mut events = Events::default();
     sim.run(&mut events, &mut Unmonitored).unwrap();
-    let lifts: Vec<_> = events.0.iter().filter(|e| e.kind == EventKind::Liftoff).collect();
+    let lifts: Vec<_> = events
+        .0
+        .iter()
+        .filter(|e| e.kind == EventKind::Liftoff)
+        .collect();
     assert!(!lifts.is_empty());
     let kq = 2.0 * std::f64::consts::PI.powi(3) / 3.0 * common::EPS0;
     for e in &events.0 {
@@ -45,7 +49,10 @@ fn threshold_scatter_without_gravity_gives_finite_contact_charges() {
         // Four grains 4 mm apart have no resting neighbour: chi = 1.
         let field = 3e5 * (2.0 * std::f64::consts::PI * 40.0 * e.time).sin();
         let want = kq * A * A * field;
-        assert!((e.charge - want).abs() <= 1e-9 * want.abs(), "{e:?} vs {want}");
+        assert!(
+            (e.charge - want).abs() <= 1e-9 * want.abs(),
+            "{e:?} vs {want}"
+        );
     }
 }
 
@@ -122,10 +129,19 @@ fn a_nan_restitution_is_an_error_at_the_first_collision_naming_the_grains() {
     scene.contact.grain_restitution = f64::NAN;
     let mut sim = Simulation::from_grains(Parameters::from_scene(&scene), &init).unwrap();
     let mut events = Events::default();
-    let err = sim.run(&mut events, &mut Unmonitored).unwrap_err().to_string();
-    assert!(err.contains("non-finite velocity") && err.contains("contact."), "{err}");
+    let err = sim
+        .run(&mut events, &mut Unmonitored)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("non-finite velocity") && err.contains("contact."),
+        "{err}"
+    );
     assert!(err.contains("grain 3") || err.contains("grain 0"), "{err}");
-    assert!(events.0.iter().all(|e| e.velocity.iter().all(|v| v.is_finite())));
+    assert!(events
+        .0
+        .iter()
+        .all(|e| e.velocity.iter().all(|v| v.is_finite())));
 }
 
 #[test]
@@ -199,7 +215,12 @@ fn an_unwritable_summary_fails_before_the_run() {
     assert!(started.elapsed().as_secs() < 30);
     // Folders of outputs are made.
     let deep = dir.path("new/folder/events.csv");
-    let out = edgran(&["run", &scene_file(&dir, 0.001), "--events", &deep.display().to_string()]);
+    let out = edgran(&[
+        "run",
+        &scene_file(&dir, 0.001),
+        "--events",
+        &deep.display().to_string(),
+    ]);
     ok(out);
     assert!(deep.exists());
 }
@@ -223,8 +244,15 @@ fn merge_refuses_shards_of_an_edited_scene() {
     let shard = |k: usize| {
         let out = dir.path(&format!("s{k}.csv"));
         let args = [
-            "sweep", &scene, "--vary", "field.amplitude=2.2e5:2.6e5:2", "--shard",
-            &format!("{k}/2"), "--set", "run.sample_interval=1e-3", "-o",
+            "sweep",
+            &scene,
+            "--vary",
+            "field.amplitude=2.2e5:2.6e5:2",
+            "--shard",
+            &format!("{k}/2"),
+            "--set",
+            "run.sample_interval=1e-3",
+            "-o",
             &out.display().to_string(),
         ];
         ok(edgran(&args));

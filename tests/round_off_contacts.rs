@@ -13,7 +13,8 @@ use std::f64::consts::PI;
 
 mod common;
 use common::{
-    assert_time, e1, first_liftoff, folder, grains_csv, resting_sized, Events, Row, A, G, HEAVY, RHO, ZETA3,
+    assert_time, e1, first_liftoff, folder, grains_csv, resting_sized, Events, Row, A, G, HEAVY,
+    RHO, ZETA3,
 };
 
 /// What a bounded run did.
@@ -223,30 +224,30 @@ fn lift_off_under_a_bigger_neighbour_hops_apart_or_takes_the_floor() {
         let hop = (2.0 * press * 0.01 * 1.5 * A).sqrt();
         let floor = format!("min_separation_speed = {:?}\n", 2e-3);
         for (extra, s) in [(String::new(), hop), (floor, 2e-3)] {
-        let events = run_to_end(&name, &small_lifts, &field_scene(&extra));
-        let hit = events
-            .iter()
-            .find(|e| e.kind == EventKind::Collision && e.grain == 0)
-            .expect("pushed off at the floor");
-        // At once, or (when the placement rounded the distance above 3a)
-        // as soon as the field has closed that round-off gap.
-        assert!(
-            hit.time >= t_lift() && hit.time - t_lift() < 1e-6,
-            "{name}: {hit:?}"
-        );
-        // n from the big grain to the small one: (-cos, -sin) d and -a
-        // in height, over 3a.
-        let th = deg * PI / 180.0;
-        let n = [
-            -d * th.cos() / (3.0 * A),
-            -d * th.sin() / (3.0 * A),
-            -1.0 / 3.0,
-        ];
-        let vn: f64 = (0..3).map(|k| hit.velocity[k] * n[k]).sum();
-        // (The hop's acceleration is that of the lift-off instant, to
-        // round-off of the contact.)
-        assert!((vn - s).abs() <= 1e-6 * s, "{name}: {vn} vs {s}");
-        assert!(most_collisions_at_one_instant(&events) <= 1);
+            let events = run_to_end(&name, &small_lifts, &field_scene(&extra));
+            let hit = events
+                .iter()
+                .find(|e| e.kind == EventKind::Collision && e.grain == 0)
+                .expect("pushed off at the floor");
+            // At once, or (when the placement rounded the distance above 3a)
+            // as soon as the field has closed that round-off gap.
+            assert!(
+                hit.time >= t_lift() && hit.time - t_lift() < 1e-6,
+                "{name}: {hit:?}"
+            );
+            // n from the big grain to the small one: (-cos, -sin) d and -a
+            // in height, over 3a.
+            let th = deg * PI / 180.0;
+            let n = [
+                -d * th.cos() / (3.0 * A),
+                -d * th.sin() / (3.0 * A),
+                -1.0 / 3.0,
+            ];
+            let vn: f64 = (0..3).map(|k| hit.velocity[k] * n[k]).sum();
+            // (The hop's acceleration is that of the lift-off instant, to
+            // round-off of the contact.)
+            assert!((vn - s).abs() <= 1e-6 * s, "{name}: {vn} vs {s}");
+            assert!(most_collisions_at_one_instant(&events) <= 1);
         }
     }
 }

@@ -256,7 +256,11 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
     for p in &args.plot {
         ImageFormat::from_path(p)?;
     }
-    super::outputs::check_files(std::iter::once(&args.output).chain(&args.plot).map(PathBuf::as_path))?;
+    super::outputs::check_files(
+        std::iter::once(&args.output)
+            .chain(&args.plot)
+            .map(PathBuf::as_path),
+    )?;
     let mut out = create(&args.output)?;
     let freqs = frequencies(args.fmin, args.fmax, args.points);
     let stop = ctrl_c_flag();

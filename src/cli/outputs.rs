@@ -70,9 +70,14 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&file).unwrap(), "kept");
         // A folder where a file should be: the error names the path.
         let err = check_file(&root.join("a")).unwrap_err().to_string();
-        assert!(err.starts_with(&root.join("a").display().to_string()), "{err}");
+        assert!(
+            err.starts_with(&root.join("a").display().to_string()),
+            "{err}"
+        );
         // A file where a folder should be.
-        let err = check_folder(&file.join("snapshots")).unwrap_err().to_string();
+        let err = check_folder(&file.join("snapshots"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("summary.json"), "{err}");
         check_folder(&root.join("snaps")).unwrap();
         assert_eq!(std::fs::read_dir(root.join("snaps")).unwrap().count(), 0);

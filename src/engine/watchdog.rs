@@ -90,7 +90,10 @@ mod tests {
         }
         // Still the same instant, to round-off: the limit is reached.
         let err = w.entry(3, t + f64::EPSILON).unwrap_err().to_string();
-        assert!(err.contains("grain 3") && err.contains("field.frequency"), "{err}");
+        assert!(
+            err.contains("grain 3") && err.contains("field.frequency"),
+            "{err}"
+        );
         // Time moving on resets the count.
         let mut w = Watchdog::new(0);
         for k in 0..2 * limit {

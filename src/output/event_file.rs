@@ -98,7 +98,10 @@ impl<W: Write> EventHandler for EventFile<W> {
 /// Cuts the regular file `path` after its last newline (rows end in one)
 /// and returns its new length.
 pub fn end_on_whole_row(path: &Path) -> std::io::Result<u64> {
-    let mut file = std::fs::OpenOptions::new().read(true).write(true).open(path)?;
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(path)?;
     let meta = file.metadata()?;
     if !meta.is_file() {
         // A device or a pipe: nothing to cut (and reading it may not end).
@@ -169,7 +172,10 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         // The disk fills at every byte count across a few buffers' worth
         // of rows (a row is about 200 bytes; the buffer 64 KiB).
-        for (n, left) in [1usize, 40, 100_000, 150_001, 200_017].into_iter().enumerate() {
+        for (n, left) in [1usize, 40, 100_000, 150_001, 200_017]
+            .into_iter()
+            .enumerate()
+        {
             let path = dir.join(format!("events{n}.csv"));
             let out = FillsUp {
                 file: std::fs::File::create(&path).unwrap(),

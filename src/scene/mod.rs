@@ -175,7 +175,12 @@ impl Scene {
             return Ok(());
         };
         let count = self.grains.count.unwrap_or(0) as u64
-            + self.grains.species.iter().map(|s| s.count as u64).sum::<u64>();
+            + self
+                .grains
+                .species
+                .iter()
+                .map(|s| s.count as u64)
+                .sum::<u64>();
         let needed = count.saturating_mul(PEAK_BYTES_PER_GRAIN);
         if needed > available {
             return Err(Error::scene(

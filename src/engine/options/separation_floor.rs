@@ -75,8 +75,7 @@ impl World {
         // radial speed the pair has now (none to speak of).
         let dist = rel.dr.norm();
         let radial = (rel.dr.dot(&rel.dv) / dist).max(0.0);
-        let parting =
-            (rel.dv.norm_squared() - radial * radial) / dist + rel.dr.z * accel / dist;
+        let parting = (rel.dv.norm_squared() - radial * radial) / dist + rel.dr.z * accel / dist;
         let hop = (2.0 * (-parting).max(0.0) * HOP_HEIGHT * 0.5 * sigma).sqrt();
         let n = -rel.dr / dist;
         let (gi, gj) = (self.grains[i], self.grains[j]);
