@@ -68,8 +68,9 @@ impl World {
                 message: format!(
                     "grain {i} moves at {:?} m/s: in one round-off of the clock ({:?} s) it moves \
                      more than {RESOLVED_FRACTION:?} of its radius, so its contacts are no longer \
-                     exact (the field heating the grains without bound? look at \
-                     contact.plate_restitution = 1, contact.grain_restitution = 1, field.amplitude)",
+                     exact (the grains heated without bound? look at \
+                     contact.plate_roughness, contact.plate_restitution = 1, \
+                     contact.grain_restitution = 1, field.amplitude)",
                     f.v0.norm(),
                     f64::EPSILON * self.now
                 ),

@@ -72,10 +72,16 @@ pub fn from_toml_str(
         },
     };
     scene.base_dir = base_dir.to_path_buf();
-    scene.validate().map_err(|e| match e {
-        Error::Scene(message) => Error::Scene(format!("{origin}: {message}")),
-        other => other,
-    })?;
+    // (The resolutions are those of the scene as the user gave it: a
+    // study that loosens the tolerance on purpose, `edgran accuracy`,
+    // changes a loaded scene.)
+    scene
+        .validate()
+        .and_then(|()| scene.validate_resolution())
+        .map_err(|e| match e {
+            Error::Scene(message) => Error::Scene(format!("{origin}: {message}")),
+            other => other,
+        })?;
     Ok(scene)
 }
 

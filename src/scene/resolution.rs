@@ -34,6 +34,10 @@ impl Scene {
     /// Every resolution of the module doc, in order: the field's phase,
     /// the radii against the cell, the clearance of the gap, the root
     /// tolerance.
+    ///
+    /// Run on every scene read from a file or text, after
+    /// [`Scene::validate`]; not on a scene a study changes on purpose
+    /// (`edgran accuracy` loosens the root tolerance to measure it).
     pub(super) fn validate_resolution(&self) -> Result<()> {
         self.phase_resolved()?;
         self.radii_resolved()?;

@@ -52,8 +52,9 @@ impl Scene {
     ///
     /// The checks run in a fixed order (the first failure is the one
     /// reported): every number finite, the species, the run's times, the
-    /// field schedule, the analysis, then section by section, and last the
-    /// resolutions of the clock and the positions (`resolution.rs`).
+    /// field schedule, the analysis, then section by section. A scene read
+    /// from a file or text is also checked for the resolutions of the
+    /// clock and the positions (`resolution.rs`).
     pub fn validate(&self) -> Result<()> {
         self.check_finite()?;
         self.validate_species()?;
@@ -67,8 +68,7 @@ impl Scene {
         self.validate_contact()?;
         self.validate_screening()?;
         self.validate_image_force()?;
-        self.validate_duration_and_numerics()?;
-        self.validate_resolution()
+        self.validate_duration_and_numerics()
     }
 
     /// Every floating-point key of `float_keys` is finite.
