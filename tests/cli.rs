@@ -371,8 +371,10 @@ fn bad_input_exits_1_naming_the_problem() {
         edgran(&["run".as_ref(), missing.as_os_str()]),
         &["no-such-scene.toml"],
     );
-    // An events file that cannot be created.
-    let nowhere = tmp.path("no-such-folder").join("e.csv");
+    // An events file that cannot be created (its folder would be a file;
+    // a missing folder is made).
+    std::fs::write(tmp.path("plain"), "a file").expect("file");
+    let nowhere = tmp.path("plain").join("e.csv");
     fails_with(
         edgran(&[
             "run".as_ref(),

@@ -3,9 +3,10 @@
 //! refused before the run with a `key: reason` error, or it runs without a
 //! panic, a NaN or infinite value in a record, an audit violation or a
 //! stall, until its end or a budget of calendar entries. The one error a
-//! valid scene may meet during a run is a grain the clock can no longer
-//! resolve (plates that return all energy while the field feeds it), and
-//! that error names the grain. (A longer soak across scenes is
+//! valid scene may meet during a run is a grain heated so fast that the
+//! clock no longer resolves it (plates that return all energy while the
+//! field feeds it): its runaway speed, or an overlap of round-off size
+//! that the audit sees first. (A longer soak across scenes is
 //! `scripts/soak.sh`, outside the suite; docs/robustness.md.)
 
 mod common;
@@ -231,8 +232,11 @@ proptest! {
             }
             Ok(None) => {}
             Ok(Some(error)) => {
+                // A runaway grain, or (under the audit, below the runaway
+                // bound) an overlap of round-off size from the clock.
                 let clock = error.contains("round-off of the clock") && error.contains("grain ");
-                prop_assert!(clock, "{}\n{}", error, case.toml());
+                let round_off = error.contains("overlap (distance 0.99999999");
+                prop_assert!(clock || round_off, "{}\n{}", error, case.toml());
                 // Only where the plates or the grains do not dissipate.
                 prop_assert!(case.plate_e == 1.0 || case.grain_e == 1.0, "{}\n{}", error, case.toml());
             }

@@ -190,7 +190,7 @@ fn merge_rejects_missing_duplicate_and_foreign_runs() {
     // A shard given twice.
     fails_with(
         edgran(&merge_args(&[&s0, &s1, &s0], &out)),
-        &["s0.csv: line 9: run 0 is also in", "s0.csv (line 9)"],
+        &["s0.csv: line 10: run 0 is also in", "s0.csv (line 10)"],
     );
     // A shard of another sweep (a different grid).
     let other = [
@@ -217,7 +217,7 @@ fn merge_rejects_missing_duplicate_and_foreign_runs() {
     std::fs::write(&cut, &text[..text.len() - 3]).unwrap();
     fails_with(
         edgran(&merge_args(&[&s0, &cut], &out)),
-        &["cut.csv: line 14", "incomplete"],
+        &["cut.csv: line 15", "incomplete"],
     );
     // Not a results file.
     fails_with(

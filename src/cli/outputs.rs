@@ -21,9 +21,12 @@ pub fn check_file(path: &Path) -> Result<()> {
         source,
     };
     if let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(folder).map_err(|source| Error::Io {
-            path: folder.to_path_buf(),
-            source,
+        std::fs::create_dir_all(folder).map_err(|e| {
+            Error::Output(format!(
+                "{}: cannot make its folder {}: {e}",
+                path.display(),
+                folder.display()
+            ))
         })?;
     }
     let existed = path.exists();

@@ -8,8 +8,11 @@ use super::world::World;
 use crate::error::{Error, Result};
 
 /// The fraction of its radius a grain may move in one unit of round-off
-/// of the clock (the audit's tolerance on overlaps and on the gap).
-const RESOLVED_FRACTION: f64 = 1e-9;
+/// of the clock: beyond it a grain has run away (1e13 m/s, seen with rough
+/// plates that return all energy), and its contacts are no longer exact
+/// even to the millionth of a radius. (A thousand-second run of grains at
+/// 0.1 m/s moves them 1e-9 of a radius per round-off: an ordinary run.)
+const RESOLVED_FRACTION: f64 = 1e-6;
 
 /// [`RESOLVED_FRACTION`] over the machine epsilon: the largest `|v| t` of
 /// a grain, in radii.
