@@ -17,7 +17,7 @@ duration=${4:-2}
 cd "$(dirname "$0")/.."
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-scenes=(data/scenes/*.toml tests/scenes/audit_*.toml)
+scenes=(tests/scenes/audit_*.toml data/scenes/*.toml)
 total=0
 runs=0
 failures=0
@@ -26,7 +26,11 @@ seed=1
 while :; do
     for scene in "${scenes[@]}"; do
         for floor in keep 0; do
-            sets=(--set 'run.snapshots=[]' --seed "$seed" --duration "$duration")
+            d=$duration
+            # The dense audit gases make about 1e7 events per simulated
+            # second under the audit: a hundredth of the duration.
+            case "$scene" in *audit_dense*) d=$(awk -v d="$duration" 'BEGIN { print d / 100 }') ;; esac
+            sets=(--set 'run.snapshots=[]' --seed "$seed" --duration "$d")
             [ "$floor" = 0 ] && sets+=(--set contact.min_separation_speed=0)
             summary="$work/summary.csv"
             rm -f "$summary"
