@@ -8,6 +8,7 @@ mod clusters;
 mod coarsening;
 mod hysteresis;
 mod long_run;
+mod outputs;
 mod progress;
 mod run;
 mod sampling;

@@ -124,6 +124,7 @@ pub(super) fn isolated_liftoff_field(scene: &scene::Scene) -> Option<f64> {
 /// Runs a scene: events to the CSV, summary to stderr (and a file).
 pub fn run(args: RunArgs) -> Result<()> {
     let scene = load_scene(&args)?;
+    check_outputs(&args, &scene)?;
     if let Some(path) = &args.checkpoint {
         return super::long_run::run_checkpointed(&args, scene, path);
     }
@@ -230,6 +231,18 @@ fn open_events(args: &RunArgs, grain_count: usize, duration: f64) -> Result<Even
         None => Ok(EventSink::none()),
         Some(path) => EventSink::open(path, filter, duration),
     }
+}
+
+/// Every output of `args` can be written (folders made) before the run:
+/// the events, summary and series files, and the snapshot folder when the
+/// scene has snapshots within the run.
+fn check_outputs(args: &RunArgs, scene: &scene::Scene) -> Result<()> {
+    let files = [&args.events, &args.summary, &args.series];
+    super::outputs::check_files(files.into_iter().flatten().map(PathBuf::as_path))?;
+    if scene.run.snapshots.iter().any(|&t| t <= scene.run.duration) {
+        super::outputs::check_folder(args.snapshots.as_deref().unwrap_or(Path::new("snapshots")))?;
+    }
+    Ok(())
 }
 
 /// The scene of `args`, with `--set`, `--duration` and `--seed` applied.

@@ -115,6 +115,7 @@ impl Simulation {
 
     fn on_liftoff(&mut self, i: usize, handler: &mut dyn EventHandler) -> Result<()> {
         let LiftOff { record, around } = self.world.lift_off(i);
+        self.world.check_finite(i)?;
         self.predict_resting_around(&around)?;
         self.sched.counters.events[EventKind::Liftoff.index()] += 1;
         handler.on_event(&record)?;
@@ -155,6 +156,7 @@ impl Simulation {
         handler: &mut dyn EventHandler,
         wants_records: bool,
     ) -> Result<()> {
+        self.world.check_finite(i)?;
         self.sched.counters.events[contact.kind.index()] += 1;
         if wants_records {
             let mut rec =
@@ -203,10 +205,15 @@ impl Simulation {
             self.sched.counters.dislodged += 1;
         }
         self.sched.counters.events[EventKind::Collision.index()] += 1;
-        let world = &self.world;
-        if world.params.min_separation_speed == 0.0 && !world.all_force_free() {
-            world.check_not_pressed(i, j, world.image_shift(image))?;
+        if self.world.params.min_separation_speed == 0.0 && !self.world.all_force_free() {
+            let shift = self.world.image_shift(image);
+            if self.world.part_if_pressed(i, j, shift) {
+                self.sched.counters.pressed_hops += 1;
+            }
         }
+        self.world.check_finite(i)?;
+        self.world.check_finite(j)?;
+        let world = &self.world;
         if handler.wants_records() {
             let sigma = world.grains[i].radius + world.grains[j].radius;
             for (k, partner) in [(i, j), (j, i)] {

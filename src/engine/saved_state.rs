@@ -130,6 +130,9 @@ impl Simulation {
             prefetch: n >= PREFETCH_FROM_GRAINS,
             lone: false,
             ticks: saved.ticks,
+            // The watchdog counts entries at one stalled instant: starting
+            // it afresh only delays a stop by one limit, and changes no event.
+            watchdog: super::watchdog::Watchdog::new(n),
         };
         sim.lone = sim.is_lone_flier_run();
         Ok(sim)

@@ -294,11 +294,45 @@ impl EventSink {
     /// Flushes what was written so far (a compressed file stays
     /// incomplete until [`EventSink::finish`]).
     pub fn flush(&mut self) -> Result<()> {
-        match &mut self.target {
+        let flushed = match &mut self.target {
             Target::None => Ok(()),
             Target::File(f) => f.writer.flush(),
             Target::Stdout(w) => w.flush(),
-        }
+        };
+        flushed.map_err(|e| self.failed(e))
+    }
+
+    /// After the write error `e` on a file: a plain file's buffer is
+    /// dropped unwritten and the file cut back to its last whole row, so
+    /// that it stays valid CSV (a full disk, a lost mount); the stream
+    /// ends, and the error names the file.
+    #[cold]
+    fn failed(&mut self, e: Error) -> Error {
+        let Target::File(f) = std::mem::replace(&mut self.target, Target::None) else {
+            return e;
+        };
+        let path = f.path.clone();
+        let reason = match e {
+            Error::Output(reason) => reason,
+            other => other.to_string(),
+        };
+        let kept = match f.writer.into_inner() {
+            Encoder::Plain(w) => {
+                // (`into_parts` gives the buffer back without writing it.)
+                drop(w.into_parts());
+                match super::end_on_whole_row(&path) {
+                    Ok(len) => format!("; the file ends on its last whole row ({len} bytes)"),
+                    Err(cut) => {
+                        format!("; cutting it back to its last whole row failed too: {cut}")
+                    }
+                }
+            }
+            _ => "; a compressed stream cut short cannot be read to its end".to_string(),
+        };
+        Error::Output(format!(
+            "{}: writing the event stream failed: {reason}{kept}",
+            path.display()
+        ))
     }
 
     /// Ends the stream: flushes it and, for a compressed file, writes the
@@ -357,11 +391,13 @@ impl EventHandler for EventSink {
         }
         match &mut self.target {
             Target::None => Ok(()),
-            Target::File(f) => {
-                f.writer.on_event(e)?;
-                f.check_size(e.time);
-                Ok(())
-            }
+            Target::File(f) => match f.writer.on_event(e) {
+                Ok(()) => {
+                    f.check_size(e.time);
+                    Ok(())
+                }
+                Err(err) => Err(self.failed(err)),
+            },
             Target::Stdout(w) => w.on_event(e),
         }
     }

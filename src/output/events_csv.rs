@@ -56,7 +56,8 @@ impl<W: Write> EventCsvWriter<W> {
         self.bytes
     }
 
-    /// The writer, after the last row (to end a compressed stream).
+    /// The writer, after the last row (to end a compressed stream),
+    /// without flushing anything more.
     pub fn into_inner(self) -> W {
         self.out
     }

@@ -52,7 +52,9 @@ impl Scene {
     ///
     /// The checks run in a fixed order (the first failure is the one
     /// reported): every number finite, the species, the run's times, the
-    /// field schedule, the analysis, then section by section.
+    /// field schedule, the analysis, then section by section. A scene read
+    /// from a file or text is also checked for the resolutions of the
+    /// clock and the positions (`resolution.rs`).
     pub fn validate(&self) -> Result<()> {
         self.check_finite()?;
         self.validate_species()?;
