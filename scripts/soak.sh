@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # A soak test outside the suite: runs the shipped scenes and the audit
-# scenes under --audit, round robin over scenes and seeds, with and without
+# scenes under --audit (or, with SOAK_AUDIT=0, without it: the engine's
+# own finite checks and watchdog stay on), round robin over scenes and
+# seeds, with and without
 # the separation floor, until TARGET physical events in all (default 1e9)
 # or MAX_SECONDS of wall time. Every run must end with exit 0; a failure
 # is printed with its command and the soak goes on. Prints one line per
@@ -9,11 +11,14 @@
 #   scripts/soak.sh BINARY [TARGET] [MAX_SECONDS] [DURATION]
 #
 # e.g. nice scripts/soak.sh target/release/edgran 1e9 86400 2 > soak.log
+#      SOAK_AUDIT=0 nice scripts/soak.sh target/release/edgran 1e9 14400 20
 set -uo pipefail
 bin=$1
 target=${2:-1e9}
 max_seconds=${3:-86400}
 duration=${4:-2}
+audit=(--audit)
+[ "${SOAK_AUDIT:-1}" = 0 ] && audit=()
 cd "$(dirname "$0")/.."
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -34,7 +39,7 @@ while :; do
             [ "$floor" = 0 ] && sets+=(--set contact.min_separation_speed=0)
             summary="$work/summary.csv"
             rm -f "$summary"
-            if "$bin" run "$scene" --audit "${sets[@]}" --summary "$summary" \
+            if "$bin" run "$scene" "${audit[@]}" "${sets[@]}" --summary "$summary" \
                 > /dev/null 2> "$work/stderr"; then
                 events=$(awk -F, '$1 == "physical_events" { print $2 }' "$summary")
                 hops=$(awk -F, '$1 == "pressed_hops" { print $2 }' "$summary")
@@ -42,7 +47,7 @@ while :; do
                 total=$((total + events))
             else
                 failures=$((failures + 1))
-                echo "FAIL $scene seed=$seed floor=$floor: $bin run $scene --audit ${sets[*]}"
+                echo "FAIL $scene seed=$seed floor=$floor: $bin run $scene ${audit[*]} ${sets[*]}"
                 tail -n 3 "$work/stderr" | sed 's/^/    /'
             fi
             runs=$((runs + 1))

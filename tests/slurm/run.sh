@@ -33,7 +33,7 @@ cd "$(dirname "$0")/../.."
 REPO=$PWD
 EDGRAN=${EDGRAN:-${CARGO_TARGET_DIR:-target}/release/edgran}
 EDGRAN=$(realpath "$EDGRAN")
-SCENE=data/scenes/aranson2000-fig5.toml
+SCENE=data/scenes/aranson2000-fig5-first-model.toml
 # The scene of (b) and (c): 1000 grains, a far end (the jobs are stopped).
 RUN_SETS=(--set grains.count=1000 --set 'run.snapshots=[]')
 RESUME_FOR=0.2
