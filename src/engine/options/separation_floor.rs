@@ -34,18 +34,7 @@ impl World {
         if deficit <= 0.0 {
             return (vi, vj);
         }
-        match (gi.phase, gj.phase) {
-            (Phase::Flying, Phase::Flying) => {
-                let total = gi.mass + gj.mass;
-                (
-                    vi + n * (deficit * gj.mass / total),
-                    vj - n * (deficit * gi.mass / total),
-                )
-            }
-            (Phase::Flying, Phase::Resting) => (vi + n * deficit, vj),
-            (Phase::Resting, Phase::Flying) => (vi, vj - n * deficit),
-            (Phase::Resting, Phase::Resting) => (vi, vj),
-        }
+        separate_along(gi, gj, vi, vj, n, deficit).unwrap_or((vi, vj))
     }
 
     /// After the collision of `i` and `j` (`j` shifted by `shift`): if
@@ -82,17 +71,8 @@ impl World {
         let (ri, vi) = self.raw_state(i, self.now);
         let (rj, vj) = self.raw_state(j, self.now);
         let deficit = hop - radial;
-        let (vi, vj) = match (gi.phase, gj.phase) {
-            (Phase::Flying, Phase::Flying) => {
-                let total = gi.mass + gj.mass;
-                (
-                    vi + n * (deficit * gj.mass / total),
-                    vj - n * (deficit * gi.mass / total),
-                )
-            }
-            (Phase::Flying, Phase::Resting) => (vi + n * deficit, vj),
-            (Phase::Resting, Phase::Flying) => (vi, vj - n * deficit),
-            (Phase::Resting, Phase::Resting) => return false,
+        let Some((vi, vj)) = separate_along(&gi, &gj, vi, vj, n, deficit) else {
+            return false;
         };
         for (k, r, v, g) in [(i, ri, vi, gi), (j, rj, vj, gj)] {
             if g.is_flying() {
@@ -100,6 +80,32 @@ impl World {
             }
         }
         true
+    }
+}
+
+/// The velocities of `i` and `j` after the impulse that adds `deficit` to
+/// their separation speed along `n` (from `j` to `i`): shared so that
+/// momentum is kept between two fliers, all of it to a flier against a
+/// resting grain. `None` when both rest (nothing can move).
+fn separate_along(
+    gi: &Grain,
+    gj: &Grain,
+    vi: Vector3<f64>,
+    vj: Vector3<f64>,
+    n: Vector3<f64>,
+    deficit: f64,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    match (gi.phase, gj.phase) {
+        (Phase::Flying, Phase::Flying) => {
+            let total = gi.mass + gj.mass;
+            Some((
+                vi + n * (deficit * gj.mass / total),
+                vj - n * (deficit * gi.mass / total),
+            ))
+        }
+        (Phase::Flying, Phase::Resting) => Some((vi + n * deficit, vj)),
+        (Phase::Resting, Phase::Flying) => Some((vi, vj - n * deficit)),
+        (Phase::Resting, Phase::Resting) => None,
     }
 }
 
