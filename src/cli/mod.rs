@@ -10,6 +10,7 @@ mod hysteresis;
 mod long_run;
 mod outputs;
 mod progress;
+mod ripening;
 mod run;
 mod sampling;
 mod sweep;
@@ -38,6 +39,10 @@ pub enum Command {
     Clusters(clusters::ClustersArgs),
     /// Fit N(t) and `<R>(t)` of a time series to power laws and plot them.
     Coarsening(coarsening::CoarseningArgs),
+    /// Track clusters across snapshots and test interface-limited ripening:
+    /// dR/dt against 1/R, the Wagner size distribution, clustered mass and
+    /// gas, dissolving areas, per time window.
+    Ripening(ripening::RipeningArgs),
     /// Run a scene over a grid of parameters and seeds, one CSV row per run.
     Sweep(sweep::SweepArgs),
     /// Join the results files of the shards of a sweep.
@@ -62,7 +67,7 @@ pub fn main() -> ExitCode {
     // quick ones keep the signals' default meaning.
     if !matches!(
         cli.command,
-        Command::Clusters(_) | Command::Coarsening(_) | Command::Merge(_)
+        Command::Clusters(_) | Command::Coarsening(_) | Command::Ripening(_) | Command::Merge(_)
     ) {
         progress::interrupt_flag();
     }
@@ -71,6 +76,7 @@ pub fn main() -> ExitCode {
         Command::Resume(args) => long_run::resume(args),
         Command::Clusters(args) => clusters::run(args),
         Command::Coarsening(args) => coarsening::run(args),
+        Command::Ripening(args) => ripening::run(args),
         Command::Sweep(args) => sweep::run(args),
         Command::Merge(args) => sweep::merge(args),
         Command::Hysteresis(args) => hysteresis::run_hysteresis(args),

@@ -2,7 +2,8 @@
 //! a write error), the run statistics and summary, the time
 //! series, grain states (CSV, extended XYZ), snapshots, top-view pictures,
 //! coarsening plots, the pictures of hysteresis loops and phase diagrams,
-//! the speed-against-error plot and the cost-per-event plot of the benches.
+//! the speed-against-error plot, the cost-per-event plot of the benches,
+//! and the tables and pictures of the ripening diagnostics.
 //!
 //! Stream sinks implement [`crate::model::events::EventHandler`]; nothing here can
 //! change the simulation.
@@ -18,6 +19,8 @@ pub mod hysteresis_plot;
 mod legend;
 pub mod picture;
 pub mod plot;
+pub mod ripening_plot;
+pub mod ripening_tables;
 mod series;
 mod snapshots;
 pub mod state;
