@@ -6,7 +6,7 @@
 
 use edgran::analysis::ripening::{
     analyse, equal_windows, ks_critical, ks_distance, ClusterRecord, RipeningOptions, ScaledSizes,
-    SnapshotCounts, TrackEnd, TrackEvent, Tracker, Tracks, WagnerLaw,
+    SnapshotCounts, TrackEnd, TrackEvent, Tracker, Tracks, WagnerLaw, Window, WindowReport,
 };
 use edgran::output::{GrainState, State};
 use nalgebra::Vector3;
@@ -145,9 +145,11 @@ impl Ensemble {
     }
 }
 
-#[test]
-fn an_lsw_ensemble_gives_back_its_law() {
-    let (d, r0, n) = (1.0, 1.0, 1500);
+/// The tracks of the LSW ensemble (1500 radii with `D = 1`, `<R> = 1` at
+/// `t = 2`, snapshots every 0.01 to `t = 8`), its grain counts and its own
+/// `(t, <R>)` at every snapshot.
+fn lsw_history(d: f64, r0: f64) -> (Tracks, Vec<SnapshotCounts>, Vec<(f64, f64)>) {
+    let n = 1500;
     let sampler = WagnerSampler::new();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(21);
     let radius: Vec<f64> = (0..n)
@@ -161,7 +163,7 @@ fn an_lsw_ensemble_gives_back_its_law() {
     let (t_start, t_end, every, substeps) = (2.0 * r0 * r0 / d, 8.0 * r0 * r0 / d, 0.01, 100);
     let mut tracker = Tracker::new(0.25).unwrap();
     let mut counts = Vec::new();
-    let mut history = Vec::new(); // (t, <R>) of the test's own ensemble
+    let mut history = Vec::new();
     let snapshots = ((t_end - t_start) / every).round() as usize;
     for k in 0..=snapshots {
         let t = t_start + k as f64 * every;
@@ -179,7 +181,124 @@ fn an_lsw_ensemble_gives_back_its_law() {
         });
         history.push((t, ensemble.mean_radius()));
     }
-    let tracks = tracker.finish();
+    (tracker.finish(), counts, history)
+}
+
+/// The growth fit of one window of the LSW ensemble against the law and
+/// the ensemble's own `(t, <R>)`.
+fn check_lsw_growth(w: &Window, report: &WindowReport, history: &[(f64, f64)], d: f64) {
+    let in_w: Vec<f64> = history
+        .iter()
+        .filter(|h| w.contains(h.0))
+        .map(|h| h.1)
+        .collect();
+    let (lo, hi) = in_w
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let mean = in_w.iter().sum::<f64>() / in_w.len() as f64;
+    // D: the fit lets R_c drift from one pair of snapshots to the next,
+    // so what remains is the discretisation of the finite differences:
+    // over one interval R changes by dt |dR/dt| / R, a few percent for
+    // the smallest clusters that carry weight (w ~ R^2), and the
+    // trapezoid rule for the mean of 1/R errs at second order in that,
+    // below 1% of D.
+    let g = report.growth.expect("a growth fit");
+    assert!(
+        (g.d / d - 1.0).abs() <= 0.01 + 3.0 * g.d_error / d,
+        "window {w:?}: D = {} +- {}",
+        g.d,
+        g.d_error
+    );
+    // R_c: the window's R_c is D over the mean of D / R_c(t), a mean of
+    // R_c(t) = <R>(t) over the window, so it lies within the spread of
+    // <R> over the window, as the mean <R> does.
+    let drift = hi / lo - 1.0;
+    let rc_tol = drift + 3.0 * g.critical_radius_error / mean + 0.01;
+    assert!(
+        g.critical_radius >= lo * (1.0 - 0.01) - 3.0 * g.critical_radius_error
+            && g.critical_radius <= hi * (1.0 + 0.01) + 3.0 * g.critical_radius_error,
+        "window {w:?}: R_c = {} +- {} outside <R> in [{lo}, {hi}]",
+        g.critical_radius,
+        g.critical_radius_error
+    );
+    assert!(
+        (g.critical_radius / mean - 1.0).abs() <= rc_tol,
+        "window {w:?}: R_c / <R> = {}",
+        g.critical_radius / mean
+    );
+    assert!((report.mean_radius / mean - 1.0).abs() < 1e-12);
+}
+
+/// The scaled sizes and the dissolving areas of one window of the LSW
+/// ensemble.
+fn check_lsw_sizes_and_dissolution(
+    w: &Window,
+    report: &WindowReport,
+    history: &[(f64, f64)],
+    d: f64,
+    below: f64,
+) {
+    // The scaled sizes stay Wagner (the law's attractor, drawn at the start).
+    let s = &report.sizes;
+    assert!(
+        s.ks < s.critical,
+        "window {w:?}: KS {} >= {}",
+        s.ks,
+        s.critical
+    );
+    assert!((s.mean() - 1.0).abs() < 1e-9, "mean u {}", s.mean());
+    // Dissolving areas: dA/dt = 2 pi D (R/R_c - 1) lies in
+    // [-2 pi D, -2 pi D (1 - below)] over the fitted points, and over
+    // such a stretch the area departs from a straight line by at most
+    // a fraction below / (4 (1 - below)) of its first value.
+    let two_pi_d = 2.0 * std::f64::consts::PI * d;
+    assert!(
+        !report.dissolution.is_empty(),
+        "window {w:?}: no dissolving cluster"
+    );
+    for f in &report.dissolution {
+        let slope = f.slope();
+        assert!(
+            slope >= -two_pi_d * 1.01 && slope <= -two_pi_d * (1.0 - below) * 0.99,
+            "track {}: dA/dt = {slope}",
+            f.track
+        );
+        assert!(
+            f.relative_residual() < below / (4.0 * (1.0 - below)),
+            "track {}",
+            f.track
+        );
+        // Sharper: the fitted slope is a mean of 2 pi D (u - 1) over the
+        // stretch, u = R/<R> falling about linearly in t, so it is close to
+        // 2 pi D (mean u - 1), with u from the ensemble's own <R>(t) (the
+        // bend of u(t) and the weights of the least-squares slope: 3%).
+        let u_mean = f
+            .points
+            .iter()
+            .map(|&(t, a)| {
+                let rc = history
+                    .iter()
+                    .find(|h| h.0 == t)
+                    .expect("a snapshot time")
+                    .1;
+                (a / std::f64::consts::PI).sqrt() / rc
+            })
+            .sum::<f64>()
+            / f.points.len() as f64;
+        let want = two_pi_d * (u_mean - 1.0);
+        assert!(
+            (slope / want - 1.0).abs() < 0.03,
+            "track {}: dA/dt = {slope}, 2 pi D (<u> - 1) = {want}",
+            f.track
+        );
+    }
+}
+
+#[test]
+fn an_lsw_ensemble_gives_back_its_law() {
+    let (d, r0) = (1.0, 1.0);
+    let (t_start, t_end) = (2.0 * r0 * r0 / d, 8.0 * r0 * r0 / d);
+    let (tracks, counts, history) = lsw_history(d, r0);
     // Pure ripening: no merger, no split.
     assert!(tracks
         .rows
@@ -194,77 +313,8 @@ fn an_lsw_ensemble_gives_back_its_law() {
     };
     let r = analyse(&tracks, &counts, &windows, &options);
     for (w, report) in windows.iter().zip(&r.windows) {
-        let in_w: Vec<f64> = history
-            .iter()
-            .filter(|h| w.contains(h.0))
-            .map(|h| h.1)
-            .collect();
-        let (lo, hi) = in_w
-            .iter()
-            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-        let mean = in_w.iter().sum::<f64>() / in_w.len() as f64;
-        // D: the fit lets R_c drift from one pair of snapshots to the next,
-        // so what remains is the discretisation of the finite differences:
-        // over one interval R changes by dt |dR/dt| / R, a few percent for
-        // the smallest clusters that carry weight (w ~ R^2), and the
-        // trapezoid rule for the mean of 1/R errs at second order in that,
-        // below 1% of D.
-        let g = report.growth.expect("a growth fit");
-        assert!(
-            (g.d / d - 1.0).abs() <= 0.01 + 3.0 * g.d_error / d,
-            "window {w:?}: D = {} +- {}",
-            g.d,
-            g.d_error
-        );
-        // R_c: the window's R_c is D over the mean of D / R_c(t), a mean of
-        // R_c(t) = <R>(t) over the window, so it lies within the spread of
-        // <R> over the window, as the mean <R> does.
-        let drift = hi / lo - 1.0;
-        let rc_tol = drift + 3.0 * g.critical_radius_error / mean + 0.01;
-        assert!(
-            g.critical_radius >= lo * (1.0 - 0.01) - 3.0 * g.critical_radius_error
-                && g.critical_radius <= hi * (1.0 + 0.01) + 3.0 * g.critical_radius_error,
-            "window {w:?}: R_c = {} +- {} outside <R> in [{lo}, {hi}]",
-            g.critical_radius,
-            g.critical_radius_error
-        );
-        assert!(
-            (g.critical_radius / mean - 1.0).abs() <= rc_tol,
-            "window {w:?}: R_c / <R> = {}",
-            g.critical_radius / mean
-        );
-        assert!((report.mean_radius / mean - 1.0).abs() < 1e-12);
-        // The scaled sizes stay Wagner (the law's attractor, drawn at the start).
-        let s = &report.sizes;
-        assert!(
-            s.ks < s.critical,
-            "window {w:?}: KS {} >= {}",
-            s.ks,
-            s.critical
-        );
-        assert!((s.mean() - 1.0).abs() < 1e-9, "mean u {}", s.mean());
-        // Dissolving areas: dA/dt = 2 pi D (R/R_c - 1) lies in
-        // [-2 pi D, -2 pi D (1 - below)] over the fitted points, and over
-        // such a stretch the area departs from a straight line by at most
-        // a fraction below / (4 (1 - below)) of its first value.
-        let two_pi_d = 2.0 * std::f64::consts::PI * d;
-        assert!(
-            !report.dissolution.is_empty(),
-            "window {w:?}: no dissolving cluster"
-        );
-        for f in &report.dissolution {
-            let slope = f.slope();
-            assert!(
-                slope >= -two_pi_d * 1.01 && slope <= -two_pi_d * (1.0 - below) * 0.99,
-                "track {}: dA/dt = {slope}",
-                f.track
-            );
-            assert!(
-                f.relative_residual() < below / (4.0 * (1.0 - below)),
-                "track {}",
-                f.track
-            );
-        }
+        check_lsw_growth(w, report, &history, d);
+        check_lsw_sizes_and_dissolution(w, report, &history, d, below);
     }
     // Area conservation: N <R>^2 ... the clustered area sum pi R^2 stays
     // (to the Euler steps' accuracy) what it was.
@@ -315,11 +365,12 @@ fn with(mut c: ClusterRecord, extra: std::ops::Range<usize>) -> ClusterRecord {
     c
 }
 
-#[test]
-fn hand_built_mergers_splits_births_and_deaths_are_recorded() {
+/// Three snapshots built by hand: at t = 1 clusters A, B (to merge), C (to
+/// dissolve), D (to split), F and G (G gives F 2 of its 20 grains: 10%, not
+/// a merger); at t = 2 their successors and a new cluster; at t = 3 only
+/// the merger and one half of D.
+fn hand_built_tracks() -> Tracks {
     let mut tracker = Tracker::new(0.25).unwrap();
-    // t = 1: A, B (to merge), C (to dissolve), D (to split), F and G (G
-    // gives F 2 of its 20 grains: 10%, not a merger).
     let first = [
         record(0..20, 1.0),
         record(20..40, 1.0),
@@ -342,7 +393,12 @@ fn hand_built_mergers_splits_births_and_deaths_are_recorded() {
     let third = [record(0..40, 1.4), record(200..215, 0.8)];
     tracker.push(3.0, &third).unwrap();
     assert!(tracker.push(3.0, &third).is_err(), "times must increase");
-    let t: Tracks = tracker.finish();
+    tracker.finish()
+}
+
+#[test]
+fn hand_built_mergers_splits_births_and_deaths_are_recorded() {
+    let t = hand_built_tracks();
     let at = |k: usize| {
         t.rows
             .iter()
@@ -479,6 +535,50 @@ fn write_snapshots(dir: &Path) {
     }
 }
 
+/// The `(time, event, size)` of every row of a tracks CSV, checking its
+/// header and that the rows run in time order.
+fn track_events(path: &Path) -> Vec<(String, String, String)> {
+    let tracks = std::fs::read_to_string(path).unwrap();
+    let rows: Vec<&str> = tracks.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(rows[0], "track,snapshot,time,event,size,radius,x,y,from");
+    let cells: Vec<Vec<&str>> = rows[1..].iter().map(|r| r.split(',').collect()).collect();
+    let times: Vec<f64> = cells.iter().map(|c| c[2].parse().unwrap()).collect();
+    assert!(times.windows(2).all(|p| p[0] <= p[1]), "{tracks}");
+    cells
+        .iter()
+        .map(|c| (c[2].to_string(), c[3].to_string(), c[4].to_string()))
+        .collect()
+}
+
+/// Every picture of `edgran ripening` in `out` is a PNG and an SVG.
+fn assert_pictures(out: &Path) {
+    for name in ["growth", "distribution", "mass", "dissolution"] {
+        let png = std::fs::read(out.join(format!("{name}.png"))).unwrap();
+        assert!(
+            png.starts_with(b"\x89PNG") && png.len() > 1000,
+            "{name}.png"
+        );
+        let svg = std::fs::read_to_string(out.join(format!("{name}.svg"))).unwrap();
+        assert!(svg.contains("<svg"), "{name}.svg");
+    }
+}
+
+/// The bytes of every table of `edgran ripening` in `out`.
+fn tables(out: &Path) -> Vec<Vec<u8>> {
+    [
+        "tracks.csv",
+        "windows.csv",
+        "growth.csv",
+        "distribution.csv",
+        "mass.csv",
+        "dissolution.csv",
+        "dissolution-fits.csv",
+    ]
+    .iter()
+    .map(|n| std::fs::read(out.join(n)).unwrap())
+    .collect()
+}
+
 #[test]
 fn the_command_tracks_state_files_and_writes_every_output() {
     let scratch = Scratch::new("ripening-command");
@@ -504,17 +604,11 @@ fn the_command_tracks_state_files_and_writes_every_output() {
     assert!(text.contains("deaths 2"), "{text}");
     assert!(text.contains("window 2"), "{text}");
     // Ordered by time, not by name (state-t10.0.csv sorts before state-t2.0.csv).
-    let tracks = std::fs::read_to_string(out.join("tracks.csv")).unwrap();
-    let rows: Vec<&str> = tracks.lines().filter(|l| !l.starts_with('#')).collect();
-    assert_eq!(rows[0], "track,snapshot,time,event,size,radius,x,y,from");
-    let cells: Vec<Vec<&str>> = rows[1..].iter().map(|r| r.split(',').collect()).collect();
-    let times: Vec<f64> = cells.iter().map(|c| c[2].parse().unwrap()).collect();
-    assert!(times.windows(2).all(|p| p[0] <= p[1]), "{tracks}");
     let events = |t: &str| -> Vec<(String, String)> {
-        cells
-            .iter()
-            .filter(|c| c[2] == t)
-            .map(|c| (c[3].to_string(), c[4].to_string()))
+        track_events(&out.join("tracks.csv"))
+            .into_iter()
+            .filter(|c| c.0 == t)
+            .map(|c| (c.1, c.2))
             .collect()
     };
     let pair = |e: &str, s: &str| (e.to_string(), s.to_string());
@@ -540,35 +634,11 @@ fn the_command_tracks_state_files_and_writes_every_output() {
     let row2 = mass.lines().find(|l| l.starts_with("2.0,")).unwrap();
     let gas: f64 = row2.split(',').nth(6).unwrap().parse().unwrap();
     assert!((gas - 19.0 / 49e-6).abs() < 1e-6 * gas, "{row2}");
-    for name in ["growth", "distribution", "mass", "dissolution"] {
-        let png = std::fs::read(out.join(format!("{name}.png"))).unwrap();
-        assert!(
-            png.starts_with(b"\x89PNG") && png.len() > 1000,
-            "{name}.png"
-        );
-        let svg = std::fs::read_to_string(out.join(format!("{name}.svg"))).unwrap();
-        assert!(svg.contains("<svg"), "{name}.svg");
-    }
+    assert_pictures(&out);
     // Same input, same bytes.
-    let tables = [
-        "tracks.csv",
-        "windows.csv",
-        "growth.csv",
-        "distribution.csv",
-        "mass.csv",
-        "dissolution.csv",
-        "dissolution-fits.csv",
-    ];
-    let before: Vec<Vec<u8>> = tables
-        .iter()
-        .map(|n| std::fs::read(out.join(n)).unwrap())
-        .collect();
+    let before = tables(&out);
     assert_eq!(String::from_utf8(run()).unwrap(), text);
-    let after: Vec<Vec<u8>> = tables
-        .iter()
-        .map(|n| std::fs::read(out.join(n)).unwrap())
-        .collect();
-    assert!(before == after);
+    assert!(before == tables(&out));
 }
 
 #[test]

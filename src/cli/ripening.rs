@@ -382,6 +382,14 @@ fn window_block(out: &mut String, k: usize, w: &crate::analysis::ripening::Windo
     let law = w.growth.map_or(String::new(), |g| {
         format!(" (-2 pi D = {:.4e})", -2.0 * std::f64::consts::PI * g.d)
     });
+    if n == 0 {
+        let _ = writeln!(
+            out,
+            "  dissolving: none fitted, {} with fewer than 3 points",
+            w.dissolution_too_short
+        );
+        return;
+    }
     let _ = writeln!(
         out,
         "  dissolving: {} fitted, {} with fewer than 3 points; mean dA/dt = {:.4e} m^2/s{law}, mean rms residual / A = {:.3}",

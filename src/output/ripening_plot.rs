@@ -19,7 +19,7 @@ use crate::analysis::ripening::{Ripening, WagnerLaw, WindowReport, BIN_WIDTH};
 use crate::error::Result;
 use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
 use crate::output::picture::{write_drawing, Drawing};
-use crate::output::plot::tick;
+use crate::output::plot::{log_log_chart, log_range, tick};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -52,7 +52,8 @@ fn colour(k: usize) -> RGBColor {
     COLOURS[k % COLOURS.len()]
 }
 
-/// The range of the finite `values` with 5% room (`[0, 1]` with none).
+/// The range of the finite `values` with 5% room (`[0, 1]` with none, or
+/// when they are all 0).
 fn span(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .into_iter()
@@ -60,13 +61,13 @@ fn span(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
         });
-    if !lo.is_finite() {
+    if !lo.is_finite() || (lo == 0.0 && hi == 0.0) {
         return (0.0, 1.0);
     }
     let pad = if hi > lo {
         0.05 * (hi - lo)
     } else {
-        0.05 * lo.abs().max(1e-30)
+        0.05 * lo.abs()
     };
     (lo - pad, hi + pad)
 }
@@ -179,27 +180,17 @@ fn draw_growth<DB: DrawingBackend>(root: &Area<DB>, r: &Ripening) -> DrawResult<
     draw_critical_radius(&panels[1], r)
 }
 
-/// The fitted `R_c` against `<R>` per window, with `R_c = <R>`.
+/// The fitted `R_c` against `<R>` per window on log axes, with `R_c =
+/// <R>`; error bars are clipped to the chart, windows without a positive
+/// `R_c` are counted in the legend.
 fn draw_critical_radius<DB: DrawingBackend>(area: &Area<DB>, r: &Ripening) -> DrawResult<DB> {
-    let entries = [
-        Entry::new(
-            Mark::Dot {
-                color: BLACK,
-                filled: true,
-                r: 5,
-            },
-            "fitted R_c \u{b1} its standard error, one per window (window colours)",
-        ),
-        Entry::new(Mark::Line(RGBColor(128, 128, 128)), "R_c = <R> (2D LSW)"),
-    ];
-    let area = legend_below(area, &entries, 1)?;
     let fitted: Vec<(usize, f64, f64, f64)> = r
         .windows
         .iter()
         .enumerate()
         .filter_map(|(k, w)| {
             let g = w.growth?;
-            g.critical_radius.is_finite().then_some((
+            (g.critical_radius > 0.0 && w.mean_radius > 0.0).then_some((
                 k,
                 w.mean_radius,
                 g.critical_radius,
@@ -207,26 +198,52 @@ fn draw_critical_radius<DB: DrawingBackend>(area: &Area<DB>, r: &Ripening) -> Dr
             ))
         })
         .collect();
-    let all = fitted
-        .iter()
-        .flat_map(|p| [p.1, p.2 - p.3.max(0.0), p.2 + p.3.max(0.0)])
-        .chain(r.windows.iter().map(|w| w.mean_radius));
-    let s = span(all);
-    let mut c = chart(
+    let mut entries = vec![
+        Entry::new(
+            Mark::Dot {
+                color: BLACK,
+                filled: true,
+                r: 5,
+            },
+            "fitted R_c \u{b1} its standard error (clipped to the chart), window colours",
+        ),
+        Entry::new(Mark::Line(RGBColor(128, 128, 128)), "R_c = <R> (2D LSW)"),
+    ];
+    let missing = r.windows.len() - fitted.len();
+    if missing > 0 {
+        entries.push(Entry::new(
+            Mark::Note,
+            format!(
+                "{} without a positive R_c (no fit, or no cluster grows) not drawn",
+                crate::output::counted(missing as u64, "window")
+            ),
+        ));
+    }
+    let area = legend_below(area, &entries, 1)?;
+    let values = fitted.iter().flat_map(|p| [p.1, p.2]);
+    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi)
+    } else {
+        (1e-4, 1e-3)
+    };
+    let range = log_range(lo, hi);
+    let mut c = log_log_chart(
         &area,
         "critical radius against mean radius",
-        s,
-        s,
+        (lo, hi),
+        (lo, hi),
         ("<R> (m)", "R_c (m)"),
     )?;
     c.draw_series(LineSeries::new(
-        [(s.0, s.0), (s.1, s.1)],
+        [(range.start, range.start), (range.end, range.end)],
         RGBColor(128, 128, 128).stroke_width(1),
     ))?;
+    let clip = |y: f64| y.clamp(range.start, range.end);
     for &(k, x, y, e) in &fitted {
         let e = if e.is_finite() { e } else { 0.0 };
         c.draw_series(std::iter::once(PathElement::new(
-            vec![(x, y - e), (x, y + e)],
+            vec![(x, clip(y - e)), (x, clip(y + e))],
             colour(k).stroke_width(2),
         )))?;
         c.draw_series(std::iter::once(Circle::new((x, y), 5, colour(k).filled())))?;
@@ -377,15 +394,20 @@ fn draw_dissolution<DB: DrawingBackend>(
         let law = w.growth.map_or(String::new(), |g| {
             format!(", -2 pi D = {:.3e} from the growth fit", -2.0 * PI * g.d)
         });
-        entries.push(Entry::new(
-            Mark::Line(colour(k)),
+        let text = if n == 0 {
             format!(
-                "{}: {} fitted, mean dA/dt = {:.3e} m^2/s{law}",
+                "{}: no dissolving cluster with 3 points to fit ({} with fewer)",
+                window_name(k, w),
+                w.dissolution_too_short
+            )
+        } else {
+            format!(
+                "{}: {} fitted, mean dA/dt = {slope:.3e} m^2/s{law}",
                 window_name(k, w),
                 crate::output::counted(n as u64, "cluster"),
-                slope
-            ),
-        ));
+            )
+        };
+        entries.push(Entry::new(Mark::Line(colour(k)), text));
     }
     entries.push(Entry::new(
         Mark::Note,

@@ -55,7 +55,7 @@ pub fn growth_points(tracks: &Tracks, window: &Window) -> Vec<GrowthPoint> {
             let (r0, r1) = (&tracks.rows[pair[0]], &tracks.rows[pair[1]]);
             let mid = 0.5 * (r0.time + r1.time);
             let dt = r1.time - r0.time;
-            if !window.contains(mid) || !(dt > 0.0 && r0.radius > 0.0 && r1.radius > 0.0) {
+            if !(window.contains(mid) && dt > 0.0 && r0.radius > 0.0 && r1.radius > 0.0) {
                 continue;
             }
             let dr2 = r0.radius.powi(-2) + r1.radius.powi(-2);
