@@ -9,10 +9,10 @@
 //!   by default);
 //! - `b` is a **merge** when two or more earlier clusters contribute to
 //!   it; it starts a new track;
-//! - otherwise `b` is a **split** when its main parent (the `a` with the
-//!   largest overlap) gives two or more later clusters a share, each
-//!   receiving from it (the time reverse of a merge); each piece starts a
-//!   new track;
+//! - otherwise `b` is a **split** when it receives from its main parent
+//!   (the `a` with the largest overlap) and so does at least one other
+//!   later cluster (the time reverse of a merge); each piece starts a new
+//!   track;
 //! - otherwise `b` **continues** the track of `a` when each is the other's
 //!   largest overlap;
 //! - otherwise `b` is a **birth** (a new track; so is every cluster of the
@@ -410,5 +410,45 @@ impl Tracker {
                 from: Vec::new(),
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(members: impl IntoIterator<Item = usize>) -> ClusterRecord {
+        ClusterRecord {
+            members: members.into_iter().collect(),
+            radius: 1.0,
+            centre: [0.0, 0.0],
+        }
+    }
+
+    #[test]
+    fn a_share_outside_0_to_1_is_refused() {
+        for share in [0.0, -0.1, 1.5, f64::NAN] {
+            assert!(Tracker::new(share).is_err(), "{share}");
+        }
+        assert!(Tracker::new(1.0).is_ok());
+    }
+
+    #[test]
+    fn a_tie_goes_to_the_earlier_cluster_and_the_other_dissolves() {
+        // At share 0.6 neither half (2 of 4 grains) contributes, so the
+        // later cluster is no merger; it continues the first of the tied
+        // parents, and the second, continued by none, dissolves.
+        let mut tracker = Tracker::new(0.6).unwrap();
+        tracker.push(0.0, &[record(0..4), record(4..8)]).unwrap();
+        tracker.push(1.0, &[record([0, 1, 4, 5])]).unwrap();
+        let t = tracker.finish();
+        let later: Vec<&TrackRow> = t.rows.iter().filter(|r| r.snapshot == 1).collect();
+        assert_eq!(later.len(), 2);
+        assert_eq!((later[0].event, later[0].track), (TrackEvent::Continue, 0));
+        assert_eq!((later[1].event, later[1].track), (TrackEvent::Death, 1));
+        assert_eq!(t.clusters_at(1).count(), 1);
+        assert_eq!(t.tracks[1].end, TrackEnd::Dissolved);
+        assert_eq!(t.tracks[0].end, TrackEnd::Open);
+        assert_eq!(t.mean_radius, vec![1.0, 1.0]);
     }
 }
