@@ -680,6 +680,25 @@ fn bad_snapshot_inputs_name_the_file() {
     std::fs::remove_dir_all(&out).unwrap();
     std::fs::write(&out, "in the way").unwrap();
     fails_with(run(&[snaps.as_path()]), &[&out.display().to_string()]);
+    // Windows: none, backwards, or in ln t from t <= 0.
+    std::fs::remove_file(&out).unwrap();
+    let with = |extra: &[&str]| {
+        let mut args: Vec<&std::ffi::OsStr> = vec!["ripening".as_ref(), snaps.as_os_str()];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        args.extend(["--out".as_ref(), out.as_os_str()]);
+        edgran(&args)
+    };
+    fails_with(with(&["--windows", "0"]), &["--windows"]);
+    assert_eq!(with(&["--window", "5,2"]).status.code(), Some(2));
+    fails_with(with(&["--share", "0"]), &["--share"]);
+    let text = String::from_utf8(ok(with(&["--window", "1,3", "--window", "2,10"]))).unwrap();
+    assert!(
+        text.contains("explicit windows")
+            && text.contains("window 2: t in [2.0, 10.0] s, 3 snapshots"),
+        "{text}"
+    );
+    let text = String::from_utf8(ok(with(&["--windows", "2", "--log-windows"]))).unwrap();
+    assert!(text.contains("2 windows equal in ln t"), "{text}");
     let help = String::from_utf8(ok(edgran(&["ripening", "--help"]))).unwrap();
     assert!(
         help.contains("--window") && help.contains("Ripening diagnostics"),
