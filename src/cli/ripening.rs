@@ -9,6 +9,7 @@ use crate::analysis::ripening::{
 };
 use crate::analysis::state_clusters;
 use crate::error::{Error, Result};
+use crate::output::plot::tick;
 use crate::output::ripening_plot::write_ripening_plots;
 use crate::output::ripening_tables::{write_ripening_tables, TABLES};
 use crate::output::{counted, read_state_csv, State};
@@ -325,9 +326,9 @@ fn window_block(out: &mut String, k: usize, w: &crate::analysis::ripening::Windo
     let close = if w.window.closed { ']' } else { ')' };
     let _ = writeln!(
         out,
-        "window {k}: t in [{:?}, {:?}{close} s, {}, <R> = {:.4e} m (from {:.4e} to {:.4e})",
-        w.window.from,
-        w.window.to,
+        "window {k}: t in [{}, {}{close} s, {}, <R> = {:.4e} m (from {:.4e} to {:.4e})",
+        tick(&w.window.from),
+        tick(&w.window.to),
         counted(w.snapshots as u64, "snapshot"),
         w.mean_radius,
         w.mean_radius_range[0],

@@ -106,12 +106,22 @@ fn chart<'a, DB: DrawingBackend>(
         .y_desc(desc.1)
         .light_line_style(TRANSPARENT)
         .bold_line_style(BLACK.mix(0.15))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .x_label_formatter(&|v| tick(&snap_to_zero(*v, x)))
+        .y_label_formatter(&|v| tick(&snap_to_zero(*v, y)))
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 17))
         .draw()?;
     Ok(chart)
+}
+
+/// A tick value within round-off of zero on an axis over `range` is zero
+/// (the mesh's steps from a negative bound add up to -4e-22, not 0).
+fn snap_to_zero(v: f64, range: (f64, f64)) -> f64 {
+    if v.abs() <= 1e-9 * (range.1 - range.0).abs() {
+        0.0
+    } else {
+        v
+    }
 }
 
 /// `[t0, t1] s` of a window, for legends.
