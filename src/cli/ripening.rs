@@ -336,14 +336,24 @@ fn window_block(out: &mut String, k: usize, w: &crate::analysis::ripening::Windo
     );
     match &w.growth {
         Some(g) => {
+            let critical = if g.critical_radius.is_nan() {
+                format!(
+                    "no R_c (D/R_c = {:.2e} m/s <= 0: clusters of every size shrink)",
+                    g.line.intercept
+                )
+            } else {
+                format!(
+                    "R_c = {:.4e} +- {:.2e} m, R_c/<R> = {:.3}",
+                    g.critical_radius,
+                    g.critical_radius_error,
+                    g.critical_radius / w.mean_radius
+                )
+            };
             let _ = writeln!(
                 out,
-                "  growth dR/dt = D (1/R_c - 1/R): D = {:.4e} +- {:.2e} m^2/s, R_c = {:.4e} +- {:.2e} m, R_c/<R> = {:.3} ({})",
+                "  growth dR/dt = D (1/R_c - 1/R): D = {:.4e} +- {:.2e} m^2/s, {critical} ({})",
                 g.d,
                 g.d_error,
-                g.critical_radius,
-                g.critical_radius_error,
-                g.critical_radius / w.mean_radius,
                 counted(g.line.points as u64, "point")
             );
         }
