@@ -693,8 +693,7 @@ fn bad_snapshot_inputs_name_the_file() {
     fails_with(with(&["--share", "0"]), &["--share"]);
     let text = String::from_utf8(ok(with(&["--window", "1,3", "--window", "2,10"]))).unwrap();
     assert!(
-        text.contains("explicit windows")
-            && text.contains("window 2: t in [2, 10] s, 3 snapshots"),
+        text.contains("explicit windows") && text.contains("window 2: t in [2, 10] s, 3 snapshots"),
         "{text}"
     );
     let text = String::from_utf8(ok(with(&["--windows", "2", "--log-windows"]))).unwrap();
