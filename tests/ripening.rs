@@ -603,6 +603,14 @@ fn the_command_tracks_state_files_and_writes_every_output() {
     );
     assert!(text.contains("deaths 2"), "{text}");
     assert!(text.contains("window 2"), "{text}");
+    // Window 2 sees one or two clusters per snapshot: the 1% critical
+    // value 1.628 / (sqrt n + 0.12 + 0.11 / sqrt n) exceeds 1 for n below
+    // about 2.2, and a KS distance never does, so the test cannot reject.
+    let window2 = text.split("window 2").nth(1).unwrap();
+    assert!(
+        window2.contains("all clusters") && window2.contains("no verdict (too few clusters"),
+        "{text}"
+    );
     // Ordered by time, not by name (state-t10.0.csv sorts before state-t2.0.csv).
     let events = |t: &str| -> Vec<(String, String)> {
         track_events(&out.join("tracks.csv"))

@@ -367,6 +367,9 @@ fn window_block(out: &mut String, k: usize, w: &crate::analysis::ripening::Windo
     ] {
         let verdict = if s.u.is_empty() {
             "no sample"
+        } else if s.critical >= 1.0 {
+            // A KS distance never exceeds 1: nothing could be rejected.
+            "no verdict (too few clusters per snapshot for the test to reject any law)"
         } else if s.ks <= s.critical {
             "consistent with Wagner at 1%"
         } else {
