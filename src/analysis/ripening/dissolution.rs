@@ -42,9 +42,14 @@ impl DissolutionFit {
         self.line.rms_residual / self.points.first().map_or(f64::NAN, |p| p.1)
     }
 
-    /// When the line reaches `A = 0`, s.
+    /// When the line reaches `A = 0`, s; NaN when it does not fall (a
+    /// cluster that keeps its area until it goes at once).
     pub fn vanishing_time(&self) -> f64 {
-        -self.line.intercept / self.line.slope
+        if self.line.slope < 0.0 {
+            -self.line.intercept / self.line.slope
+        } else {
+            f64::NAN
+        }
     }
 }
 
@@ -101,4 +106,35 @@ pub fn dissolution_fits(
         });
     }
     (fits, too_short)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::ripening::line_fit::fit_line;
+
+    fn fit_of(points: Vec<(f64, f64)>) -> DissolutionFit {
+        let line = fit_line(points.iter().map(|&(t, a)| (t, a, 1.0))).unwrap();
+        DissolutionFit {
+            track: 0,
+            last_seen: points.last().unwrap().0,
+            gone: points.last().unwrap().0 + 1.0,
+            points,
+            line,
+        }
+    }
+
+    #[test]
+    fn a_falling_area_vanishes_where_its_line_crosses_zero() {
+        // A = 2 - t/2 reaches 0 at t = 4.
+        let fit = fit_of(vec![(1.0, 1.5), (2.0, 1.0), (3.0, 0.5)]);
+        assert!((fit.vanishing_time() - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_constant_area_has_no_vanishing_time() {
+        // A cluster that keeps its size until it goes at once.
+        let fit = fit_of(vec![(1.0, 3e-9), (2.0, 3e-9), (3.0, 3e-9)]);
+        assert!(fit.vanishing_time().is_nan());
+    }
 }
