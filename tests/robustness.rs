@@ -235,6 +235,60 @@ fn a_full_device_names_the_event_file() {
     fails_with(out, &["/dev/full", "os error 28"]);
 }
 
+/// The event file cut short where a file-size limit stops its writes
+/// (what a full disk does to them, at any byte count): the run fails
+/// naming the file, and the file ends on a whole row.
+#[test]
+fn an_event_file_cut_short_ends_on_a_whole_row() {
+    use std::os::unix::process::CommandExt;
+    let dir = Scratch::new("file-size-limit");
+    let scene = scene_file(&dir, 0.5);
+    // Inside the header, inside the second and the third 64 KiB buffer.
+    for limit in [40u64, 100_000, 150_001] {
+        let events = dir.path(&format!("events-{limit}.csv"));
+        let mut run = std::process::Command::new(env!("CARGO_BIN_EXE_edgran"));
+        run.args(["run", &scene, "--events"]).arg(&events);
+        // SAFETY: between fork and exec only async-signal-safe calls.
+        unsafe {
+            run.pre_exec(move || {
+                // A write past the limit then fails with EFBIG instead of
+                // killing the process with SIGXFSZ.
+                libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+                let cap = libc::rlimit {
+                    rlim_cur: limit,
+                    rlim_max: limit,
+                };
+                if libc::setrlimit(libc::RLIMIT_FSIZE, &cap) == 0 {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::last_os_error())
+                }
+            });
+        }
+        let name = events.display().to_string();
+        fails_with(run.output().unwrap(), &[&name, "last whole row"]);
+        let text = std::fs::read_to_string(&events).unwrap();
+        assert!(text.len() as u64 <= limit, "{limit}: {} bytes", text.len());
+        assert!(
+            text.is_empty() || text.ends_with('\n'),
+            "{limit}: a cut row"
+        );
+        let fields = |line: &str| line.split(',').count();
+        if let Some(header) = text.lines().next() {
+            assert!(
+                text.lines().all(|l| fields(l) == fields(header)),
+                "{limit}: a row of another width"
+            );
+        }
+        if limit > 1 << 16 {
+            assert!(
+                text.lines().count() > 100,
+                "{limit}: the rows before the cut"
+            );
+        }
+    }
+}
+
 #[test]
 fn merge_refuses_shards_of_an_edited_scene() {
     // Two shards of one sweep, the scene file edited between them (same

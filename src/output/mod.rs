@@ -30,7 +30,7 @@ pub mod xyz;
 pub use accuracy_plot::{write_accuracy_plot, AccuracyPanel, AccuracyPoint};
 pub use atomic::{partial_name, rename_into_place, replace_file};
 pub use cost_plot::{write_cost_plot, CostCurve};
-pub use event_file::{end_on_whole_row, EventFile};
+pub use event_file::end_on_whole_row;
 pub use event_stream::{Compression, EventFilter, EventSink, LARGE_STREAM_BYTES};
 pub use events_csv::EventCsvWriter;
 pub use picture::{write_top_view, ClusterColours, PictureOptions};
