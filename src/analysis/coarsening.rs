@@ -6,6 +6,7 @@
 //! and `mean_radius`, found by name) and the least-squares fit of
 //! `log y = a + b log t` with standard errors from the residuals.
 
+use crate::analysis::line_fit::fit_line;
 use crate::error::{Error, Result};
 use std::path::Path;
 
@@ -141,35 +142,16 @@ pub fn fit_power_law(t: &[f64], y: &[f64], from: f64, to: f64) -> Option<PowerLa
         })
         .map(|(&t, &y)| (t, t.ln(), y.ln()))
         .collect();
-    let n = points.len();
-    if n < 2 {
-        return None;
-    }
-    let nf = n as f64;
-    let mx = points.iter().map(|p| p.1).sum::<f64>() / nf;
-    let my = points.iter().map(|p| p.2).sum::<f64>() / nf;
-    let sxx: f64 = points.iter().map(|p| (p.1 - mx).powi(2)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.1 - mx) * (p.2 - my)).sum();
-    if sxx <= 0.0 {
-        return None;
-    }
-    let b = sxy / sxx;
-    let a = my - b * mx;
-    let (exponent_error, log_prefactor_error) = if n > 2 {
-        let ss: f64 = points.iter().map(|p| (p.2 - a - b * p.1).powi(2)).sum();
-        let s2 = ss / (nf - 2.0);
-        ((s2 / sxx).sqrt(), (s2 * (1.0 / nf + mx * mx / sxx)).sqrt())
-    } else {
-        (f64::NAN, f64::NAN)
-    };
+    // Equal weights: the unweighted least-squares line in log-log.
+    let line = fit_line(points.iter().map(|p| (p.1, p.2, 1.0)))?;
     let t_min = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
     let t_max = points.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
     Some(PowerLawFit {
-        exponent: b,
-        exponent_error,
-        log_prefactor: a,
-        log_prefactor_error,
-        points: n,
+        exponent: line.slope,
+        exponent_error: line.slope_error(),
+        log_prefactor: line.intercept,
+        log_prefactor_error: line.intercept_error(),
+        points: line.points,
         span: [t_min, t_max],
     })
 }

@@ -9,6 +9,7 @@
 pub mod accuracy;
 pub mod clusters;
 pub mod coarsening;
+pub mod line_fit;
 pub mod ripening;
 
 pub use clusters::{

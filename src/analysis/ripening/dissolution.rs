@@ -11,9 +11,9 @@
 //! `-2 pi D` and `-2 pi D (1 - below)`. A straight line is fitted to
 //! `A(t)` (unweighted) when there are at least three.
 
-use super::line_fit::{fit_line, LineFit};
 use super::tracking::{TrackEnd, Tracks};
 use super::Window;
+use crate::analysis::line_fit::{fit_line, LineFit};
 use std::f64::consts::PI;
 
 /// The straight-line fit of one dissolving cluster's area.
@@ -111,7 +111,7 @@ pub fn dissolution_fits(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::ripening::line_fit::fit_line;
+    use crate::analysis::line_fit::fit_line;
 
     fn fit_of(points: Vec<(f64, f64)>) -> DissolutionFit {
         let line = fit_line(points.iter().map(|&(t, a)| (t, a, 1.0))).unwrap();

@@ -23,9 +23,9 @@
 //! `a > 0`), their standard errors from the covariance of `(a, b)`
 //! (first-order propagation).
 
-use super::line_fit::{fit_parallel_lines, LineFit};
 use super::tracking::Tracks;
 use super::Window;
+use crate::analysis::line_fit::{fit_parallel_lines, LineFit};
 
 /// One finite difference of one track.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -14,7 +14,6 @@
 //! - [`mass`]: the clustered area `N <R>^2` and the gas density's excess
 //!   over its late-time plateau;
 //! - [`dissolution`]: the area of each dissolving cluster against time;
-//! - [`line_fit`]: the weighted straight lines they fit.
 //!
 //! Everything here works on cluster tables ([`ClusterRecord`]), so it can be
 //! checked on synthetic histories; `edgran ripening` feeds it the clusters
@@ -22,14 +21,12 @@
 
 pub mod dissolution;
 pub mod growth;
-pub mod line_fit;
 pub mod mass;
 pub mod tracking;
 pub mod wagner;
 
 pub use dissolution::{dissolution_fits, DissolutionFit};
 pub use growth::{fit_growth, growth_points, GrowthFit, GrowthPoint};
-pub use line_fit::{fit_line, fit_parallel_lines, LineFit};
 pub use mass::{
     default_plateau_start, gas_plateau, mass_series, GasPlateau, MassPoint, SnapshotCounts,
 };

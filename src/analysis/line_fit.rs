@@ -1,15 +1,15 @@
 //! Weighted least-squares straight lines `y = a + b x`, with standard
 //! errors from the residuals.
 //!
-//! Owns the two fits the ripening diagnostics use: one line through points
-//! ([`fit_line`], the areas of dissolving clusters against time), and
-//! parallel lines through groups of points with one slope and an intercept
-//! per group ([`fit_parallel_lines`], the growth law
-//! `dR/dt = D/R_c - D (1/R)` when `R_c` drifts from one pair of snapshots
-//! to the next). The weights are relative (`w_i` proportional to
-//! `1/sigma_i^2`); the scale of the errors comes from the scatter of the
-//! points about the lines (the reduced chi-square), as in
-//! [`crate::analysis::fit_power_law`].
+//! Owns the two line fits of the analyses: one line through points
+//! ([`fit_line`]: the power laws of coarsening in log-log, the areas of
+//! dissolving clusters against time), and parallel lines through groups of
+//! points with one slope and an intercept per group
+//! ([`fit_parallel_lines`]: the growth law `dR/dt = D/R_c - D (1/R)` when
+//! `R_c` drifts from one pair of snapshots to the next). The weights are
+//! relative (`w_i` proportional to `1/sigma_i^2`); the scale of the errors
+//! comes from the scatter of the points about the lines (the reduced
+//! chi-square).
 
 use std::collections::BTreeMap;
 
