@@ -7,7 +7,7 @@
 //! the embedded font are shared with [`crate::output::plot`].
 
 use crate::error::{Error, Result};
-use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
+use crate::output::legend::{draw_legend_strip, legend_below, Entry, Mark};
 use crate::output::picture::{write_drawing, Drawing, ImageFormat};
 use crate::output::plot::{log_range, log_ticks, tick};
 use plotters::coord::Shift;
@@ -124,10 +124,7 @@ fn draw_panel<DB: DrawingBackend>(
         .iter()
         .map(|m| Entry::new(Mark::Note, format!("not shown: {m}")))
         .collect();
-    let (_, h) = area.dim_in_pixel();
-    let (area, notes_area) =
-        area.split_vertically(h.saturating_sub(strip_height(notes.len(), 1, 13)));
-    draw_legend_strip(&notes_area, &notes, 1, 13)?;
+    let area = legend_below(area, &notes, 1, 13)?;
     let (xr, yr, floor) = panel_ranges(&usable);
     let mut chart = ChartBuilder::on(&area)
         .caption(&panel.title, ("sans-serif", 20))

@@ -7,7 +7,7 @@
 //! `log N`). The axes are those of [`crate::output::plot`].
 
 use crate::error::{Error, Result};
-use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
+use crate::output::legend::{legend_below, Entry, Mark};
 use crate::output::picture::{write_drawing, Drawing, ImageFormat};
 use crate::output::plot::log_log_chart;
 use plotters::coord::Shift;
@@ -68,10 +68,7 @@ fn draw<DB: DrawingBackend>(
             "grows like log N (target bound)",
         ));
     }
-    let (_, h) = root.dim_in_pixel();
-    let (area, legend) =
-        root.split_vertically(h.saturating_sub(strip_height(entries.len(), 2, 16)));
-    draw_legend_strip(&legend, &entries, 2, 16)?;
+    let area = legend_below(root, &entries, 2, 16)?;
     let mut chart = log_log_chart(
         &area,
         title,

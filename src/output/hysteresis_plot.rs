@@ -8,7 +8,7 @@
 
 use crate::error::{Error, Result};
 use crate::experiments::hysteresis::{Direction, HysteresisLoop, ModelThresholds, PhasePoint};
-use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
+use crate::output::legend::{legend_below, Entry, Mark};
 use crate::output::picture::{write_drawing, Drawing};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -25,19 +25,6 @@ type DrawResult<DB> =
 
 /// Font size of the legends below the charts, px.
 const LEGEND_FONT: u32 = 15;
-
-/// Splits `root` into the chart above and a legend strip of `entries` in
-/// two columns below it, draws the legend and returns the chart's area.
-fn with_legend_below<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    entries: &[Entry],
-) -> std::result::Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
-    let (_, h) = root.dim_in_pixel();
-    let strip = strip_height(entries.len(), 2, LEGEND_FONT);
-    let (chart, legend) = root.split_vertically(h.saturating_sub(strip));
-    draw_legend_strip(&legend, entries, 2, LEGEND_FONT)?;
-    Ok(chart)
-}
 
 fn draw_loop<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -83,7 +70,7 @@ fn draw_loop<DB: DrawingBackend>(
             format!("model E2 = E1/sqrt(chi_min) = {:.3} kV/cm", kv(model.e2)),
         ));
     }
-    let area = with_legend_below(root, &legend)?;
+    let area = legend_below(root, &legend, 2, LEGEND_FONT)?;
     let mut chart = ChartBuilder::on(&area)
         .caption(
             format!("hysteresis loop at f = {} Hz", lp.frequency),
@@ -190,7 +177,7 @@ fn draw_phase<DB: DrawingBackend>(
     let xr = 0.0..fmax * 1.04;
     let ytop = kv(ymax) * 1.05;
     let ybottom = kv(ymin) * 0.9;
-    let area = with_legend_below(root, &phase_legend(points, model))?;
+    let area = legend_below(root, &phase_legend(points, model), 2, LEGEND_FONT)?;
     let mut chart = ChartBuilder::on(&area)
         .caption("phase diagram in the (f, E0) plane", ("sans-serif", 26))
         .margin(16)

@@ -69,6 +69,22 @@ pub(crate) fn strip_height(entries: usize, columns: usize, font: u32) -> u32 {
     rows * row_height(font) + font + 8
 }
 
+/// Splits `area` into a chart above and a strip of `entries` below it
+/// (`columns` to a row, `font` px text), draws the strip and returns the
+/// chart's area: legends never cover data.
+pub(crate) fn legend_below<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[Entry],
+    columns: usize,
+    font: u32,
+) -> Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let (_, h) = area.dim_in_pixel();
+    let strip = strip_height(entries.len(), columns, font);
+    let (chart, legend) = area.split_vertically(h.saturating_sub(strip));
+    draw_legend_strip(&legend, entries, columns, font)?;
+    Ok(chart)
+}
+
 /// Draws `entries` on `area`, `columns` to a row, in `font` px text.
 pub(crate) fn draw_legend_strip<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,

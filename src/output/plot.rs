@@ -8,7 +8,7 @@
 
 use crate::analysis::coarsening::{CoarseningFit, CoarseningSeries, PowerLawFit};
 use crate::error::{Error, Result};
-use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
+use crate::output::legend::{legend_below, Entry, Mark};
 use crate::output::picture::{write_drawing, Drawing, ImageFormat};
 use plotters::coord::combinators::{LogCoord, WithKeyPoints};
 use plotters::coord::Shift;
@@ -216,10 +216,7 @@ fn panel<DB: DrawingBackend>(
             ),
         ));
     }
-    let (_, h) = area.dim_in_pixel();
-    let strip = strip_height(entries.len(), 1, 16);
-    let (chart_area, legend_area) = area.split_vertically(h.saturating_sub(strip));
-    draw_legend_strip(&legend_area, &entries, 1, 16)?;
+    let chart_area = legend_below(area, &entries, 1, 16)?;
     let t_all = points.iter().map(|p| p.0).chain(empty.iter().copied());
     let (tmin, tmax) = t_all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
         (a.min(t), b.max(t))

@@ -17,7 +17,7 @@
 
 use crate::analysis::ripening::{Ripening, WagnerLaw, WindowReport, BIN_WIDTH};
 use crate::error::Result;
-use crate::output::legend::{draw_legend_strip, strip_height, Entry, Mark};
+use crate::output::legend::{legend_below, Entry, Mark};
 use crate::output::picture::{write_drawing, Drawing};
 use crate::output::plot::{log_log_chart, log_range, tick};
 use plotters::coord::types::RangedCoordf64;
@@ -70,20 +70,6 @@ fn span(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
         0.05 * lo.abs()
     };
     (lo - pad, hi + pad)
-}
-
-/// Splits `area` into a chart above and a legend strip of `entries` below
-/// (drawn), returning the chart's area.
-fn legend_below<DB: DrawingBackend>(
-    area: &Area<DB>,
-    entries: &[Entry],
-    columns: usize,
-) -> std::result::Result<Area<DB>, DrawingAreaErrorKind<DB::ErrorType>> {
-    let (_, h) = area.dim_in_pixel();
-    let strip = strip_height(entries.len(), columns, FONT);
-    let (chart, legend) = area.split_vertically(h.saturating_sub(strip));
-    draw_legend_strip(&legend, entries, columns, FONT)?;
-    Ok(chart)
 }
 
 /// A titled linear chart on `area` over `x` and `y`, axes named `desc`.
@@ -157,7 +143,7 @@ fn draw_growth<DB: DrawingBackend>(root: &Area<DB>, r: &Ripening) -> DrawResult<
         Mark::Note,
         "dots: finite differences of surviving clusters; lines: weighted fits dR/dt = D (1/R_c - 1/R)",
     ));
-    let area = legend_below(&panels[0], &entries, 1)?;
+    let area = legend_below(&panels[0], &entries, 1, FONT)?;
     let points = || r.windows.iter().flat_map(|w| w.growth_points.iter());
     let x = span(points().map(|p| p.inverse_radius));
     let y = span(points().map(|p| p.rate).chain([0.0]));
@@ -229,7 +215,7 @@ fn draw_critical_radius<DB: DrawingBackend>(area: &Area<DB>, r: &Ripening) -> Dr
             ),
         ));
     }
-    let area = legend_below(area, &entries, 1)?;
+    let area = legend_below(area, &entries, 1, FONT)?;
     let values = fitted.iter().flat_map(|p| [p.1, p.2]);
     let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo.is_finite() {
@@ -296,7 +282,7 @@ fn draw_distribution<DB: DrawingBackend>(root: &Area<DB>, r: &Ripening) -> DrawR
             ),
             Entry::new(Mark::Line(BLACK), "2D Wagner g(u)"),
         ];
-        let area = legend_below(area, &entries, 1)?;
+        let area = legend_below(area, &entries, 1, FONT)?;
         let top_u = all.u.last().copied().unwrap_or(0.0).clamp(2.5, 4.0);
         let bins = ((top_u / BIN_WIDTH).ceil() as usize).min(all.counts.len());
         let peak = (0..bins)
@@ -339,7 +325,7 @@ fn draw_mass<DB: DrawingBackend>(root: &Area<DB>, r: &Ripening) -> DrawResult<DB
         Entry::new(Mark::Line(blue), "N <R>^2"),
         Entry::new(Mark::Line(red), "sum of pi R^2"),
     ];
-    let area = legend_below(&panels[0], &entries, 1)?;
+    let area = legend_below(&panels[0], &entries, 1, FONT)?;
     let y = span(
         r.mass
             .iter()
@@ -357,7 +343,7 @@ fn draw_mass<DB: DrawingBackend>(root: &Area<DB>, r: &Ripening) -> DrawResult<DB
     ))?;
 
     let entries = [Entry::new(Mark::Line(blue), "grains in clusters")];
-    let area = legend_below(&panels[1], &entries, 1)?;
+    let area = legend_below(&panels[1], &entries, 1, FONT)?;
     let y = span(r.mass.iter().map(|m| m.in_clusters as f64).chain([0.0]));
     let mut c = chart(&area, "grains in clusters", t, y, ("t (s)", "grains"))?;
     let grains = r.mass.iter().map(|m| (m.time, m.in_clusters as f64));
@@ -378,7 +364,7 @@ fn draw_mass<DB: DrawingBackend>(root: &Area<DB>, r: &Ripening) -> DrawResult<DB
             ),
         ),
     ];
-    let area = legend_below(&panels[2], &entries, 1)?;
+    let area = legend_below(&panels[2], &entries, 1, FONT)?;
     let y = span(r.mass.iter().map(|m| m.gas_density).chain([0.0, p.density]));
     let mut c = chart(&area, "gas density", t, y, ("t (s)", "n (1/m^2)"))?;
     let gas = r.mass.iter().map(|m| (m.time, m.gas_density));
@@ -423,7 +409,7 @@ fn draw_dissolution<DB: DrawingBackend>(
         Mark::Note,
         format!("dots: A = pi R^2 over each dissolving cluster's last snapshots with R <= {below} <R>; lines: straight-line fits"),
     ));
-    let area = legend_below(root, &entries, 1)?;
+    let area = legend_below(root, &entries, 1, FONT)?;
     let fits = || r.windows.iter().flat_map(|w| w.dissolution.iter());
     let t = span(fits().flat_map(|f| f.points.iter().map(|p| p.0)));
     let a = span(
