@@ -237,6 +237,14 @@ fn a_split_hard_sphere_gas_and_a_lone_grain_equal_their_whole_runs() {
     split_equals_whole("split-lone", &lone_grain(), 1.25, 1.75, &interval, true);
 }
 
+/// A run in air (drag on every flight, with image zones and screening)
+/// stopped and resumed equals the whole run.
+#[test]
+fn a_split_run_in_air_equals_the_whole_run() {
+    let air = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/audit_ac_air.toml");
+    split_equals_whole("split-air", &air, 0.04, 0.03, &[], false);
+}
+
 /// Starts `edgran args`, waits until `ready()`, then `delay` more, and
 /// sends `signal`; returns the exit status.
 fn signalled(

@@ -46,6 +46,7 @@ struct Case {
     gas: Option<f64>,
     floor: f64,
     seed: u64,
+    viscosity: f64,
 }
 
 fn case() -> impl Strategy<Value = Case> {
@@ -81,6 +82,8 @@ fn case() -> impl Strategy<Value = Case> {
             prop_oneof![Just(None), Just(Some(0.0)), Just(Some(0.05))],
             prop_oneof![4 => Just(0.0), 1 => Just(5e-3)],
             0u64..1000,
+            // Vacuum, air, and a gas a hundred times more viscous.
+            prop_oneof![4 => Just(0.0), 1 => Just(1.81e-5), 1 => Just(1.81e-3)],
         ),
     )
         .prop_map(|(a, b, c)| Case {
@@ -106,6 +109,7 @@ fn case() -> impl Strategy<Value = Case> {
             gas: c.2,
             floor: c.3,
             seed: c.4,
+            viscosity: c.5,
         })
 }
 
@@ -152,6 +156,9 @@ impl Case {
         }
         if self.image_force {
             s.push_str("[image_force]\nenabled = true\n");
+        }
+        if self.viscosity > 0.0 {
+            s.push_str(&format!("[medium]\nviscosity = {:?}\n", self.viscosity));
         }
         s.push_str(&format!(
             "[run]\nduration = 0.2\nseed = {}\nsnapshots = []\n",

@@ -94,6 +94,7 @@ impl Simulation {
 
     /// Builds a simulation from parameters and initial grains.
     pub fn from_grains(params: Parameters, init: &[GrainInit]) -> Result<Self> {
+        params.check_drag(init)?;
         let n = init.len();
         let calendar = Calendar::new(params.calendar, n);
         let end = params.duration;

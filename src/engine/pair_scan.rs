@@ -12,11 +12,13 @@ use super::pending::{PairCandidate, RunnerUp};
 use super::world::World;
 use crate::engine::grain::Grain;
 use crate::engine::predict::{
-    time_of_impact_grain_grain, time_of_impact_grain_grain_linear,
-    time_of_impact_grain_grain_linear_x2, PairStatus, RelativeMotion,
+    time_of_impact_grain_grain, time_of_impact_grain_grain_drifting,
+    time_of_impact_grain_grain_linear, time_of_impact_grain_grain_linear_x2, PairStatus,
+    RelativeMotion,
 };
 use crate::engine::spatial::cells::{CellGrid, NeighborCell};
 use crate::engine::spatial::neighbor_list::{Neighbor, NeighborLists, IMAGES};
+use crate::model::trajectory::Drive;
 use crate::numerics::lanes::{F64x2, Vec3x2};
 use nalgebra::Vector3;
 
@@ -68,7 +70,10 @@ impl PairScan {
             scanned_until: world.horizon(),
             tests: 0,
             undecided: None,
-            force_free: world.grains[i].is_flying() && electric == 0.0 && gravity == 0.0,
+            force_free: world.grains[i].is_flying()
+                && electric == 0.0
+                && gravity == 0.0
+                && world.drive.drag == 0.0,
             resolved_partner,
             floor: world.zone_floor(i),
         }
@@ -236,11 +241,13 @@ impl PairScan {
             } else {
                 gk.flight.state_at(&world.drive, self.now)
             };
-            let hit = time_of_impact_grain_grain_linear(
+            // (Under drag: a straight line in the stretched time.)
+            let hit = time_of_impact_grain_grain_drifting(
                 rk + shift - self.r,
                 vk - self.v,
                 sigma,
                 self.horizon - self.now,
+                world.drive.drag,
             );
             if hit.status == PairStatus::Impact && !self.resolved_now(k, hit.time) {
                 pair.offer(self.now + hit.time, k, gk.version, image, best_time);
@@ -278,15 +285,11 @@ impl PairScan {
         }
         // In the plane both move in straight lines: a planar closest
         // approach beyond sigma rules the pair out before its height
-        // (the costly part) is evaluated.
-        let dt_k = self.now - gk.flight.t0;
-        let (vkx, vky) = if gk.is_flying() {
-            (gk.flight.v0.x, gk.flight.v0.y)
-        } else {
-            (0.0, 0.0)
-        };
-        let dx = gk.flight.r0.x + vkx * dt_k + shift.x - self.r.x;
-        let dy = gk.flight.r0.y + vky * dt_k + shift.y - self.r.y;
+        // (the costly part) is evaluated. (Under drag the pair covers
+        // only part of the line in the same time: the test stays safe.)
+        let (kx, ky, vkx, vky) = planar_state(gk, &world.drive, self.now);
+        let dx = kx + shift.x - self.r.x;
+        let dy = ky + shift.y - self.r.y;
         let (dvx, dvy) = (vkx - self.v.x, vky - self.v.y);
         let span = limit - self.now;
         let vv = dvx * dvx + dvy * dvy;
@@ -311,7 +314,7 @@ impl PairScan {
             dv,
             ek - self.electric,
             gravity_k - self.gravity,
-            world.drive.omega,
+            &world.drive,
             self.phase,
         )
         .resolved(self.resolved_partner == Some(k));
@@ -325,6 +328,28 @@ impl PairScan {
             }
             _ => {}
         }
+    }
+}
+
+/// Position and velocity in the plane of grain `g` at `now`: `(x, y, vx,
+/// vy)`.
+#[inline(always)]
+fn planar_state(g: &Grain, drive: &Drive, now: f64) -> (f64, f64, f64, f64) {
+    let f = &g.flight;
+    let dt = now - f.t0;
+    if !g.is_flying() {
+        // (What the vacuum line below gives for a grain at rest.)
+        (f.r0.x + 0.0 * dt, f.r0.y + 0.0 * dt, 0.0, 0.0)
+    } else if drive.drag == 0.0 {
+        (f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, f.v0.x, f.v0.y)
+    } else {
+        let (s, decay) = (drive.stretched(dt), (-drive.drag * dt).exp());
+        (
+            f.r0.x + f.v0.x * s,
+            f.r0.y + f.v0.y * s,
+            f.v0.x * decay,
+            f.v0.y * decay,
+        )
     }
 }
 

@@ -94,7 +94,11 @@ impl World {
         match g.phase {
             Phase::Resting => (g.flight.r0, Vector3::zeros()),
             // No vertical force (a hard-sphere gas): the same numbers.
-            Phase::Flying if g.flight.electric == 0.0 && self.drive.gravity == 0.0 => {
+            Phase::Flying
+                if g.flight.electric == 0.0
+                    && self.drive.gravity == 0.0
+                    && self.drive.drag == 0.0 =>
+            {
                 g.flight.straight_state_at(t)
             }
             Phase::Flying => g.flight.state_at(&self.drive, t),
@@ -276,7 +280,10 @@ impl World {
     /// hard-sphere gas), so every pair moves on a straight line.
     #[inline]
     pub(super) fn all_force_free(&self) -> bool {
-        self.drive.gravity == 0.0 && self.params.field.is_off() && !self.params.has_plates()
+        self.drive.gravity == 0.0
+            && self.drive.drag == 0.0
+            && self.params.field.is_off()
+            && !self.params.has_plates()
     }
 
     /// Vertical relative-acceleration terms of a grain: (electric, gravity).
@@ -305,6 +312,6 @@ impl World {
         let dv = vk - vi;
         let (ei, gi) = self.vertical_terms(i);
         let (ek, gk) = self.vertical_terms(k);
-        RelativeMotion::new(dr, dv, ek - ei, gk - gi, self.drive.omega, phase)
+        RelativeMotion::new(dr, dv, ek - ei, gk - gi, &self.drive, phase)
     }
 }

@@ -10,6 +10,7 @@
 pub mod charge;
 pub mod cohesion;
 pub mod constants;
+pub mod drag;
 pub mod events;
 pub mod field;
 pub mod image_zones;

@@ -6,13 +6,16 @@
 //! `schedule`.
 
 use crate::engine::calendar::CalendarKind;
+use crate::error::{Error, Result};
 use crate::model::charge::ChargingLaw;
 use crate::model::cohesion::Cohesion;
+use crate::model::drag::MediumConfig;
 use crate::model::field::Field;
 use crate::model::schedule::FieldSchedule;
 use crate::model::trajectory::Drive;
 use crate::numerics::roots::RootTolerance;
-use crate::scene::{ChargeExchange, Scene, Walls};
+use crate::scene::{num, ChargeExchange, GrainInit, Scene, Walls};
+use std::f64::consts::PI;
 
 /// Everything the engine needs to know about a scene except the grains.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -72,6 +75,13 @@ pub struct Parameters {
     pub threshold_scatter: f64,
     /// Image-force zones near the plates (`None`: off).
     pub image_force: Option<crate::model::image_zones::ImageForceLaw>,
+    /// The gas between the plates (`[medium]`; vacuum by default).
+    #[serde(default)]
+    pub medium: MediumConfig,
+    /// The drag rate `gamma` of every grain, 1/s (0 in vacuum): one value,
+    /// checked against every grain by [`Parameters::check_drag`].
+    #[serde(default)]
+    pub drag: f64,
 }
 
 impl Parameters {
@@ -109,13 +119,46 @@ impl Parameters {
             screening_bound: scene.numerics.screening_bound,
             threshold_scatter: scene.screening.threshold_scatter,
             image_force: scene.image_force.law(),
+            medium: scene.medium,
+            drag: {
+                let (a, rho) = (scene.grains.radius, scene.grains.density);
+                scene.medium.drag_rate(a, 4.0 / 3.0 * PI * a.powi(3) * rho)
+            },
         }
+    }
+
+    /// Every grain of `init` has the drag rate [`Parameters::drag`]: the
+    /// engine moves all fliers with one rate (so that the motion of one
+    /// relative to another obeys the same linear law), and refuses grains
+    /// of other sizes or densities in a gas.
+    pub fn check_drag(&self, init: &[GrainInit]) -> Result<()> {
+        if self.medium.is_vacuum() {
+            return Ok(());
+        }
+        for (k, g) in init.iter().enumerate() {
+            let mass = 4.0 / 3.0 * PI * g.radius.powi(3) * g.density;
+            let rate = self.medium.drag_rate(g.radius, mass);
+            if (rate - self.drag).abs() > 1e-12 * self.drag {
+                return Err(Error::scene(
+                    "medium.viscosity",
+                    format!(
+                        "drag needs grains of one size and density: grain {k} (radius {} m, density {} kg/m^3) has the Stokes time {} s, the scene's grains {} s",
+                        num(g.radius),
+                        num(g.density),
+                        num(1.0 / rate),
+                        num(1.0 / self.drag)
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// What drives every flier.
     pub fn drive(&self) -> Drive {
         Drive {
             gravity: self.gravity,
+            drag: self.drag,
             omega: if self.field.is_off() {
                 0.0
             } else {

@@ -5,6 +5,7 @@
 //! `b = q E0 / m` and `Phi'' = sin(theta0 + w T)` (AC) or `Phi'' = 1` (DC).
 //! It evaluates trajectories; it never decides when events happen.
 
+use crate::model::drag::DraggedMotion;
 use nalgebra::Vector3;
 
 /// What drives every flier alike: gravity and the field's time dependence.
@@ -14,6 +15,24 @@ pub struct Drive {
     pub gravity: f64,
     /// Angular frequency `w`, rad/s; 0 for DC or no field.
     pub omega: f64,
+    /// Drag rate `gamma` of the gas, 1/s (`model::drag`); 0 in vacuum.
+    #[serde(default)]
+    pub drag: f64,
+}
+
+impl Drive {
+    /// [`crate::model::drag::stretched_time`] of this drive: how far a
+    /// force-free grain at unit speed gets in `dt` (`dt` in vacuum).
+    #[inline(always)]
+    pub fn stretched(&self, dt: f64) -> f64 {
+        crate::model::drag::stretched_time(self.drag, dt)
+    }
+
+    /// The inverse of [`Drive::stretched`] (infinite when out of reach).
+    #[inline(always)]
+    pub fn unstretched(&self, s: f64) -> f64 {
+        crate::model::drag::time_of_stretch(self.drag, s)
+    }
 }
 
 /// The vertical motion of one flier measured from its anchor time:
@@ -34,13 +53,30 @@ pub struct VerticalMotion {
     pub sin0: f64,
     /// `cos` of the field phase at the anchor (0 for DC).
     pub cos0: f64,
+    /// Drag rate `gamma`, 1/s; 0 in vacuum (`model::drag`).
+    pub drag: f64,
 }
 
 impl VerticalMotion {
-    /// True when the vertical motion is a parabola (DC or no field).
+    /// True when the vertical motion is a parabola (DC or no field, no
+    /// drag).
     #[inline]
     pub fn is_parabolic(&self) -> bool {
-        self.omega == 0.0 || self.electric == 0.0
+        (self.omega == 0.0 || self.electric == 0.0) && self.drag == 0.0
+    }
+
+    /// The closed form of this motion under drag (`drag > 0`).
+    #[inline]
+    pub fn dragged(&self) -> DraggedMotion {
+        DraggedMotion {
+            z0: self.z0,
+            vz0: self.vz0,
+            gravity: self.gravity,
+            electric: self.electric,
+            omega: self.omega,
+            drag: self.drag,
+            phase0: nalgebra::Complex::new(self.cos0, self.sin0),
+        }
     }
 
     /// The constant acceleration of a parabolic flight.
@@ -57,6 +93,15 @@ impl VerticalMotion {
     /// of the field phase.
     #[inline]
     pub fn kinematics(&self, dt: f64) -> VerticalKinematics {
+        if self.drag != 0.0 {
+            let k = self.dragged().kinematics(dt);
+            return VerticalKinematics {
+                height: k.height,
+                velocity: k.velocity,
+                acceleration: k.acceleration,
+                jerk: k.jerk,
+            };
+        }
         if dt == 0.0 {
             // The anchor itself (what the general form gives exactly at 0).
             return VerticalKinematics {
@@ -142,9 +187,14 @@ impl VerticalMotion {
         }
     }
 
-    /// The largest magnitude the vertical acceleration can reach, m/s^2.
+    /// The largest magnitude the vertical acceleration can reach from the
+    /// anchor on, m/s^2 (under drag: [`crate::model::drag::DragBounds`]).
     #[inline]
     pub fn max_acceleration(&self) -> f64 {
+        if self.drag != 0.0 {
+            let motion = self.dragged();
+            return motion.bounds(&motion.kinematics(0.0)).second;
+        }
         self.electric.abs() + self.gravity.abs()
     }
 }
@@ -338,11 +388,24 @@ impl Flight {
             omega: drive.omega,
             sin0: self.sin0,
             cos0: self.cos0,
+            drag: drive.drag,
         }
     }
 
+    /// The largest magnitude of the acceleration (all three components)
+    /// from the anchor on, m/s^2: the vertical bound, and under drag the
+    /// horizontal `gamma |v_xy|`, which only decays.
+    #[inline]
+    pub fn max_acceleration(&self, drive: &Drive) -> f64 {
+        let vertical = self.vertical(drive).max_acceleration();
+        if drive.drag == 0.0 {
+            return vertical;
+        }
+        vertical + drive.drag * self.v0.x.hypot(self.v0.y)
+    }
+
     /// Position and velocity at absolute time `t` of a flight with no
-    /// vertical force (no gravity, no electric term): the straight line
+    /// vertical force and no drag (no gravity, no electric term): the straight line
     /// that [`Flight::state_at`] reduces to then (`z0 + vz0 T - 0 =
     /// z0 + vz0 T` exactly, for `t >= t0`), without evaluating the terms
     /// that vanish.
@@ -357,6 +420,15 @@ impl Flight {
     pub fn state_at(&self, drive: &Drive, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         let dt = t - self.t0;
         let (z, vz) = self.vertical(drive).height_velocity(dt);
+        if drive.drag != 0.0 {
+            // x, y: a straight line in the stretched time, the speed
+            // decaying as e^{-gamma T}.
+            let (s, decay) = (drive.stretched(dt), (-drive.drag * dt).exp());
+            return (
+                Vector3::new(self.r0.x + self.v0.x * s, self.r0.y + self.v0.y * s, z),
+                Vector3::new(self.v0.x * decay, self.v0.y * decay, vz),
+            );
+        }
         (
             Vector3::new(self.r0.x + self.v0.x * dt, self.r0.y + self.v0.y * dt, z),
             Vector3::new(self.v0.x, self.v0.y, vz),
@@ -373,6 +445,7 @@ mod tests {
         // docs/model.md: z = z0 + v0 T - g T^2/2 + (b/w^2)[-sin(wt+phi) + sin(wt0+phi) + w T cos(wt0+phi)]
         let (w, b, g, th0) = (250.0f64, 17.0, 9.81, 0.7f64);
         let m = VerticalMotion {
+            drag: 0.0,
             z0: 1e-3,
             vz0: 0.05,
             gravity: g,

@@ -6,6 +6,7 @@
 //! the engine.
 
 pub mod dd;
+pub mod drag_roots;
 pub mod fastmath;
 pub mod grid;
 pub mod lanes;

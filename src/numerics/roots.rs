@@ -33,7 +33,8 @@
 //! turned from the last exact sample, so that callers need no fresh sine
 //! and cosine of the absolute time.
 //!
-//! Parabolic motion (DC or no field) is solved in closed form.
+//! Parabolic motion (DC or no field) is solved in closed form; a flight
+//! under drag goes to [`super::drag_roots`].
 //!
 //! This module knows heights and times only; it knows nothing of grains,
 //! plates or events.
@@ -78,7 +79,7 @@ impl RootTolerance {
     /// Bracket width at which polishing stops, for an event near absolute
     /// time `t` (a few ulps of `t` at round-off).
     #[inline]
-    fn width(&self, t: f64) -> f64 {
+    pub(crate) fn width(&self, t: f64) -> f64 {
         let scale = t.abs().max(1e-300);
         (4.0 * f64::EPSILON).max(self.relative) * scale
     }
@@ -114,6 +115,11 @@ pub fn earliest_crossing(
 ) -> Option<Crossing> {
     if horizon.is_nan() || horizon < 0.0 {
         return None;
+    }
+    if motion.drag != 0.0 {
+        return super::drag_roots::earliest_crossing_dragged(
+            motion, level, direction, horizon, t0, tol,
+        );
     }
     if motion.is_parabolic() {
         let acc = motion.constant_acceleration();
@@ -1064,6 +1070,7 @@ pub(crate) mod tests {
 
     fn ac(z0: f64, vz0: f64, b: f64, w: f64, th0: f64) -> VerticalMotion {
         VerticalMotion {
+            drag: 0.0,
             z0,
             vz0,
             gravity: 9.81,
@@ -1086,6 +1093,7 @@ pub(crate) mod tests {
         use rand::RngExt;
         let th0: f64 = rng.random_range(0.0..TAU);
         VerticalMotion {
+            drag: 0.0,
             z0,
             vz0: rng.random_range(-speed..speed),
             gravity: 9.81,

@@ -123,6 +123,12 @@ impl SingleGrainReference {
                 "the double-double reference needs plates",
             ));
         }
+        if !scene.medium.is_vacuum() {
+            return Err(Error::scene(
+                "medium.viscosity",
+                "the double-double reference follows the vacuum flight: drag is not in it",
+            ));
+        }
         if scene.field.frequency <= 0.0 || scene.field.amplitude == 0.0 {
             return Err(Error::scene(
                 "field.frequency",

@@ -85,6 +85,9 @@ pub struct Scene {
     /// Image-force zones near the plates (docs/model-extensions.md).
     #[serde(default)]
     pub image_force: crate::model::image_zones::ImageForceConfig,
+    /// The gas between the plates: drag (docs/model.md, "Drag in air").
+    #[serde(default)]
+    pub medium: crate::model::drag::MediumConfig,
     /// Folder of the scene file: relative paths resolve against it.
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -92,7 +95,7 @@ pub struct Scene {
 
 /// The sections of a scene file, in file order (the top-level keys of
 /// [`Scene`]).
-pub const SECTIONS: [&str; 10] = [
+pub const SECTIONS: [&str; 11] = [
     "cell",
     "field",
     "physics",
@@ -103,6 +106,7 @@ pub const SECTIONS: [&str; 10] = [
     "numerics",
     "analysis",
     "image_force",
+    "medium",
 ];
 
 /// One grain at `t = 0`.
@@ -211,7 +215,7 @@ impl Scene {
 
 /// A number for messages: at most 10 significant digits, plain when
 /// readable, scientific otherwise.
-fn num(x: f64) -> String {
+pub fn num(x: f64) -> String {
     if !x.is_finite() {
         return format!("{x}");
     }

@@ -68,6 +68,7 @@ impl Scene {
         self.validate_contact()?;
         self.validate_screening()?;
         self.validate_image_force()?;
+        self.validate_medium()?;
         self.validate_duration_and_numerics()
     }
 
@@ -359,6 +360,24 @@ impl Scene {
                 "screening.threshold_scatter",
                 "scatters the thresholds of the resting grains that screening keeps: it needs screening.enabled = true",
             ));
+        }
+        Ok(())
+    }
+
+    /// `[medium]`: finite non-negative keys; in a gas, species of the
+    /// main grains' size and density only (one drag rate for all).
+    fn validate_medium(&self) -> Result<()> {
+        self.medium.validate()?;
+        if self.medium.is_vacuum() {
+            return Ok(());
+        }
+        for (k, sp) in self.grains.species.iter().enumerate() {
+            if sp.radius != self.grains.radius || sp.density != self.grains.density {
+                return Err(Error::scene(
+                    &format!("grains.species[{k}]"),
+                    "drag (medium.viscosity > 0) needs grains of one size and density: this species differs from grains.radius or grains.density",
+                ));
+            }
         }
         Ok(())
     }

@@ -55,7 +55,7 @@ impl World {
         let phase = self.params.field.sin_cos_at(self.now);
         let rel = self.relative_motion(i, j, shift, phase);
         let sigma = self.grains[i].radius + self.grains[j].radius;
-        let accel = rel.vertical.acceleration(0.0);
+        let accel = rel.acceleration(0.0, rel.dv);
         let status = contact_status_grain_grain(rel.dr, rel.dv, accel, touch_gap(sigma), true);
         if status != ContactStatus::Pressed {
             return false;
@@ -64,7 +64,7 @@ impl World {
         // radial speed the pair has now (none to speak of).
         let dist = rel.dr.norm();
         let radial = (rel.dr.dot(&rel.dv) / dist).max(0.0);
-        let parting = (rel.dv.norm_squared() - radial * radial) / dist + rel.dr.z * accel / dist;
+        let parting = (rel.dv.norm_squared() - radial * radial) / dist + rel.dr.dot(&accel) / dist;
         let hop = (2.0 * (-parting).max(0.0) * HOP_HEIGHT * 0.5 * sigma).sqrt();
         let n = -rel.dr / dist;
         let (gi, gj) = (self.grains[i], self.grains[j]);

@@ -17,7 +17,8 @@ pub struct CellExit {
 
 /// The first exit of a flier from the cell box `[lo, hi)` after `now`,
 /// before `horizon` (absolute). Faces flagged in `closed` (the plates) are
-/// never crossed and are skipped. `x, y` move linearly; `z` uses the
+/// never crossed and are skipped. `x, y` move linearly (under drag, in
+/// the stretched time); `z` uses the
 /// certified root finder, so the exit is never late.
 #[allow(clippy::too_many_arguments)]
 pub fn time_of_exit_grain_cell(
@@ -44,7 +45,8 @@ pub fn time_of_exit_grain_cell(
         } else {
             continue;
         };
-        let t = now + t.max(0.0);
+        // Under drag the distance is covered in the stretched time.
+        let t = now + drive.unstretched(t.max(0.0));
         if t < best.time {
             best = CellExit {
                 time: t,
@@ -96,7 +98,7 @@ pub fn time_of_exit_grain_sphere(
     reach: f64,
     horizon: f64,
 ) -> f64 {
-    let accel = flight.vertical(drive).max_acceleration();
+    let accel = flight.max_acceleration(drive);
     if accel == 0.0 {
         return time_of_exit_grain_sphere_straight(flight, now, centre, reach, horizon);
     }
@@ -161,6 +163,7 @@ mod tests {
     fn drive(gravity: f64) -> Drive {
         Drive {
             gravity,
+            drag: 0.0,
             omega: 0.0,
         }
     }

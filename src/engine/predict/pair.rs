@@ -20,7 +20,8 @@
 //! there, it never collides: its vertical motion only slides it along the
 //! contact.
 
-use crate::model::trajectory::VerticalMotion;
+use crate::model::drag::{stretched_time, time_of_stretch};
+use crate::model::trajectory::{Drive, VerticalMotion};
 use nalgebra::Vector3;
 
 /// The relative motion of grain `j` seen from grain `i`, from now.
@@ -44,13 +45,16 @@ impl RelativeMotion {
     /// difference `dv`, and the differences of the electric accelerations
     /// `de = b_j - b_i` and of gravity `dg = g_j - g_i` (a resting grain
     /// feels neither); `phase` is `(sin, cos)` of the field phase now.
+    /// Under drag both grains share the drive's drag rate (the scene
+    /// refuses species that do not), so the difference of their motions
+    /// obeys the same linear law with the differences of the forces.
     #[inline]
     pub fn new(
         dr: Vector3<f64>,
         dv: Vector3<f64>,
         de: f64,
         dg: f64,
-        omega: f64,
+        drive: &Drive,
         phase: (f64, f64),
     ) -> Self {
         RelativeMotion {
@@ -61,9 +65,10 @@ impl RelativeMotion {
                 vz0: dv.z,
                 gravity: dg,
                 electric: de,
-                omega,
+                omega: drive.omega,
                 sin0: phase.0,
                 cos0: phase.1,
+                drag: drive.drag,
             },
             resolved: false,
         }
@@ -76,7 +81,8 @@ impl RelativeMotion {
         RelativeMotion { resolved, ..self }
     }
 
-    /// True when the relative motion is a straight line.
+    /// True when the relative motion is a straight line (in time, or
+    /// under drag in the stretched time).
     #[inline]
     pub fn is_linear(&self) -> bool {
         self.vertical.electric == 0.0 && self.vertical.gravity == 0.0
@@ -86,10 +92,47 @@ impl RelativeMotion {
     #[inline]
     fn state(&self, s: f64) -> (Vector3<f64>, Vector3<f64>) {
         let (z, vz) = self.vertical.height_velocity(s);
+        if self.vertical.drag != 0.0 {
+            let gamma = self.vertical.drag;
+            let (stretch, decay) = (stretched_time(gamma, s), (-gamma * s).exp());
+            return (
+                Vector3::new(
+                    self.dr.x + self.dv.x * stretch,
+                    self.dr.y + self.dv.y * stretch,
+                    z,
+                ),
+                Vector3::new(self.dv.x * decay, self.dv.y * decay, vz),
+            );
+        }
         (
             Vector3::new(self.dr.x + self.dv.x * s, self.dr.y + self.dv.y * s, z),
             Vector3::new(self.dv.x, self.dv.y, vz),
         )
+    }
+
+    /// The relative acceleration `s` after now, given the relative
+    /// velocity `v` then: vertical only in vacuum, and `-gamma v_xy` in
+    /// the plane under drag.
+    #[inline]
+    pub fn acceleration(&self, s: f64, v: Vector3<f64>) -> Vector3<f64> {
+        let a_z = self.vertical.acceleration(s);
+        let gamma = self.vertical.drag;
+        if gamma == 0.0 {
+            Vector3::new(0.0, 0.0, a_z)
+        } else {
+            Vector3::new(-gamma * v.x, -gamma * v.y, a_z)
+        }
+    }
+
+    /// The largest magnitude of the relative acceleration from now on:
+    /// the vertical bound, plus `gamma |dv_xy|` under drag.
+    #[inline]
+    fn max_acceleration(&self) -> f64 {
+        let vertical = self.vertical.max_acceleration();
+        if self.vertical.drag == 0.0 {
+            return vertical;
+        }
+        vertical + self.vertical.drag * self.dv.x.hypot(self.dv.y)
     }
 }
 
@@ -122,8 +165,8 @@ pub enum ContactStatus {
 }
 
 /// How a pair in contact moves: separation `r` (from `i` to `j`), relative
-/// velocity `v`, relative vertical acceleration `accel` now (every force
-/// is vertical), `touch` the gap within which it counts as touching;
+/// velocity `v`, relative acceleration `accel` now (vertical but for
+/// drag), `touch` the gap within which it counts as touching;
 /// `resolved` when it has just collided (a radial speed below zero is then
 /// round-off). Pressed means that the distance decelerates
 /// (`parting_acceleration` below zero) and that `u^2 / (2 |accel_r|)`,
@@ -133,7 +176,7 @@ pub enum ContactStatus {
 pub fn contact_status_grain_grain(
     r: Vector3<f64>,
     v: Vector3<f64>,
-    accel: f64,
+    accel: Vector3<f64>,
     touch: f64,
     resolved: bool,
 ) -> ContactStatus {
@@ -152,17 +195,17 @@ pub fn contact_status_grain_grain(
 }
 
 /// The second derivative of the distance `dist = |r|` of a pair with
-/// relative velocity `v`, radial speed `radial` and relative vertical
-/// acceleration `accel`: `(|v|^2 - radial^2) / dist + r_z accel / dist`.
+/// relative velocity `v`, radial speed `radial` and relative acceleration
+/// `accel`: `(|v|^2 - radial^2) / dist + r . accel / dist`.
 #[inline]
 fn parting_acceleration(
     r: Vector3<f64>,
     v: Vector3<f64>,
     dist: f64,
     radial: f64,
-    accel: f64,
+    accel: Vector3<f64>,
 ) -> f64 {
-    (v.norm_squared() - radial * radial) / dist + r.z * accel / dist
+    (v.norm_squared() - radial * radial) / dist + r.dot(&accel) / dist
 }
 
 /// The gap within which a pair at contact distance `sigma` counts as
@@ -193,7 +236,7 @@ const MAX_STEPS: usize = 200;
 #[inline]
 pub fn time_of_impact_grain_grain(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
     if rel.is_linear() {
-        time_of_impact_grain_grain_linear(rel.dr, rel.dv, sigma, horizon)
+        time_of_impact_grain_grain_drifting(rel.dr, rel.dv, sigma, horizon, rel.vertical.drag)
     } else {
         curved_impact(rel, sigma, horizon)
     }
@@ -202,7 +245,7 @@ pub fn time_of_impact_grain_grain(rel: &RelativeMotion, sigma: f64, horizon: f64
 /// Conservative advancement for curved relative motion.
 #[inline(never)]
 fn curved_impact(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
-    let accel = rel.vertical.max_acceleration();
+    let accel = rel.max_acceleration();
     // Contact within this distance of sigma counts as touching.
     let touch = touch_gap(sigma);
     let sigma = contact_distance_at_start(rel, sigma, accel, touch);
@@ -239,10 +282,10 @@ fn curved_impact(rel: &RelativeMotion, sigma: f64, horizon: f64) -> PairImpact {
             // now; separating, it leaves the contact (gap 2 touch) by the
             // time its distance's acceleration `apart` carries it out
             // (the bound above cannot, at a vanishing radial speed).
-            let a_z = rel.vertical.acceleration(s);
-            match contact_status_grain_grain(r, v, a_z, touch, resolved) {
+            let a = rel.acceleration(s, v);
+            match contact_status_grain_grain(r, v, a, touch, resolved) {
                 ContactStatus::Separating => {
-                    let apart = parting_acceleration(r, v, dist, radial.max(0.0), a_z);
+                    let apart = parting_acceleration(r, v, dist, radial.max(0.0), a);
                     if apart > 0.0 {
                         step = step.max(2.0 * (touch / apart).sqrt());
                     }
@@ -338,6 +381,32 @@ fn line_distance_min(r: Vector3<f64>, v: Vector3<f64>, h: f64) -> f64 {
     (r + v * t).norm()
 }
 
+/// Relative motion with no relative force (separation `dr`, velocity
+/// difference `dv`) under the drag rate `drag`: a straight line in the
+/// stretched time `s = (1 - e^{-drag T}) / drag`, so the straight-line
+/// root in `s`, within the stretched horizon, mapped back to time (in
+/// vacuum, [`time_of_impact_grain_grain_linear`] itself).
+#[inline(always)]
+pub fn time_of_impact_grain_grain_drifting(
+    dr: Vector3<f64>,
+    dv: Vector3<f64>,
+    sigma: f64,
+    horizon: f64,
+    drag: f64,
+) -> PairImpact {
+    if drag == 0.0 {
+        return time_of_impact_grain_grain_linear(dr, dv, sigma, horizon);
+    }
+    let hit = time_of_impact_grain_grain_linear(dr, dv, sigma, stretched_time(drag, horizon));
+    match hit.status {
+        PairStatus::Impact => PairImpact {
+            status: PairStatus::Impact,
+            time: time_of_stretch(drag, hit.time).min(horizon),
+        },
+        _ => hit,
+    }
+}
+
 /// Straight-line relative motion (separation `dr`, velocity difference
 /// `dv`): the smaller root of `|dr + dv t|^2 = sigma^2` within `horizon`,
 /// approaching only. Receding pairs (`dr . dv >= 0`, about half of all)
@@ -383,6 +452,7 @@ mod tests {
 
     fn vertical(z0: f64, vz0: f64, g: f64) -> VerticalMotion {
         VerticalMotion {
+            drag: 0.0,
             z0,
             vz0,
             gravity: g,

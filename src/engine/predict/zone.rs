@@ -166,6 +166,7 @@ mod tests {
         let zones = ImageZones::new(law, [(a, a)].into_iter(), h);
         let theta: f64 = (1.0f64 / 1.1).asin();
         let motion = VerticalMotion {
+            drag: 0.0,
             z0: a,
             vz0: 0.0,
             gravity: g,

@@ -49,10 +49,18 @@ impl World {
         {
             let f = &g.flight;
             let dt = self.now - f.t0;
+            let (x, y, vx, vy) = if self.drive.drag == 0.0 {
+                (f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, f.v0.x, f.v0.y)
+            } else {
+                // Under drag: the stretched line, the decayed speed.
+                let (s, decay) = (self.drive.stretched(dt), (-self.drive.drag * dt).exp());
+                let (vx, vy) = (f.v0.x * decay, f.v0.y * decay);
+                (f.r0.x + f.v0.x * s, f.r0.y + f.v0.y * s, vx, vy)
+            };
             (
                 (
-                    Vector3::new(f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, level),
-                    Vector3::new(f.v0.x, f.v0.y, hit.velocity),
+                    Vector3::new(x, y, level),
+                    Vector3::new(vx, vy, hit.velocity),
                 ),
                 hit.phase,
             )

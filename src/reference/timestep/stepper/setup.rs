@@ -143,6 +143,13 @@ fn check_supported(scene: &Scene, dt: f64, contact_steps: f64) -> Result<()> {
              (--integrator timestep); use \"none\" or the event integrator",
         ));
     }
+    if !scene.medium.is_vacuum() {
+        return Err(Error::scene(
+            "medium.viscosity",
+            "drag is not supported by the time-stepped integrator \
+             (--integrator timestep); use the event integrator",
+        ));
+    }
     if scene.screening.enabled {
         return Err(Error::scene(
             "screening.enabled",
