@@ -592,6 +592,23 @@ struct Worst {
     horizontal: f64,
 }
 
+/// A random flight inside the gap: the frequency and the drag rate cycle
+/// through three values each (DC, the letter's 40 Hz, 1500 rad/s; weak,
+/// air-like and strong drag), the launch state and the field amplitude
+/// and phase drawn.
+fn random_flight(rng: &mut rand_xoshiro::Xoshiro256PlusPlus, case: usize) -> VerticalMotion {
+    let w = [0.0, 2.0 * PI * 40.0, 1500.0][case % 3];
+    let gamma = [0.3, 30.0, 3000.0][(case / 3) % 3];
+    motion(
+        rng.random_range(A..H - A),
+        rng.random_range(-0.5..0.5),
+        rng.random_range(-200.0..200.0),
+        w,
+        rng.random_range(0.0..2.0 * PI),
+        gamma,
+    )
+}
+
 /// The engine's `earliest_crossing` against the reference for 600 random
 /// flights (each `gamma` of `0.3, 30, 3000 1/s` with each `w` of `0, 2 pi
 /// 40, 1500 rad/s`; `b` in `+-200 m/s^2`, `z0` inside the gap, `vz0` in
@@ -619,16 +636,8 @@ fn random_flights_cross_where_the_reference_does() {
     let mut worst = Worst::default();
     let (mut hits, mut misses_both) = (0, 0);
     for case in 0..600 {
-        let w = [0.0, 2.0 * PI * 40.0, 1500.0][case % 3];
-        let gamma = [0.3, 30.0, 3000.0][(case / 3) % 3];
-        let m = motion(
-            rng.random_range(lo_level..hi_level),
-            rng.random_range(-0.5..0.5),
-            rng.random_range(-200.0..200.0),
-            w,
-            rng.random_range(0.0..2.0 * PI),
-            gamma,
-        );
+        let m = random_flight(&mut rng, case);
+        let gamma = m.drag;
         let reference = Reference::new(Ode::of(&m));
         for (level, dir) in [(lo_level, Direction::Down), (hi_level, Direction::Up)] {
             let found = earliest_crossing(&m, level, dir, horizon, 0.0, RootTolerance::default());
@@ -698,16 +707,8 @@ fn kinematics_follow_the_reference_inside_the_gap() {
     let (lo_level, hi_level) = (A, H - A);
     let mut worst = Worst::default();
     for case in 0..180 {
-        let w = [0.0, 2.0 * PI * 40.0, 1500.0][case % 3];
-        let gamma = [0.3, 30.0, 3000.0][(case / 3) % 3];
-        let m = motion(
-            rng.random_range(lo_level..hi_level),
-            rng.random_range(-0.5..0.5),
-            rng.random_range(-200.0..200.0),
-            w,
-            rng.random_range(0.0..2.0 * PI),
-            gamma,
-        );
+        let m = random_flight(&mut rng, case);
+        let (w, gamma) = (m.omega, m.drag);
         let reference = Reference::new(Ode::of(&m));
         let end = [(lo_level, Direction::Down), (hi_level, Direction::Up)]
             .iter()

@@ -42,10 +42,11 @@ fn root(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
 /// restitution 0.8: with `z'' = -g - gamma z'`, a flight launched up at
 /// `u` from the contact is at `z(T) = (u + g / gamma)(1 - e^{-gamma T}) /
 /// gamma - g T / gamma` with velocity `(u + g / gamma) e^{-gamma T} - g /
-/// gamma`; the fall from rest at `h` lands when `h = (g / gamma^2)(gamma T
-/// - 1 + e^{-gamma T})`. The first landings and impact speeds of the engine
-/// equal those roots (bisection of these expressions, not the engine's
-/// closed form) to 1e-12, and come later and slower than in vacuum.
+/// gamma`; the fall from rest at `h` lands when `h = (g / gamma^2)
+/// (gamma T + e^{-gamma T} - 1)`. The first landings and impact speeds of
+/// the engine equal those roots (bisection of these expressions, not the
+/// engine's closed form) to 1e-12, and come later and slower than in
+/// vacuum.
 #[test]
 fn a_grain_dropped_in_air_lands_as_its_equation_of_motion_says() {
     let dir = Scratch::new("drag-drop");

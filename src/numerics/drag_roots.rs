@@ -267,7 +267,7 @@ mod tests {
                 rng.random_range(-0.5..0.5),
                 rng.random_range(-200.0..200.0),
                 w,
-                rng.random_range(0.0..6.28),
+                rng.random_range(0.0..std::f64::consts::TAU),
                 gamma,
             );
             let horizon = 0.05;

@@ -499,4 +499,76 @@ mod tests {
             want
         );
     }
+    /// Under drag the search is never later than the first approaching
+    /// contact of a fine scan of the relative trajectory (its own closed
+    /// form: stretched straight lines in the plane, the dragged height),
+    /// and lands on it, for pairs with and without a relative force.
+    #[test]
+    fn dragged_pairs_match_a_fine_scan() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(17);
+        let sigma = 35e-6;
+        let (mut hits, mut straight) = (0, 0);
+        for case in 0..400 {
+            let gamma = [30.0, 300.0][case % 2];
+            let forced = case % 3 != 0;
+            let drive = Drive {
+                gravity: 9.81,
+                omega: 2.0 * std::f64::consts::PI * 40.0,
+                drag: gamma,
+            };
+            let phase = rng.random_range(0.0..std::f64::consts::TAU);
+            let dir = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize();
+            let dr = dir * rng.random_range(1.05..4.0) * sigma;
+            let dv = -dir * rng.random_range(0.0..0.2)
+                + Vector3::new(
+                    rng.random_range(-0.05..0.05),
+                    rng.random_range(-0.05..0.05),
+                    rng.random_range(-0.05..0.05),
+                );
+            let (de, dg) = if forced {
+                (rng.random_range(-60.0..60.0), [0.0, 9.81, -9.81][case % 3])
+            } else {
+                (0.0, 0.0)
+            };
+            let rel = RelativeMotion::new(dr, dv, de, dg, &drive, (phase.sin(), phase.cos()));
+            straight += rel.is_linear() as usize;
+            let horizon = 2e-3;
+            let hit = time_of_impact_grain_grain(&rel, sigma, horizon);
+            // The first scan point inside the contact while approaching.
+            let n = 40_000;
+            let want = (0..=n).map(|k| horizon * k as f64 / n as f64).find(|&t| {
+                let (r, v) = rel.state(t);
+                r.norm() <= sigma && r.dot(&v) < 0.0
+            });
+            match (hit.status, want) {
+                (PairStatus::Impact, Some(t)) => {
+                    hits += 1;
+                    assert!(hit.time <= t + 1e-15, "case {case}: {hit:?} after {t}");
+                    assert!(
+                        hit.time >= t - 1.001 * horizon / n as f64,
+                        "case {case}: {hit:?} before {t}"
+                    );
+                }
+                (PairStatus::Impact, None) => {
+                    let (r, _) = rel.state(hit.time);
+                    assert!(
+                        (r.norm() - sigma).abs() < 1e-12 * sigma,
+                        "case {case}: {hit:?} no contact"
+                    );
+                }
+                (status, Some(t)) => panic!("case {case}: {status:?}, contact at {t}"),
+                _ => {}
+            }
+        }
+        assert!(
+            hits > 50 && straight > 50,
+            "{hits} hits, {straight} straight"
+        );
+    }
 }
