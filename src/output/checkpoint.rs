@@ -35,7 +35,7 @@ use std::path::Path;
 /// The first bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"EDGRANCK";
 /// The version of the layout (raise it whenever a saved type changes).
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The crate version of this build.
 pub fn crate_version() -> &'static str {
