@@ -302,11 +302,16 @@ pub fn ripening_report(args: &RipeningArgs, files: usize, tracks: &Tracks, r: &R
         rows("split")
     );
     let p = &r.plateau;
+    // One snapshot has no spread to give an error from.
+    let error = if p.error.is_finite() {
+        format!("+- {:.2e}", p.error)
+    } else {
+        "(no error from one snapshot)".to_string()
+    };
     let _ = writeln!(
         out,
-        "gas plateau (coexistence estimate): n_inf = {:.4e} +- {:.2e} 1/m^2, mean of {} from t = {:?} s",
+        "gas plateau (coexistence estimate): n_inf = {:.4e} {error} 1/m^2, mean of {} from t = {:?} s",
         p.density,
-        p.error,
         counted(p.snapshots as u64, "snapshot"),
         p.from
     );

@@ -200,9 +200,13 @@ fn mass_table(r: &Ripening) -> Table {
     let p = &r.plateau;
     let mut text = Vec::new();
     write_float(&mut text, p.density);
-    text.extend_from_slice(b" 1/m^2 (standard error ");
-    write_float(&mut text, p.error);
-    text.extend_from_slice(b"), the mean of the snapshots from t = ");
+    if p.error.is_finite() {
+        text.extend_from_slice(b" 1/m^2 (standard error ");
+        write_float(&mut text, p.error);
+        text.extend_from_slice(b"), the mean of the snapshots from t = ");
+    } else {
+        text.extend_from_slice(b" 1/m^2 (one snapshot: no error), from t = ");
+    }
     write_float(&mut text, p.from);
     let mut t = Table::new(
         &format!(
