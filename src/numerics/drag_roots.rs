@@ -120,7 +120,7 @@ pub fn earliest_crossing_dragged(
             return None;
         }
         let converged = next - t <= tol.width(t0 + t);
-        let (before, k_before) = (t, k);
+        let before = t;
         t = next;
         k = flight.kinematics(t);
         if converged {
@@ -130,7 +130,6 @@ pub fn earliest_crossing_dragged(
         if h < -16.0 * f64::EPSILON * (level.abs() + k.height.abs()) {
             // Past the level by more than round-off (only round-off of
             // the bound can do it): the root is in between.
-            let _ = k_before;
             return Some(bisect(&flight, level, sign, before, t, t0, tol));
         }
     }
