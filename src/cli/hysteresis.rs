@@ -222,7 +222,7 @@ pub fn run_hysteresis(args: HysteresisArgs) -> Result<()> {
         model.e1, model.e2
     );
     for p in &args.plot {
-        write_loop_plot(p, &lp, &model)?;
+        write_loop_plot(p, &lp, &model, &scene.medium.caption())?;
     }
     if lp.interrupted {
         return Err(Error::Interrupted(format!(
@@ -315,7 +315,7 @@ pub fn run_phase_diagram(args: PhaseDiagramArgs) -> Result<()> {
         model.e2
     );
     for p in &args.plot {
-        write_phase_diagram_plot(p, &done, &model, stairs.range())?;
+        write_phase_diagram_plot(p, &done, &model, stairs.range(), &scene.medium.caption())?;
     }
     if done.len() < freqs.len() {
         return Err(Error::Interrupted(format!(

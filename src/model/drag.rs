@@ -85,6 +85,19 @@ impl MediumConfig {
         Ok(())
     }
 
+    /// What a picture's caption adds for this medium: nothing in vacuum,
+    /// `", in a gas of viscosity ... Pa s"` otherwise.
+    pub fn caption(&self) -> String {
+        if self.is_vacuum() {
+            String::new()
+        } else {
+            format!(
+                ", in a gas of viscosity {} Pa s",
+                crate::scene::num(self.viscosity)
+            )
+        }
+    }
+
     /// The Cunningham slip correction `C = 1 + Kn (1.257 + 0.4 e^{-1.1 /
     /// Kn})`, `Kn = lambda / a` (Davies 1945): the Stokes drag divided by
     /// `C` (1 without a mean free path).

@@ -30,6 +30,7 @@ fn draw_loop<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     lp: &HysteresisLoop,
     model: &ModelThresholds,
+    medium: &str,
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let kv = |e: f64| e / KV_PER_CM;
@@ -73,7 +74,7 @@ fn draw_loop<DB: DrawingBackend>(
     let area = legend_below(root, &legend, 2, LEGEND_FONT)?;
     let mut chart = ChartBuilder::on(&area)
         .caption(
-            format!("hysteresis loop at f = {} Hz", lp.frequency),
+            format!("hysteresis loop at f = {} Hz{medium}", lp.frequency),
             ("sans-serif", 26),
         )
         .margin(16)
@@ -143,21 +144,27 @@ fn draw_model_markers<DB: DrawingBackend>(
 }
 
 /// Writes the gas fraction against `E0` of a loop, both directions, with the
-/// model's E1 and E2 marked, to `path` (PNG or SVG by the extension).
-pub fn write_loop_plot(path: &Path, lp: &HysteresisLoop, model: &ModelThresholds) -> Result<()> {
+/// model's E1 and E2 marked, to `path` (PNG or SVG by the extension);
+/// `medium` ends the caption ([`crate::model::drag::MediumConfig::caption`]).
+pub fn write_loop_plot(
+    path: &Path,
+    lp: &HysteresisLoop,
+    model: &ModelThresholds,
+    medium: &str,
+) -> Result<()> {
     if lp.steps.is_empty() {
         return Err(Error::Output(format!(
             "{}: nothing to plot: no step was completed",
             path.display()
         )));
     }
-    struct Loop<'a>(&'a HysteresisLoop, &'a ModelThresholds);
+    struct Loop<'a>(&'a HysteresisLoop, &'a ModelThresholds, &'a str);
     impl Drawing for Loop<'_> {
         fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-            draw_loop(root, self.0, self.1)
+            draw_loop(root, self.0, self.1, self.2)
         }
     }
-    write_drawing(path, SIZE, &Loop(lp, model))
+    write_drawing(path, SIZE, &Loop(lp, model, medium))
 }
 
 fn draw_phase<DB: DrawingBackend>(
@@ -165,6 +172,7 @@ fn draw_phase<DB: DrawingBackend>(
     points: &[PhasePoint],
     model: &ModelThresholds,
     range: [f64; 2],
+    medium: &str,
 ) -> DrawResult<DB> {
     let [ymin, ymax] = range;
     root.fill(&WHITE)?;
@@ -179,7 +187,10 @@ fn draw_phase<DB: DrawingBackend>(
     let ybottom = kv(ymin) * 0.9;
     let area = legend_below(root, &phase_legend(points, model), 2, LEGEND_FONT)?;
     let mut chart = ChartBuilder::on(&area)
-        .caption("phase diagram in the (f, E0) plane", ("sans-serif", 26))
+        .caption(
+            format!("phase diagram in the (f, E0) plane{medium}"),
+            ("sans-serif", 26),
+        )
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(70)
@@ -417,12 +428,14 @@ fn draw_model_thresholds<DB: DrawingBackend>(
 }
 
 /// Writes the phase diagram of `points` to `path` (PNG or SVG by the
-/// extension); `range` (V/m) is the span of the scanned amplitudes.
+/// extension); `range` (V/m) is the span of the scanned amplitudes,
+/// `medium` ends the caption.
 pub fn write_phase_diagram_plot(
     path: &Path,
     points: &[PhasePoint],
     model: &ModelThresholds,
     range: [f64; 2],
+    medium: &str,
 ) -> Result<()> {
     if points.is_empty() {
         return Err(Error::Output(format!(
@@ -430,11 +443,11 @@ pub fn write_phase_diagram_plot(
             path.display()
         )));
     }
-    struct Phase<'a>(&'a [PhasePoint], &'a ModelThresholds, [f64; 2]);
+    struct Phase<'a>(&'a [PhasePoint], &'a ModelThresholds, [f64; 2], &'a str);
     impl Drawing for Phase<'_> {
         fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-            draw_phase(root, self.0, self.1, self.2)
+            draw_phase(root, self.0, self.1, self.2, self.3)
         }
     }
-    write_drawing(path, SIZE, &Phase(points, model, range))
+    write_drawing(path, SIZE, &Phase(points, model, range, medium))
 }
