@@ -287,7 +287,7 @@ impl PairScan {
         // approach beyond sigma rules the pair out before its height
         // (the costly part) is evaluated. (Under drag the pair covers
         // only part of the line in the same time: the test stays safe.)
-        let (kx, ky, vkx, vky) = planar_state(gk, &world.drive, self.now);
+        let [kx, ky, vkx, vky] = planar_state(gk, &world.drive, self.now);
         let dx = kx + shift.x - self.r.x;
         let dy = ky + shift.y - self.r.y;
         let (dvx, dvy) = (vkx - self.v.x, vky - self.v.y);
@@ -331,25 +331,17 @@ impl PairScan {
     }
 }
 
-/// Position and velocity in the plane of grain `g` at `now`: `(x, y, vx,
-/// vy)`.
+/// Position and velocity in the plane of grain `g` at `now`: `[x, y, vx,
+/// vy]`.
 #[inline(always)]
-fn planar_state(g: &Grain, drive: &Drive, now: f64) -> (f64, f64, f64, f64) {
+fn planar_state(g: &Grain, drive: &Drive, now: f64) -> [f64; 4] {
     let f = &g.flight;
-    let dt = now - f.t0;
-    if !g.is_flying() {
-        // (What the vacuum line below gives for a grain at rest.)
-        (f.r0.x + 0.0 * dt, f.r0.y + 0.0 * dt, 0.0, 0.0)
-    } else if drive.drag == 0.0 {
-        (f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, f.v0.x, f.v0.y)
+    if g.is_flying() {
+        f.planar_state_at(drive, now)
     } else {
-        let (s, decay) = (drive.stretched(dt), (-drive.drag * dt).exp());
-        (
-            f.r0.x + f.v0.x * s,
-            f.r0.y + f.v0.y * s,
-            f.v0.x * decay,
-            f.v0.y * decay,
-        )
+        // (What the vacuum line gives for a grain at rest.)
+        let dt = now - f.t0;
+        [f.r0.x + 0.0 * dt, f.r0.y + 0.0 * dt, 0.0, 0.0]
     }
 }
 

@@ -131,6 +131,14 @@ pub fn stretched_time(gamma: f64, dt: f64) -> f64 {
     }
 }
 
+/// The plane motion's two factors after `dt` under drag rate `gamma`:
+/// the stretched time ([`stretched_time`]) and the speed's decay
+/// `e^{-gamma dt}` (`x = x0 + vx0 s`, `vx = vx0 decay`).
+#[inline]
+pub fn stretch_and_decay(gamma: f64, dt: f64) -> (f64, f64) {
+    (stretched_time(gamma, dt), (-gamma * dt).exp())
+}
+
 /// The time `T` at which [`stretched_time`] reaches `s`; infinite when it
 /// never does (`s >= 1 / gamma`: the grain stops short).
 #[inline]
@@ -239,7 +247,7 @@ fn d2_real(gamma: f64, t: f64, em: f64) -> f64 {
 /// constants of the closed form worked out once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DraggedMotion {
-    /// Height and velocity at the anchor, m and m/s.
+    /// Height at the anchor, m.
     pub z0: f64,
     /// Vertical velocity at the anchor, m/s.
     pub vz0: f64,

@@ -21,14 +21,9 @@ pub struct Drive {
 }
 
 impl Drive {
-    /// [`crate::model::drag::stretched_time`] of this drive: how far a
-    /// force-free grain at unit speed gets in `dt` (`dt` in vacuum).
-    #[inline(always)]
-    pub fn stretched(&self, dt: f64) -> f64 {
-        crate::model::drag::stretched_time(self.drag, dt)
-    }
-
-    /// The inverse of [`Drive::stretched`] (infinite when out of reach).
+    /// The time in which a force-free grain covers the stretched time `s`
+    /// ([`crate::model::drag::time_of_stretch`]; `s` in vacuum, infinite
+    /// when out of reach).
     #[inline(always)]
     pub fn unstretched(&self, s: f64) -> f64 {
         crate::model::drag::time_of_stretch(self.drag, s)
@@ -415,24 +410,26 @@ impl Flight {
         (self.r0 + self.v0 * dt, self.v0)
     }
 
+    /// Position and velocity in the plane at absolute time `t`, `[x, y,
+    /// vx, vy]` (x, y not wrapped): a straight line, under drag in the
+    /// stretched time with the speed decaying as `e^{-gamma T}`.
+    #[inline(always)]
+    pub fn planar_state_at(&self, drive: &Drive, t: f64) -> [f64; 4] {
+        let dt = t - self.t0;
+        let (r, v) = (self.r0, self.v0);
+        if drive.drag == 0.0 {
+            return [r.x + v.x * dt, r.y + v.y * dt, v.x, v.y];
+        }
+        let (s, decay) = crate::model::drag::stretch_and_decay(drive.drag, dt);
+        [r.x + v.x * s, r.y + v.y * s, v.x * decay, v.y * decay]
+    }
+
     /// Position and velocity at absolute time `t` (x, y not wrapped).
     #[inline(always)]
     pub fn state_at(&self, drive: &Drive, t: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let dt = t - self.t0;
-        let (z, vz) = self.vertical(drive).height_velocity(dt);
-        if drive.drag != 0.0 {
-            // x, y: a straight line in the stretched time, the speed
-            // decaying as e^{-gamma T}.
-            let (s, decay) = (drive.stretched(dt), (-drive.drag * dt).exp());
-            return (
-                Vector3::new(self.r0.x + self.v0.x * s, self.r0.y + self.v0.y * s, z),
-                Vector3::new(self.v0.x * decay, self.v0.y * decay, vz),
-            );
-        }
-        (
-            Vector3::new(self.r0.x + self.v0.x * dt, self.r0.y + self.v0.y * dt, z),
-            Vector3::new(self.v0.x, self.v0.y, vz),
-        )
+        let (z, vz) = self.vertical(drive).height_velocity(t - self.t0);
+        let [x, y, vx, vy] = self.planar_state_at(drive, t);
+        (Vector3::new(x, y, z), Vector3::new(vx, vy, vz))
     }
 }
 

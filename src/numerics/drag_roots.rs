@@ -84,8 +84,7 @@ pub fn earliest_crossing_dragged(
     for _ in 0..MAX_STEPS {
         let jet = Jet::of(&k, level, sign);
         let bounds = flight.bounds(&k);
-        // Round-off of h: a few ulps of the heights it is made of.
-        let on_level = jet.h <= 16.0 * f64::EPSILON * (level.abs() + k.height.abs());
+        let on_level = jet.h <= height_roundoff(level, k.height);
         let step = if on_level {
             if jet.crossing_now() {
                 // Within round-off of the height, on the near side: one
@@ -127,13 +126,20 @@ pub fn earliest_crossing_dragged(
             return Some(crossing(t, &k));
         }
         let h = Jet::of(&k, level, sign).h;
-        if h < -16.0 * f64::EPSILON * (level.abs() + k.height.abs()) {
+        if h < -height_roundoff(level, k.height) {
             // Past the level by more than round-off (only round-off of
             // the bound can do it): the root is in between.
             return Some(bisect(&flight, level, sign, before, t, t0, tol));
         }
     }
     Some(crossing(t, &k))
+}
+
+/// Round-off of `h = +-(height - level)`: a few ulps of the heights it
+/// is made of.
+#[inline]
+fn height_roundoff(level: f64, height: f64) -> f64 {
+    16.0 * f64::EPSILON * (level.abs() + height.abs())
 }
 
 /// The step from `h > 0` (slope `h1`) to the root of `h + h1 d - A d^2 / 2`.

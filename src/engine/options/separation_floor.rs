@@ -6,7 +6,9 @@
 //! Owns that floor and that hop; the collision is `rules/collision.rs`.
 
 use crate::engine::grain::{Grain, Phase};
-use crate::engine::predict::{contact_status_grain_grain, touch_gap, ContactStatus};
+use crate::engine::predict::{
+    contact_status_grain_grain, parting_acceleration, touch_gap, ContactStatus,
+};
 use crate::engine::world::World;
 use nalgebra::Vector3;
 
@@ -64,7 +66,7 @@ impl World {
         // radial speed the pair has now (none to speak of).
         let dist = rel.dr.norm();
         let radial = (rel.dr.dot(&rel.dv) / dist).max(0.0);
-        let parting = (rel.dv.norm_squared() - radial * radial) / dist + rel.dr.dot(&accel) / dist;
+        let parting = parting_acceleration(rel.dr, rel.dv, dist, radial, accel);
         let hop = (2.0 * (-parting).max(0.0) * HOP_HEIGHT * 0.5 * sigma).sqrt();
         let n = -rel.dr / dist;
         let (gi, gj) = (self.grains[i], self.grains[j]);

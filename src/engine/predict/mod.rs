@@ -16,9 +16,9 @@ pub use cell::{
     CellExit,
 };
 pub use pair::{
-    contact_status_grain_grain, time_of_impact_grain_grain, time_of_impact_grain_grain_drifting,
-    time_of_impact_grain_grain_linear, touch_gap, ContactStatus, PairImpact, PairStatus,
-    RelativeMotion,
+    contact_status_grain_grain, parting_acceleration, time_of_impact_grain_grain,
+    time_of_impact_grain_grain_drifting, time_of_impact_grain_grain_linear, touch_gap,
+    ContactStatus, PairImpact, PairStatus, RelativeMotion,
 };
 pub use pair_lanes::{time_of_impact_grain_grain_linear_x2, PairImpactsX2};
 pub use plate::{time_of_impact_grain_plates, PlateHit, PlateStatus};

@@ -20,7 +20,7 @@
 //! there, it never collides: its vertical motion only slides it along the
 //! contact.
 
-use crate::model::drag::{stretched_time, time_of_stretch};
+use crate::model::drag::{stretch_and_decay, stretched_time, time_of_stretch};
 use crate::model::trajectory::{Drive, VerticalMotion};
 use nalgebra::Vector3;
 
@@ -94,7 +94,7 @@ impl RelativeMotion {
         let (z, vz) = self.vertical.height_velocity(s);
         if self.vertical.drag != 0.0 {
             let gamma = self.vertical.drag;
-            let (stretch, decay) = (stretched_time(gamma, s), (-gamma * s).exp());
+            let (stretch, decay) = stretch_and_decay(gamma, s);
             return (
                 Vector3::new(
                     self.dr.x + self.dv.x * stretch,
@@ -198,7 +198,7 @@ pub fn contact_status_grain_grain(
 /// relative velocity `v`, radial speed `radial` and relative acceleration
 /// `accel`: `(|v|^2 - radial^2) / dist + r . accel / dist`.
 #[inline]
-fn parting_acceleration(
+pub fn parting_acceleration(
     r: Vector3<f64>,
     v: Vector3<f64>,
     dist: f64,

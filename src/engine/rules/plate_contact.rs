@@ -47,16 +47,7 @@ impl World {
             && hit.status != PlateStatus::Neither
             && hit.time == self.now
         {
-            let f = &g.flight;
-            let dt = self.now - f.t0;
-            let (x, y, vx, vy) = if self.drive.drag == 0.0 {
-                (f.r0.x + f.v0.x * dt, f.r0.y + f.v0.y * dt, f.v0.x, f.v0.y)
-            } else {
-                // Under drag: the stretched line, the decayed speed.
-                let (s, decay) = (self.drive.stretched(dt), (-self.drive.drag * dt).exp());
-                let (vx, vy) = (f.v0.x * decay, f.v0.y * decay);
-                (f.r0.x + f.v0.x * s, f.r0.y + f.v0.y * s, vx, vy)
-            };
+            let [x, y, vx, vy] = g.flight.planar_state_at(&self.drive, self.now);
             (
                 (
                     Vector3::new(x, y, level),
