@@ -1131,20 +1131,6 @@ fn letter_grain_first_flight_in_air() {
     assert!(air[1].time < vacuum[1].time);
 }
 
-/// The first `t >= now` with `|E(t)| >= E1` in the letter's field, phase
-/// 0: `|sin theta| >= s = E1 / E0` holds on `theta mod pi` in `[asin s,
-/// pi - asin s]` (tests/single_grain.rs).
-fn next_liftoff(now: f64, w: f64, s: f64) -> f64 {
-    let theta = w * now;
-    if theta.sin().abs() >= s {
-        return now;
-    }
-    let rise = s.asin();
-    let theta = theta.rem_euclid(PI);
-    let target = if theta < rise { rise } else { PI + rise };
-    now + (target - theta) / w
-}
-
 /// Every flight of a three-second run of the letter's grain in air, each
 /// from the engine's own record of its start (time, height, vertical
 /// velocity, charge and mass: `b = q E0 / m`, the field phase `2 pi f t`
@@ -1183,7 +1169,8 @@ fn letter_grain_every_flight_in_air() {
                     "{what}"
                 );
                 assert_eq!(next.kind, EventKind::Liftoff, "{what}");
-                common::assert_time(next.time, next_liftoff(ev.time, w.to_f64(), s));
+                let liftoff = common::next_liftoff(ev.time, e0, 40.0, 0.0, grain.e1.to_f64());
+                common::assert_time(next.time, liftoff);
                 settles += 1;
                 continue;
             }

@@ -565,18 +565,10 @@ fn assert_pictures(out: &Path) {
 
 /// The bytes of every table of `edgran ripening` in `out`.
 fn tables(out: &Path) -> Vec<Vec<u8>> {
-    [
-        "tracks.csv",
-        "windows.csv",
-        "growth.csv",
-        "distribution.csv",
-        "mass.csv",
-        "dissolution.csv",
-        "dissolution-fits.csv",
-    ]
-    .iter()
-    .map(|n| std::fs::read(out.join(n)).unwrap())
-    .collect()
+    edgran::output::ripening_tables::TABLES
+        .iter()
+        .map(|n| std::fs::read(out.join(n)).unwrap())
+        .collect()
 }
 
 #[test]

@@ -63,23 +63,6 @@ fn field(e0: f64, f: f64, phi: f64, t: f64) -> f64 {
     }
 }
 
-/// The first `t >= now` with `|E(t)| >= e_th` for an AC field: `|sin theta|
-/// >= s = e_th / E0` holds on `theta mod pi` in `[asin s, pi - asin s]`, so
-/// from a phase below that window wait for `asin s`, from one above it for
-/// `pi + asin s`.
-fn next_liftoff(now: f64, e0: f64, f: f64, phi: f64, e_th: f64) -> f64 {
-    let w = 2.0 * PI * f;
-    let theta = w * now + phi;
-    let s = e_th / e0;
-    if theta.sin().abs() >= s {
-        return now;
-    }
-    let rise = s.asin();
-    let theta = theta.rem_euclid(PI);
-    let target = if theta < rise { rise } else { PI + rise };
-    now + (target - theta) / w
-}
-
 /// docs/model.md's rule at the bottom plate, checked on one `bottom` or `settle`
 /// record: the grain settles exactly when its rebound speed `e |vz|` is
 /// below the settle speed and the contact force is below `m g` (`|E| <
@@ -340,7 +323,11 @@ fn liftoff_field_and_instant() {
                 1e-12,
             );
         }
-        assert_eq!(next_liftoff(0.0, e0, f, phi, e1()), want, "phi = {phi}");
+        assert_eq!(
+            common::next_liftoff(0.0, e0, f, phi, e1()),
+            want,
+            "phi = {phi}"
+        );
         // At lift-off: z = a, v = 0, q = kq a^2 E(t_L) (= +-kq a^2 E1 when
         // the threshold is crossed, not at once).
         assert_eq!(lift.position.z, A);
@@ -962,7 +949,7 @@ fn ten_kilohertz_run(settle_speed: f64) {
             assert_rel(
                 "lift-off after a settle",
                 next.time,
-                next_liftoff(ev.time, e0, f, phi, e1()),
+                common::next_liftoff(ev.time, e0, f, phi, e1()),
                 1e-12,
             );
             continue;
@@ -1208,7 +1195,7 @@ fn settle_rule_and_chatter_near_threshold() {
     assert_rel(
         "first lift-off",
         events[0].time,
-        next_liftoff(0.0, e0, f, phi, e1()),
+        common::next_liftoff(0.0, e0, f, phi, e1()),
         1e-12,
     );
     let mut settles = 0;
@@ -1226,7 +1213,7 @@ fn settle_rule_and_chatter_near_threshold() {
                 most_bounces = most_bounces.max(bounces);
                 check_bottom_rule(ev, e0, f, phi, e, settle);
                 // It waits for the next instant with |E(t)| >= E1.
-                let want = next_liftoff(ev.time, e0, f, phi, e1());
+                let want = common::next_liftoff(ev.time, e0, f, phi, e1());
                 match events.get(k + 1) {
                     Some(next) => {
                         assert_eq!(next.kind, EventKind::Liftoff, "after the settle {ev:?}");

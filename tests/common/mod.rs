@@ -267,3 +267,24 @@ pub fn assert_same_events(a: &[EventRecord], b: &[EventRecord]) {
         assert_eq!(a.charge.to_bits(), b.charge.to_bits());
     }
 }
+
+/// The first `t >= now` with `|E(t)| >= e_th` for an AC field: `|sin theta|
+/// >= s = e_th / E0` holds on `theta mod pi` in `[asin s, pi - asin s]`, so
+/// from a phase below that window wait for `asin s`, from one above it for
+/// `pi + asin s`.
+pub fn next_liftoff(now: f64, e0: f64, f: f64, phi: f64, e_th: f64) -> f64 {
+    let w = 2.0 * std::f64::consts::PI * f;
+    let theta = w * now + phi;
+    let s = e_th / e0;
+    if theta.sin().abs() >= s {
+        return now;
+    }
+    let rise = s.asin();
+    let theta = theta.rem_euclid(std::f64::consts::PI);
+    let target = if theta < rise {
+        rise
+    } else {
+        std::f64::consts::PI + rise
+    };
+    now + (target - theta) / w
+}
