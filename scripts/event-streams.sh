@@ -3,7 +3,10 @@
 # keeps byte for byte: the audit scenes, every shipped scene, 10^4
 # elastic spheres and a bidisperse gas.
 #
-#   scripts/event-streams.sh BINARY OUTDIR
+#   scripts/event-streams.sh BINARY OUTDIR [--set KEY=VALUE ...]
+#
+# (the options after OUTDIR are passed to every run, e.g.
+# `--set numerics.scan_ahead=false`)
 #
 # Compare two builds with `cmp`:
 #   scripts/event-streams.sh old/edgran /tmp/old
@@ -12,10 +15,13 @@
 set -euo pipefail
 bin=$1
 out=$2
+shift 2
+extra=("$@")
 mkdir -p "$out"
 cd "$(dirname "$0")/.."
 stream() { # name scene duration
-    "$bin" run "$2" --duration "$3" --set 'run.snapshots=[]' --events "$out/$1.csv" > "$out/$1.txt" 2>&1
+    "$bin" run "$2" --duration "$3" --set 'run.snapshots=[]' --events "$out/$1.csv" \
+        ${extra[@]+"${extra[@]}"} > "$out/$1.txt" 2>&1
 }
 for s in tests/scenes/audit_*.toml; do
     name=$(basename "$s" .toml)

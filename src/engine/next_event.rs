@@ -251,13 +251,17 @@ impl Scheduler {
         mut best_time: f64,
     ) -> Result<()> {
         let now = world.now;
+        let own_event = best_time;
         let cells = world.cells.as_ref().expect("a cell scan comes with cells");
         let cell = cells.cell_of(i);
         let (lo, hi) = cells.bounds(cell);
+        // The flier's state now, for its cell exit and its pair scan.
+        let state = world.raw_state(i, now);
         let exit = time_of_exit_grain_cell(
             &world.grains[i].flight,
             &world.drive,
             now,
+            state,
             lo,
             hi,
             cells.closed_z(cell),
@@ -302,7 +306,14 @@ impl Scheduler {
                 cells.for_each_neighbor_cell(cell, &mut collect)
             }
         }
-        let mut scan = PairScan::new(world, self.resolved_partner(i), i);
+        let mut scan = if world.all_force_free() {
+            PairScan::straight(world, self.resolved_partner(i), i)
+        } else {
+            PairScan::from_state(world, self.resolved_partner(i), i, state)
+        };
+        if world.params.scan_ahead {
+            scan.lookahead = own_event;
+        }
         scan.cells(world, &block[..count], &mut best_time, &mut pair);
         self.counters.pair_tests += scan.tests;
         pair.scanned_until = if partial.is_some() {

@@ -48,6 +48,12 @@ pub(super) struct PairScan {
     /// resting grain lower than `floor` by a contact distance cannot be
     /// reached by a curved search, which stops at that event.
     pub(super) floor: f64,
+    /// How far a curved search looks, at most: grain `i`'s own next
+    /// event (plate hit or zone exit), past its cell exit, when the
+    /// scan's knowledge is kept for the partial scans of the cells it
+    /// enters before then; `-inf` to look no further than the scan's
+    /// best event (a search stops there).
+    pub(super) lookahead: f64,
 }
 
 impl PairScan {
@@ -55,7 +61,18 @@ impl PairScan {
         if world.all_force_free() {
             return Self::straight(world, resolved_partner, i);
         }
-        let (r, v) = world.raw_state(i, world.now);
+        Self::from_state(world, resolved_partner, i, world.raw_state(i, world.now))
+    }
+
+    /// [`PairScan::new`] from grain `i`'s state `(r, v)` now
+    /// ([`World::raw_state`]), when the caller has it at hand.
+    #[inline(always)]
+    pub(super) fn from_state(
+        world: &World,
+        resolved_partner: Option<usize>,
+        i: usize,
+        (r, v): (Vector3<f64>, Vector3<f64>),
+    ) -> Self {
         let (electric, gravity) = world.vertical_terms(i);
         PairScan {
             i,
@@ -76,6 +93,7 @@ impl PairScan {
                 && world.drive.drag == 0.0,
             resolved_partner,
             floor: world.zone_floor(i),
+            lookahead: f64::NEG_INFINITY,
         }
     }
 
@@ -101,6 +119,7 @@ impl PairScan {
             force_free: true,
             resolved_partner,
             floor: f64::NEG_INFINITY,
+            lookahead: f64::NEG_INFINITY,
         }
     }
 
@@ -274,9 +293,11 @@ impl PairScan {
     ) {
         let gk = &world.grains[k];
         let sigma = self.radius + gk.radius;
-        // A curved search stops at the current best.
-        self.scanned_until = self.scanned_until.min(*best_time);
-        let limit = *best_time;
+        // A curved search stops at the current best, or looks further
+        // ahead (up to `lookahead` or the best pair) so that what it finds
+        // serves the partial scans after the grain's next cell exits.
+        let limit = (*best_time).max(self.lookahead.min(pair.time));
+        self.scanned_until = self.scanned_until.min(limit);
         // Grain i stays in its zone until then, above `floor`: a resting
         // grain a contact distance below is out of reach (the margin
         // covers the round-off of the zone exit's instant).
@@ -322,11 +343,15 @@ impl PairScan {
         let t = self.now + hit.time;
         match hit.status {
             PairStatus::Impact => pair.offer(t, k, gk.version, image, best_time),
-            PairStatus::Undecided if t < *best_time => {
-                *best_time = t;
-                self.undecided = Some(t);
+            PairStatus::Undecided => {
+                // Nothing is known of this pair past `t`.
+                self.scanned_until = self.scanned_until.min(t);
+                if t < *best_time {
+                    *best_time = t;
+                    self.undecided = Some(t);
+                }
             }
-            _ => {}
+            PairStatus::Miss => {}
         }
     }
 }

@@ -69,6 +69,9 @@ pub struct Parameters {
     /// Whether resting grains keep a running bound on their screening
     /// weight (`numerics.screening_bound`).
     pub screening_bound: bool,
+    /// Whether curved pair searches look past the next cell exit to the
+    /// grain's own next event (`numerics.scan_ahead`).
+    pub scan_ahead: bool,
     /// Width of the scatter of the resting grains' lift-off thresholds, in
     /// units of each grain's isolated threshold `E1`
     /// (`screening.threshold_scatter`; 0: off).
@@ -117,6 +120,7 @@ impl Parameters {
             },
             calendar: scene.numerics.calendar,
             screening_bound: scene.numerics.screening_bound,
+            scan_ahead: scene.numerics.scan_ahead,
             threshold_scatter: scene.screening.threshold_scatter,
             image_force: scene.image_force.law(),
             medium: scene.medium,

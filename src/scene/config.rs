@@ -373,6 +373,14 @@ pub struct NumericsConfig {
     /// bit; `false` is for comparisons and tests, and is slower.
     #[serde(default = "default_true")]
     pub screening_bound: bool,
+    /// Curved pair searches look past the grain's next cell exit, up to
+    /// its own next event (plate hit or zone exit), so that the scans of
+    /// the cells it enters before then test only the new layer of cells
+    /// (default true). The events agree to round-off either way (not to
+    /// the bit: a pair's time is computed from another instant); `false`
+    /// is for comparisons and tests, and is slower in a gas.
+    #[serde(default = "default_true")]
+    pub scan_ahead: bool,
 }
 
 fn default_true() -> bool {
@@ -385,6 +393,7 @@ impl Default for NumericsConfig {
             root_tolerance: 0.0,
             calendar: Default::default(),
             screening_bound: true,
+            scan_ahead: true,
         }
     }
 }

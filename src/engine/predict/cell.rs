@@ -16,22 +16,23 @@ pub struct CellExit {
 }
 
 /// The first exit of a flier from the cell box `[lo, hi)` after `now`,
-/// before `horizon` (absolute). Faces flagged in `closed` (the plates) are
-/// never crossed and are skipped. `x, y` move linearly (under drag, in
-/// the stretched time); `z` uses the
-/// certified root finder, so the exit is never late.
+/// before `horizon` (absolute); `(r, v)` is its state at `now`
+/// ([`Flight::state_at`], which the caller has at hand). Faces flagged in
+/// `closed` (the plates) are never crossed and are skipped. `x, y` move
+/// linearly (under drag, in the stretched time); `z` uses the certified
+/// root finder, so the exit is never late.
 #[allow(clippy::too_many_arguments)]
 pub fn time_of_exit_grain_cell(
     flight: &Flight,
     drive: &Drive,
     now: f64,
+    (r, v): (Vector3<f64>, Vector3<f64>),
     lo: Vector3<f64>,
     hi: Vector3<f64>,
     closed_z: [bool; 2],
     horizon: f64,
     tol: RootTolerance,
 ) -> CellExit {
-    let (r, v) = flight.state_at(drive, now);
     let mut best = CellExit {
         time: f64::INFINITY,
         axis: 0,
@@ -62,12 +63,21 @@ pub fn time_of_exit_grain_cell(
     let motion = flight.vertical(drive);
     let dt_now = now - flight.t0;
     let span = limit - flight.t0;
+    // With |z''| <= A the height moves by at most (|z'| + A s / 2) s in
+    // time s: a face farther than that before `limit` cannot be crossed,
+    // and needs no search (the margins cover the round-off of `r.z`).
+    let s = limit - now;
+    let reach = (v.z.abs() + 0.5 * motion.max_acceleration() * s) * s * (1.0 + 1e-9);
     let rebased = motion.advanced(dt_now);
     for (level, dir, closed, step) in [
         (hi.z, Direction::Up, closed_z[1], 1),
         (lo.z, Direction::Down, closed_z[0], -1),
     ] {
-        if closed {
+        let distance = match dir {
+            Direction::Up => level - r.z,
+            Direction::Down => r.z - level,
+        };
+        if closed || distance > reach + 1e-12 * (level.abs() + r.z.abs()) {
             continue;
         }
         if let Some(c) = earliest_crossing(&rebased, level, dir, span - dt_now, now, tol) {
