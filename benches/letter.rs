@@ -19,7 +19,7 @@ mod common;
 use common::bench_events;
 use criterion::{criterion_group, criterion_main, Criterion};
 use edgran::engine::Simulation;
-use edgran::experiments::perf::{advance, thread_cpu_time};
+use edgran::experiments::perf::{advance, open_ended, thread_cpu_time};
 use edgran::model::events::NoOutput;
 use std::path::Path;
 use std::time::Duration;
@@ -30,9 +30,7 @@ fn scene(name: &str, warm_up: f64) -> Simulation {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("benches/scenes")
         .join(name);
-    let overrides = ["run.duration=1e9".to_string()];
-    let scene = edgran::scene::load(&path, &overrides).expect("scene");
-    let mut sim = Simulation::new(&scene).expect("builds");
+    let mut sim = open_ended(&path, &[]).expect("builds");
     while sim.time() < warm_up {
         advance(&mut sim, 1000, &mut NoOutput).expect("warms up");
     }
@@ -66,7 +64,7 @@ fn letter(c: &mut Criterion) {
         20_000,
     );
     // Every grain has lifted at the first half-period and flies.
-    bench(c, "letter_gas", scene("letter-gas.toml", 0.02), 20_000);
+    bench(c, "letter_gas", scene("letter-gas.toml", 0.1), 20_000);
 }
 
 criterion_group!(benches, letter);

@@ -13,7 +13,7 @@ mod common;
 use common::bench_events;
 use criterion::{criterion_group, criterion_main, Criterion};
 use edgran::engine::Simulation;
-use edgran::experiments::perf::{advance, hard_sphere_box};
+use edgran::experiments::perf::{advance, hard_sphere_box, open_ended};
 use edgran::model::events::NoOutput;
 use std::path::Path;
 
@@ -34,10 +34,8 @@ fn letter_gas(n: usize) -> Simulation {
         format!("grains.count={n}"),
         "field.amplitude=6.1707e5".to_string(),
         "screening.enabled=false".to_string(),
-        "run.duration=1e9".to_string(),
     ];
-    let scene = edgran::scene::load(&path, &overrides).expect("scene");
-    let mut sim = Simulation::new(&scene).expect("builds");
+    let mut sim = open_ended(&path, &overrides).expect("builds");
     advance(&mut sim, 20 * n as u64, &mut NoOutput).expect("melts");
     sim
 }

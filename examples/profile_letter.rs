@@ -10,7 +10,7 @@
 //! --toggle-collect='*measured_run*'` it counts the measured events alone.
 
 use edgran::engine::Simulation;
-use edgran::experiments::perf::{advance, thread_cpu_time, CostPerEvent};
+use edgran::experiments::perf::{advance, open_ended, thread_cpu_time, CostPerEvent};
 use edgran::model::events::NoOutput;
 use std::path::Path;
 
@@ -27,10 +27,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = args.first().ok_or(usage)?;
     let warm_up: f64 = args.get(1).ok_or(usage)?.parse()?;
     let events: u64 = args.get(2).ok_or(usage)?.parse()?;
-    let mut overrides = vec!["run.duration=1e4".to_string()];
-    overrides.extend(args.iter().skip(3).cloned());
-    let scene = edgran::scene::load(Path::new(path), &overrides)?;
-    let mut sim = Simulation::new(&scene)?;
+    let overrides: Vec<String> = args.iter().skip(3).cloned().collect();
+    let mut sim = open_ended(Path::new(path), &overrides)?;
     while sim.time() < warm_up {
         advance(&mut sim, 1000, &mut NoOutput)?;
     }

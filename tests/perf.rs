@@ -70,3 +70,29 @@ fn cost_plot_refuses_empty_curves_and_draws_svg() {
     assert!(text.contains("<svg"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The benches' scenes build as the benches build them (open-ended, with
+/// their overrides) and run: a bench fails only at `cargo bench`, which
+/// the test suite does not run.
+#[test]
+fn the_bench_scenes_build_and_run() {
+    use edgran::experiments::perf::open_ended;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let gas = [
+        "grains.count=500".to_string(),
+        "field.amplitude=6.1707e5".to_string(),
+        "screening.enabled=false".to_string(),
+    ];
+    for (scene, overrides) in [
+        ("benches/scenes/letter-condensed.toml", &[][..]),
+        ("benches/scenes/letter-gas.toml", &[][..]),
+        ("data/scenes/aranson2000-fig5-first-model.toml", &gas[..]),
+    ] {
+        let mut sim =
+            open_ended(&root.join(scene), overrides).unwrap_or_else(|e| panic!("{scene}: {e}"));
+        assert!(
+            advance(&mut sim, 200, &mut NoOutput).expect("runs"),
+            "{scene}"
+        );
+    }
+}

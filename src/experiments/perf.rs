@@ -17,6 +17,21 @@ use std::time::Duration;
 /// Radius of the benchmark hard spheres, m (the scale drops out).
 const RADIUS: f64 = 0.5e-3;
 
+/// The simulated time a benchmark's scene is given, s: longer than any
+/// bench runs, and short enough that the clock resolves a 40 Hz field's
+/// phase over all of it (a scene asking for `run.duration = 1e9` at 40 Hz
+/// is refused, `scene/resolution.rs`).
+pub const OPEN_ENDED_DURATION: f64 = 1e4;
+
+/// The scene file `path` with `overrides` (`section.key=value`), set to
+/// run for [`OPEN_ENDED_DURATION`], built: the benches' and profiles'
+/// scenes, which they advance event by event.
+pub fn open_ended(path: &Path, overrides: &[String]) -> Result<Simulation> {
+    let mut all = vec![format!("run.duration={OPEN_ENDED_DURATION:?}")];
+    all.extend(overrides.iter().cloned());
+    Simulation::new(&crate::scene::load(path, &all)?)
+}
+
 /// `N` elastic hard spheres (radius 0.5 mm, unit speed spread, no gravity)
 /// in a cubic periodic box sized for packing fraction `eta`, started on an
 /// FCC lattice with random velocities (seed 1).

@@ -233,6 +233,60 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
     Some(piece.polish(start.root_end(), end, Some(guess)))
 }
 
+/// The crossing of `level` in `direction` when bounds over a short time
+/// prove it is reached before anything else can happen: the motion heads
+/// for the level and, with `|z'''| <= |b| w`,
+///
+/// ```text
+/// h(T)  >= h0 + h0' T + h0'' T^2 / 2 - |b| w T^3 / 6
+/// h'(T) >= h0' + h0'' T - |b| w T^2 / 2
+/// ```
+///
+/// (`h = sign (z - level)`), so when the first bound is past the level at
+/// some `X <= horizon` while the second stays positive on `[0, X]`, the
+/// height moves strictly towards the level until it crosses it, once, in
+/// `[0, X]`; no level behind the anchor is met before. This is the case
+/// of a flier crossing a thin slab (an image-force zone), where the band
+/// of [`earliest_crossing`] is wider than the slab and decides nothing.
+/// `None` when a premise fails (also for parabolic motion and under drag,
+/// which have searches of their own): the general search decides then.
+pub fn crossing_soon_while_monotone(
+    motion: &VerticalMotion,
+    level: f64,
+    direction: Direction,
+    horizon: f64,
+    t0: f64,
+    tol: RootTolerance,
+) -> Option<Crossing> {
+    if motion.drag != 0.0 || motion.is_parabolic() || horizon.is_nan() || horizon <= 0.0 {
+        return None;
+    }
+    let piece = Piece::new(motion, level, direction, t0, tol);
+    let start = piece.sample_at_anchor();
+    let (h, v, a) = (start.h, start.v, start.a);
+    if !(h < 0.0 && v > 0.0) {
+        return None;
+    }
+    // The quadratic model's crossing, then a little past it by the cubic
+    // bound's shortfall there (and a margin far above the round-off of a
+    // height), where the lower bound must be past the level.
+    let third = motion.electric.abs() * motion.omega * (1.0 + 1e-9);
+    let margin = 1e-12 * (level.abs() + motion.z0.abs());
+    let t_model = quadratic_near_root(h, v, 0.5 * a)?;
+    let v_model = v + a * t_model;
+    if !(t_model > 0.0 && v_model > 0.0) {
+        return None;
+    }
+    let x = t_model + 2.0 * (third * t_model.powi(3) / 6.0 + margin) / v_model;
+    let h_low = h + x * (v + x * (0.5 * a - x * third / 6.0));
+    let v_low = v + x * (a - 0.5 * third * x);
+    if !(x <= horizon && h_low >= margin && v_low > 1e-9 * v) {
+        return None;
+    }
+    let end = RootEnd { t: x, jet: None };
+    Some(piece.polish(start.root_end(), end, Some(t_model)))
+}
+
 /// Calls `visit(lo, hi)` in time order on the parts of `[0, horizon]` where
 /// `|d0 + d1 T - g T^2 / 2| <= band`, until `visit` returns true.
 fn for_each_band_window(
@@ -1341,5 +1395,114 @@ mod random_tests {
             decided > cases * 3 / 4,
             "the closed form decided only {decided} of {cases}"
         );
+    }
+}
+
+#[cfg(test)]
+mod slab_tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// A flier anchored on a face of a thin slab (an image-force zone of
+    /// the letter's grain: 0.15 to 2 radii thick) moving into it: where
+    /// the short-time bounds decide, the crossing of the face ahead is
+    /// the general search's to its polishing width, and the face behind
+    /// is not met before it.
+    #[test]
+    fn slab_crossings_match_the_general_search() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let a = 17.5e-6;
+        let tol = RootTolerance::default();
+        let (mut decided, mut exact) = (0, 0);
+        let cases = 4000;
+        for case in 0..cases {
+            let thickness = a * rng.random_range(0.15..2.0);
+            let lo = a * rng.random_range(1.0..40.0);
+            let hi = lo + thickness;
+            let up = case % 2 == 0;
+            let speed = 10f64.powf(rng.random_range(-3.0..0.0));
+            let w = TAU * [40.0, 5.0, 250.0][case % 3];
+            let theta: f64 = rng.random_range(0.0..TAU);
+            let motion = VerticalMotion {
+                z0: if up { lo } else { hi },
+                vz0: if up { speed } else { -speed },
+                gravity: 9.81,
+                electric: 9.81 * rng.random_range(0.5..4.0),
+                omega: w,
+                sin0: theta.sin(),
+                cos0: theta.cos(),
+                drag: 0.0,
+            };
+            let t0 = rng.random_range(0.0..1200.0);
+            let horizon = rng.random_range(1e-4..0.05);
+            let (ahead, behind, dir, back) = if up {
+                (hi, lo, Direction::Up, Direction::Down)
+            } else {
+                (lo, hi, Direction::Down, Direction::Up)
+            };
+            let Some(fast) = crossing_soon_while_monotone(&motion, ahead, dir, horizon, t0, tol)
+            else {
+                continue;
+            };
+            decided += 1;
+            let general = earliest_crossing(&motion, ahead, dir, horizon, t0, tol)
+                .unwrap_or_else(|| panic!("case {case}: no crossing in general ({motion:?})"));
+            let width = 2.0 * tol.width(t0 + general.time);
+            assert!(
+                (fast.time - general.time).abs() <= width,
+                "case {case}: {} against {} ({motion:?})",
+                fast.time,
+                general.time
+            );
+            assert!(
+                (fast.velocity - general.velocity).abs()
+                    <= motion.max_acceleration() * width + 1e-15 * speed,
+                "case {case}: velocity {} against {}",
+                fast.velocity,
+                general.velocity
+            );
+            assert!(fast.time <= horizon && fast.time > 0.0);
+            exact += usize::from(fast.time == general.time);
+            assert_eq!(
+                earliest_crossing(&motion, behind, back, fast.time, t0, tol),
+                None,
+                "case {case}: the face behind is met first"
+            );
+        }
+        // Most slab crossings are decided by the bounds, most of them to
+        // the bit of the general search.
+        eprintln!("decided {decided} of {cases}, {exact} to the bit");
+        assert!(decided * 10 > cases * 6, "decided {decided} of {cases}");
+    }
+
+    /// A flier that turns inside the slab (too slow to reach the face
+    /// ahead) is left to the general search.
+    #[test]
+    fn a_turning_flier_is_left_to_the_general_search() {
+        let a = 17.5e-6;
+        let motion = VerticalMotion {
+            z0: a,
+            vz0: 1e-4,
+            gravity: 9.81,
+            electric: 0.0,
+            omega: TAU * 40.0,
+            sin0: 0.0,
+            cos0: 1.0,
+            drag: 0.0,
+        };
+        // Rising at 0.1 mm/s under g: the apex is 0.5 um up, short of a
+        // face one radius above.
+        let got = crossing_soon_while_monotone(
+            &VerticalMotion {
+                electric: 1e-9,
+                ..motion
+            },
+            2.0 * a,
+            Direction::Up,
+            0.05,
+            0.0,
+            RootTolerance::default(),
+        );
+        assert_eq!(got, None);
     }
 }

@@ -68,7 +68,8 @@ pub fn time_of_exit_grain_cell(
     // and needs no search (the margins cover the round-off of `r.z`).
     let s = limit - now;
     let reach = (v.z.abs() + 0.5 * motion.max_acceleration() * s) * s * (1.0 + 1e-9);
-    let rebased = motion.advanced(dt_now);
+    // (Rebased on `now` only when a face needs its search.)
+    let mut rebased = None;
     for (level, dir, closed, step) in [
         (hi.z, Direction::Up, closed_z[1], 1),
         (lo.z, Direction::Down, closed_z[0], -1),
@@ -80,7 +81,8 @@ pub fn time_of_exit_grain_cell(
         if closed || distance > reach + 1e-12 * (level.abs() + r.z.abs()) {
             continue;
         }
-        if let Some(c) = earliest_crossing(&rebased, level, dir, span - dt_now, now, tol) {
+        let rebased = rebased.get_or_insert_with(|| motion.advanced(dt_now));
+        if let Some(c) = earliest_crossing(rebased, level, dir, span - dt_now, now, tol) {
             let t = now + c.time;
             if t < best.time {
                 best = CellExit {

@@ -5,10 +5,10 @@
 //! Owns this query; the zones themselves (faces, factors, each grain's
 //! zone) are `model::image_zones`.
 
-use super::{time_of_impact_grain_plates, PlateStatus};
+use super::{time_of_impact_grain_plates, PlateHit, PlateStatus};
 use crate::model::image_zones::ImageZones;
 use crate::model::trajectory::VerticalMotion;
-use crate::numerics::roots::RootTolerance;
+use crate::numerics::roots::{crossing_soon_while_monotone, Direction, RootTolerance};
 
 /// How a flier leaves its zone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,7 +105,8 @@ fn exit_through_faces(
     t0: f64,
     tol: RootTolerance,
 ) -> ZoneExit {
-    let hit = time_of_impact_grain_plates(motion, lo, lo + hi, horizon, t0, tol);
+    let hit = slab_exit_while_monotone(motion, lo, hi, horizon, t0, tol)
+        .unwrap_or_else(|| time_of_impact_grain_plates(motion, lo, lo + hi, horizon, t0, tol));
     let status = match hit.status {
         PlateStatus::Bottom if zone == 0 => ZoneExitStatus::Plate(PlateStatus::Bottom),
         PlateStatus::Bottom => ZoneExitStatus::Down,
@@ -118,6 +119,34 @@ fn exit_through_faces(
         time: hit.time,
         velocity: hit.velocity,
     }
+}
+
+/// The exit through the face ahead (`hi` moving up, `lo` moving down),
+/// when short-time bounds prove the flier gets there without turning
+/// ([`crossing_soon_while_monotone`]): the common crossing of a thin
+/// slab, without the general two-plate search. `None` when they do not.
+fn slab_exit_while_monotone(
+    motion: &VerticalMotion,
+    lo: f64,
+    hi: f64,
+    horizon: f64,
+    t0: f64,
+    tol: RootTolerance,
+) -> Option<PlateHit> {
+    let (level, direction, status) = if motion.vz0 > 0.0 {
+        (hi, Direction::Up, PlateStatus::Top)
+    } else if motion.vz0 < 0.0 {
+        (lo, Direction::Down, PlateStatus::Bottom)
+    } else {
+        return None;
+    };
+    let c = crossing_soon_while_monotone(motion, level, direction, horizon, t0, tol)?;
+    Some(PlateHit {
+        status,
+        time: c.time,
+        velocity: c.velocity,
+        phase: c.phase,
+    })
 }
 
 /// For a grain at rest on the bottom contact `contact` whose net
