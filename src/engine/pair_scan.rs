@@ -304,23 +304,7 @@ impl PairScan {
         if !gk.is_flying() && self.floor - gk.flight.r0.z >= sigma * (1.0 + 1e-9) {
             return;
         }
-        // In the plane both move in straight lines: a planar closest
-        // approach beyond sigma rules the pair out before its height
-        // (the costly part) is evaluated. (Under drag the pair covers
-        // only part of the line in the same time: the test stays safe.)
-        let [kx, ky, vkx, vky] = planar_state(gk, &world.drive, self.now);
-        let dx = kx + shift.x - self.r.x;
-        let dy = ky + shift.y - self.r.y;
-        let (dvx, dvy) = (vkx - self.v.x, vky - self.v.y);
-        let span = limit - self.now;
-        let vv = dvx * dvx + dvy * dvy;
-        let s_min = if vv > 0.0 {
-            (-(dx * dvx + dy * dvy) / vv).clamp(0.0, span.max(0.0))
-        } else {
-            0.0
-        };
-        let (px, py) = (dx + dvx * s_min, dy + dvy * s_min);
-        if px * px + py * py > sigma * sigma * (1.0 + 1e-12) {
+        if self.planar_miss(world, gk, shift, sigma, limit - self.now) {
             return;
         }
         let (rk, vk) = if gk.is_flying() {
@@ -353,6 +337,37 @@ impl PairScan {
             }
             PairStatus::Miss => {}
         }
+    }
+}
+
+impl PairScan {
+    /// True when grain `k` (record `gk`, in the image displaced by
+    /// `shift`) stays farther than `sigma` from grain `i` in the plane for
+    /// `span` from now. In the plane both move in straight lines, so the
+    /// planar closest approach rules a pair out before its height (the
+    /// costly part) is evaluated. (Under drag the pair covers only part of
+    /// the line in the same time: the test stays safe.)
+    #[inline(always)]
+    fn planar_miss(
+        &self,
+        world: &World,
+        gk: &Grain,
+        shift: Vector3<f64>,
+        sigma: f64,
+        span: f64,
+    ) -> bool {
+        let [kx, ky, vkx, vky] = planar_state(gk, &world.drive, self.now);
+        let dx = kx + shift.x - self.r.x;
+        let dy = ky + shift.y - self.r.y;
+        let (dvx, dvy) = (vkx - self.v.x, vky - self.v.y);
+        let vv = dvx * dvx + dvy * dvy;
+        let s_min = if vv > 0.0 {
+            (-(dx * dvx + dy * dvy) / vv).clamp(0.0, span.max(0.0))
+        } else {
+            0.0
+        };
+        let (px, py) = (dx + dvx * s_min, dy + dvy * s_min);
+        px * px + py * py > sigma * sigma * (1.0 + 1e-12)
     }
 }
 

@@ -233,58 +233,137 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
     Some(piece.polish(start.root_end(), end, Some(guess)))
 }
 
-/// The crossing of `level` in `direction` when bounds over a short time
-/// prove it is reached before anything else can happen: the motion heads
-/// for the level and, with `|z'''| <= |b| w`,
+/// What short-time bounds decide about a motion between a level below
+/// and a level above ([`first_crossing_soon`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SoonCrossing {
+    /// It crosses the level it heads for first, here.
+    Ahead(Crossing),
+    /// It turns and crosses the level behind it first, here.
+    Behind(Crossing),
+    /// It crosses neither by the horizon.
+    Neither,
+}
+
+/// The first crossing of `below` (downwards) or `above` (upwards) within
+/// `horizon` of the anchor, when bounds over a short time decide it: the
+/// case of a flier in a thin slab (an image-force zone), where the band
+/// of [`earliest_crossing`] is wider than the slab and decides nothing.
+/// `None` when they do not decide (also for a flier at rest, for
+/// parabolic motion and under drag, which have searches of their own):
+/// the general search decides then.
+///
+/// In the frame `u = s (z - z0)`, `s` the sign of the velocity at the
+/// anchor (so `u' (0) = v > 0`), with `|z'''| <= K = |b| w` and `α = s
+/// z''(0)`:
 ///
 /// ```text
-/// h(T)  >= h0 + h0' T + h0'' T^2 / 2 - |b| w T^3 / 6
-/// h'(T) >= h0' + h0'' T - |b| w T^2 / 2
+/// v T + α T^2 / 2 - K T^3 / 6  <=  u(T)   <=  v T + α T^2 / 2 + K T^3 / 6
+/// v + α T - K T^2 / 2          <=  u'(T)  <=  v + α T + K T^2 / 2
 /// ```
 ///
-/// (`h = sign (z - level)`), so when the first bound is past the level at
-/// some `X <= horizon` while the second stays positive on `[0, X]`, the
-/// height moves strictly towards the level until it crosses it, once, in
-/// `[0, X]`; no level behind the anchor is met before. This is the case
-/// of a flier crossing a thin slab (an image-force zone), where the band
-/// of [`earliest_crossing`] is wider than the slab and decides nothing.
-/// `None` when a premise fails (also for parabolic motion and under drag,
-/// which have searches of their own): the general search decides then.
-pub fn crossing_soon_while_monotone(
+/// - **Ahead**: the lower bound of `u` passes the level ahead at `X`
+///   while that of `u'` stays positive on `[0, X]`: `u` rises strictly to
+///   it, and the one crossing in `[0, X]` is polished.
+/// - **Neither**: the same, but the upper bound of `u` is still short of
+///   the level ahead at the horizon.
+/// - **Behind** (the flier turns): the upper bound of `u'` is negative
+///   from `T1` to `X`, the upper bound of `u` stays short of the level
+///   ahead and is past the level behind at `X`, while `u` is certainly
+///   short of the level behind until `T1` (`u(T) / T` is bounded below
+///   by a concave function, positive at both ends): the one crossing of
+///   the level behind lies in `[T1, X]`, where `u` falls strictly.
+pub fn first_crossing_soon(
     motion: &VerticalMotion,
-    level: f64,
-    direction: Direction,
+    below: f64,
+    above: f64,
     horizon: f64,
     t0: f64,
     tol: RootTolerance,
-) -> Option<Crossing> {
+) -> Option<SoonCrossing> {
     if motion.drag != 0.0 || motion.is_parabolic() || horizon.is_nan() || horizon <= 0.0 {
         return None;
     }
-    let piece = Piece::new(motion, level, direction, t0, tol);
+    let (ahead, behind, towards, back) = if motion.vz0 > 0.0 {
+        (above, below, Direction::Up, Direction::Down)
+    } else if motion.vz0 < 0.0 {
+        (below, above, Direction::Down, Direction::Up)
+    } else {
+        return None;
+    };
+    let piece = Piece::new(motion, ahead, towards, t0, tol);
     let start = piece.sample_at_anchor();
-    let (h, v, a) = (start.h, start.v, start.a);
-    if !(h < 0.0 && v > 0.0) {
+    // In the frame u: h = u - d_ahead, so v = u'(0) and alpha = u''(0).
+    let (v, alpha) = (start.v, start.a);
+    let to_ahead = -start.h;
+    let to_behind = match towards {
+        Direction::Up => motion.z0 - behind,
+        Direction::Down => behind - motion.z0,
+    };
+    if !(to_ahead > 0.0 && to_behind >= 0.0 && v > 0.0) {
         return None;
     }
-    // The quadratic model's crossing, then a little past it by the cubic
-    // bound's shortfall there (and a margin far above the round-off of a
-    // height), where the lower bound must be past the level.
-    let third = motion.electric.abs() * motion.omega * (1.0 + 1e-9);
-    let margin = 1e-12 * (level.abs() + motion.z0.abs());
-    let t_model = quadratic_near_root(h, v, 0.5 * a)?;
-    let v_model = v + a * t_model;
-    if !(t_model > 0.0 && v_model > 0.0) {
-        return None;
+    let k = motion.electric.abs() * motion.omega * (1.0 + 1e-9);
+    let margin = 1e-12 * (ahead.abs() + behind.abs() + motion.z0.abs());
+    let lower = |t: f64| t * (v + t * (0.5 * alpha - t * k / 6.0));
+    let upper = |t: f64| t * (v + t * (0.5 * alpha + t * k / 6.0));
+    let slowest = |t: f64| v + t * (alpha - 0.5 * k * t);
+    let fastest = |t: f64| v + t * (alpha + 0.5 * k * t);
+    match quadratic_near_root(-to_ahead, v, 0.5 * alpha) {
+        // The quadratic model reaches the level ahead: step past its
+        // crossing by the cubic bound's shortfall (and the margin), a few
+        // times if need be, until the lower bound is past the level.
+        Some(t_model) if t_model > 0.0 && v + alpha * t_model > 0.0 => {
+            let mut x = t_model;
+            for _ in 0..4 {
+                let speed = slowest(x);
+                if speed.is_nan() || speed <= 1e-9 * v || x > horizon {
+                    break;
+                }
+                let short = to_ahead + margin - lower(x);
+                if short <= 0.0 {
+                    let end = RootEnd { t: x, jet: None };
+                    let found = piece.polish(start.root_end(), end, Some(t_model));
+                    return Some(SoonCrossing::Ahead(found));
+                }
+                x += 2.0 * short / speed;
+            }
+            // Rising all the way to a horizon that comes first.
+            (slowest(horizon) > 1e-9 * v && upper(horizon) < to_ahead - margin)
+                .then_some(SoonCrossing::Neither)
+        }
+        // The model turns short of the level ahead.
+        _ if alpha < 0.0 => {
+            let braking = -alpha;
+            // The turn: the upper bound of u' is 0 at `t_turn`, before
+            // `t1`, where it is certainly negative.
+            let t_turn = quadratic_near_root(v, alpha, 0.5 * k)?;
+            let t1 = t_turn + (k * t_turn * t_turn + 1e-9 * v) / braking;
+            // The model's return past the level behind, then a little more.
+            let t_back = quadratic_roots(to_behind, v, 0.5 * alpha)?.1;
+            let fall = -(v + alpha * t_back);
+            if !(t_turn > 0.0 && t_back > t1 && fall > 0.0) {
+                return None;
+            }
+            let x = t_back + 2.0 * (k * t_back.powi(3) / 6.0 + margin) / fall;
+            let decided = x <= horizon
+                && fastest(t1) < 0.0
+                && fastest(x) < 0.0
+                && upper(t_turn) < to_ahead - margin
+                && upper(x) < -to_behind - margin
+                && lower(t1) > margin - to_behind
+                && v + t1 * (0.5 * alpha - t1 * k / 6.0) > 0.0;
+            if !decided {
+                return None;
+            }
+            let back_piece = Piece::new(motion, behind, back, t0, tol);
+            let low = RootEnd { t: t1, jet: None };
+            let high = RootEnd { t: x, jet: None };
+            let found = back_piece.polish(low, high, Some(t_back));
+            Some(SoonCrossing::Behind(found))
+        }
+        _ => None,
     }
-    let x = t_model + 2.0 * (third * t_model.powi(3) / 6.0 + margin) / v_model;
-    let h_low = h + x * (v + x * (0.5 * a - x * third / 6.0));
-    let v_low = v + x * (a - 0.5 * third * x);
-    if !(x <= horizon && h_low >= margin && v_low > 1e-9 * v) {
-        return None;
-    }
-    let end = RootEnd { t: x, jet: None };
-    Some(piece.polish(start.root_end(), end, Some(t_model)))
 }
 
 /// Calls `visit(lo, hi)` in time order on the parts of `[0, horizon]` where
@@ -1403,28 +1482,35 @@ mod slab_tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
-    /// A flier anchored on a face of a thin slab (an image-force zone of
-    /// the letter's grain: 0.15 to 2 radii thick) moving into it: where
-    /// the short-time bounds decide, the crossing of the face ahead is
-    /// the general search's to its polishing width, and the face behind
-    /// is not met before it.
+    /// Fliers in thin slabs (the image-force zones of the letter's grain:
+    /// 0.15 to 2 radii thick), anchored on a face moving in or anywhere
+    /// inside, fast and slow: where the short-time bounds decide, they
+    /// give the general search's first crossing (to its polishing width)
+    /// of the same face, and the other face is not met first.
     #[test]
     fn slab_crossings_match_the_general_search() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
         let a = 17.5e-6;
         let tol = RootTolerance::default();
-        let (mut decided, mut exact) = (0, 0);
-        let cases = 4000;
+        let mut counts = [0usize; 4];
+        let cases = 6000;
         for case in 0..cases {
             let thickness = a * rng.random_range(0.15..2.0);
             let lo = a * rng.random_range(1.0..40.0);
             let hi = lo + thickness;
             let up = case % 2 == 0;
-            let speed = 10f64.powf(rng.random_range(-3.0..0.0));
+            let z0 = if case % 3 == 0 {
+                rng.random_range(lo..hi)
+            } else if up {
+                lo
+            } else {
+                hi
+            };
+            let speed = 10f64.powf(rng.random_range(-3.5..0.0));
             let w = TAU * [40.0, 5.0, 250.0][case % 3];
             let theta: f64 = rng.random_range(0.0..TAU);
             let motion = VerticalMotion {
-                z0: if up { lo } else { hi },
+                z0,
                 vz0: if up { speed } else { -speed },
                 gravity: 9.81,
                 electric: 9.81 * rng.random_range(0.5..4.0),
@@ -1434,75 +1520,89 @@ mod slab_tests {
                 drag: 0.0,
             };
             let t0 = rng.random_range(0.0..1200.0);
-            let horizon = rng.random_range(1e-4..0.05);
-            let (ahead, behind, dir, back) = if up {
-                (hi, lo, Direction::Up, Direction::Down)
-            } else {
-                (lo, hi, Direction::Down, Direction::Up)
-            };
-            let Some(fast) = crossing_soon_while_monotone(&motion, ahead, dir, horizon, t0, tol)
-            else {
+            let horizon = 10f64.powf(rng.random_range(-5.0..-1.3));
+            let Some(soon) = first_crossing_soon(&motion, lo, hi, horizon, t0, tol) else {
+                counts[3] += 1;
                 continue;
             };
-            decided += 1;
-            let general = earliest_crossing(&motion, ahead, dir, horizon, t0, tol)
+            let general_up = earliest_crossing(&motion, hi, Direction::Up, horizon, t0, tol);
+            let general_down = earliest_crossing(&motion, lo, Direction::Down, horizon, t0, tol);
+            let (found, general, other) = match soon {
+                SoonCrossing::Neither => {
+                    counts[2] += 1;
+                    assert_eq!((general_up, general_down), (None, None), "case {case}");
+                    continue;
+                }
+                SoonCrossing::Ahead(c) => {
+                    counts[0] += 1;
+                    if up {
+                        (c, general_up, general_down)
+                    } else {
+                        (c, general_down, general_up)
+                    }
+                }
+                SoonCrossing::Behind(c) => {
+                    counts[1] += 1;
+                    if up {
+                        (c, general_down, general_up)
+                    } else {
+                        (c, general_up, general_down)
+                    }
+                }
+            };
+            let general = general
                 .unwrap_or_else(|| panic!("case {case}: no crossing in general ({motion:?})"));
             let width = 2.0 * tol.width(t0 + general.time);
             assert!(
-                (fast.time - general.time).abs() <= width,
-                "case {case}: {} against {} ({motion:?})",
-                fast.time,
-                general.time
+                (found.time - general.time).abs() <= width,
+                "case {case}: {soon:?} against {general:?} ({motion:?})"
             );
             assert!(
-                (fast.velocity - general.velocity).abs()
+                (found.velocity - general.velocity).abs()
                     <= motion.max_acceleration() * width + 1e-15 * speed,
-                "case {case}: velocity {} against {}",
-                fast.velocity,
-                general.velocity
+                "case {case}: {soon:?} against {general:?}"
             );
-            assert!(fast.time <= horizon && fast.time > 0.0);
-            exact += usize::from(fast.time == general.time);
-            assert_eq!(
-                earliest_crossing(&motion, behind, back, fast.time, t0, tol),
-                None,
-                "case {case}: the face behind is met first"
+            assert!(found.time > 0.0 && found.time <= horizon);
+            assert!(
+                other.is_none_or(|o| o.time > found.time),
+                "case {case}: the other face first, {other:?} before {soon:?}"
             );
         }
-        // Most slab crossings are decided by the bounds, most of them to
-        // the bit of the general search.
-        eprintln!("decided {decided} of {cases}, {exact} to the bit");
-        assert!(decided * 10 > cases * 6, "decided {decided} of {cases}");
+        // The bounds decide most of these: crossings ahead, turns and
+        // horizons alike.
+        let [ahead, behind, neither, undecided] = counts;
+        eprintln!("ahead {ahead}, behind {behind}, neither {neither}, undecided {undecided}");
+        assert!(ahead > cases / 4 && behind > cases / 20 && neither > cases / 50);
+        assert!(undecided < cases / 3, "{counts:?}");
     }
 
-    /// A flier that turns inside the slab (too slow to reach the face
-    /// ahead) is left to the general search.
+    /// A flier at rest, or under drag, is left to the general search.
     #[test]
-    fn a_turning_flier_is_left_to_the_general_search() {
+    fn rest_and_drag_are_left_to_the_general_search() {
         let a = 17.5e-6;
         let motion = VerticalMotion {
             z0: a,
-            vz0: 1e-4,
+            vz0: 0.0,
             gravity: 9.81,
-            electric: 0.0,
+            electric: 20.0,
             omega: TAU * 40.0,
-            sin0: 0.0,
-            cos0: 1.0,
+            sin0: 1.0,
+            cos0: 0.0,
             drag: 0.0,
         };
-        // Rising at 0.1 mm/s under g: the apex is 0.5 um up, short of a
-        // face one radius above.
-        let got = crossing_soon_while_monotone(
-            &VerticalMotion {
-                electric: 1e-9,
-                ..motion
-            },
-            2.0 * a,
-            Direction::Up,
-            0.05,
-            0.0,
-            RootTolerance::default(),
+        let tol = RootTolerance::default();
+        assert_eq!(
+            first_crossing_soon(&motion, a, 2.0 * a, 0.05, 0.0, tol),
+            None
         );
-        assert_eq!(got, None);
+        let moving = VerticalMotion {
+            vz0: 0.01,
+            drag: 30.0,
+            ..motion
+        };
+        assert_eq!(
+            first_crossing_soon(&moving, a, 2.0 * a, 0.05, 0.0, tol),
+            None
+        );
     }
 }

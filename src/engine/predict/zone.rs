@@ -8,7 +8,7 @@
 use super::{time_of_impact_grain_plates, PlateHit, PlateStatus};
 use crate::model::image_zones::ImageZones;
 use crate::model::trajectory::VerticalMotion;
-use crate::numerics::roots::{crossing_soon_while_monotone, Direction, RootTolerance};
+use crate::numerics::roots::{first_crossing_soon, RootTolerance, SoonCrossing};
 
 /// How a flier leaves its zone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,7 +105,7 @@ fn exit_through_faces(
     t0: f64,
     tol: RootTolerance,
 ) -> ZoneExit {
-    let hit = slab_exit_while_monotone(motion, lo, hi, horizon, t0, tol)
+    let hit = slab_exit_soon(motion, lo, hi, horizon, t0, tol)
         .unwrap_or_else(|| time_of_impact_grain_plates(motion, lo, lo + hi, horizon, t0, tol));
     let status = match hit.status {
         PlateStatus::Bottom if zone == 0 => ZoneExitStatus::Plate(PlateStatus::Bottom),
@@ -121,11 +121,11 @@ fn exit_through_faces(
     }
 }
 
-/// The exit through the face ahead (`hi` moving up, `lo` moving down),
-/// when short-time bounds prove the flier gets there without turning
-/// ([`crossing_soon_while_monotone`]): the common crossing of a thin
-/// slab, without the general two-plate search. `None` when they do not.
-fn slab_exit_while_monotone(
+/// The exit through either face when short-time bounds decide it
+/// ([`first_crossing_soon`]): the common crossing of a thin slab, and the
+/// hop that turns inside it, without the general two-plate search. `None`
+/// when they do not decide.
+fn slab_exit_soon(
     motion: &VerticalMotion,
     lo: f64,
     hi: f64,
@@ -133,19 +133,28 @@ fn slab_exit_while_monotone(
     t0: f64,
     tol: RootTolerance,
 ) -> Option<PlateHit> {
-    let (level, direction, status) = if motion.vz0 > 0.0 {
-        (hi, Direction::Up, PlateStatus::Top)
-    } else if motion.vz0 < 0.0 {
-        (lo, Direction::Down, PlateStatus::Bottom)
-    } else {
-        return None;
+    let rising = motion.vz0 > 0.0;
+    let (crossing, up) = match first_crossing_soon(motion, lo, hi, horizon, t0, tol)? {
+        SoonCrossing::Ahead(c) => (c, rising),
+        SoonCrossing::Behind(c) => (c, !rising),
+        SoonCrossing::Neither => {
+            return Some(PlateHit {
+                status: PlateStatus::Neither,
+                time: horizon,
+                velocity: 0.0,
+                phase: None,
+            })
+        }
     };
-    let c = crossing_soon_while_monotone(motion, level, direction, horizon, t0, tol)?;
     Some(PlateHit {
-        status,
-        time: c.time,
-        velocity: c.velocity,
-        phase: c.phase,
+        status: if up {
+            PlateStatus::Top
+        } else {
+            PlateStatus::Bottom
+        },
+        time: crossing.time,
+        velocity: crossing.velocity,
+        phase: crossing.phase,
     })
 }
 
