@@ -253,8 +253,8 @@ impl Scheduler {
         let now = world.now;
         let own_event = best_time;
         let cells = world.cells.as_ref().expect("a cell scan comes with cells");
-        let cell = cells.cell_of(i);
-        let (lo, hi) = cells.bounds(cell);
+        let at = cells.coords(cells.cell_of(i));
+        let (lo, hi) = cells.bounds_at(at);
         // The flier's state now, for its cell exit and its pair scan.
         let state = world.raw_state(i, now);
         let exit = time_of_exit_grain_cell(
@@ -264,7 +264,7 @@ impl Scheduler {
             state,
             lo,
             hi,
-            cells.closed_z(cell),
+            cells.closed_z_at(at),
             best_time,
             world.params.tolerance,
         );
@@ -300,10 +300,10 @@ impl Scheduler {
             count += 1;
         };
         match partial {
-            Some((axis, step)) => cells.for_each_entered_layer_cell(cell, axis, step, collect),
+            Some((axis, step)) => cells.for_each_entered_layer_cell_at(at, axis, step, collect),
             None => {
                 self.counters.full_scans += 1;
-                cells.for_each_neighbor_cell(cell, &mut collect)
+                cells.for_each_neighbor_cell_at(at, &mut collect)
             }
         }
         let mut scan = if world.all_force_free() {

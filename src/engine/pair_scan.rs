@@ -32,7 +32,9 @@ pub(super) struct PairScan {
     pub(super) electric: f64,
     pub(super) gravity: f64,
     pub(super) radius: f64,
-    pub(super) phase: (f64, f64),
+    /// `sin` and `cos` of the field phase now, once a curved search has
+    /// asked for them (many scans make none).
+    phase: Option<(f64, f64)>,
     pub(super) horizon: f64,
     pub(super) scanned_until: f64,
     pub(super) tests: u64,
@@ -82,7 +84,7 @@ impl PairScan {
             electric,
             gravity,
             radius: world.grains[i].radius,
-            phase: world.params.field.sin_cos_at(world.now),
+            phase: None,
             horizon: world.horizon(),
             scanned_until: world.horizon(),
             tests: 0,
@@ -111,7 +113,7 @@ impl PairScan {
             electric: 0.0,
             gravity: 0.0,
             radius: g.radius,
-            phase: (0.0, 1.0),
+            phase: Some((0.0, 1.0)),
             horizon,
             scanned_until: horizon,
             tests: 0,
@@ -320,7 +322,9 @@ impl PairScan {
             ek - self.electric,
             gravity_k - self.gravity,
             &world.drive,
-            self.phase,
+            *self
+                .phase
+                .get_or_insert_with(|| world.params.field.sin_cos_at(world.now)),
         )
         .resolved(self.resolved_partner == Some(k));
         let hit = time_of_impact_grain_grain(&rel, sigma, limit - self.now);

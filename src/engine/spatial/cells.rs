@@ -109,7 +109,14 @@ impl CellGrid {
 
     /// Lower and upper corners of a cell.
     pub fn bounds(&self, cell: usize) -> (Vector3<f64>, Vector3<f64>) {
-        let c = self.coords(cell);
+        self.bounds_at(self.coords(cell))
+    }
+
+    /// [`CellGrid::bounds`] of the cell at integer coordinates `c` (one
+    /// prediction asks several questions of one cell: its coordinates,
+    /// three integer divisions, are found once).
+    #[inline]
+    pub fn bounds_at(&self, c: [usize; 3]) -> (Vector3<f64>, Vector3<f64>) {
         let lo = Vector3::new(
             c[0] as f64 * self.side.x,
             c[1] as f64 * self.side.y,
@@ -127,11 +134,16 @@ impl CellGrid {
 
     /// Whether the lower and upper `z` faces of a cell are closed (plates).
     pub fn closed_z(&self, cell: usize) -> [bool; 2] {
+        self.closed_z_at(self.coords(cell))
+    }
+
+    /// [`CellGrid::closed_z`] of the cell at integer coordinates `c`.
+    #[inline]
+    pub fn closed_z_at(&self, c: [usize; 3]) -> [bool; 2] {
         if self.periodic_z {
             return [false, false];
         }
-        let cz = self.coords(cell)[2];
-        [cz == 0, cz + 1 == self.dims[2]]
+        [c[2] == 0, c[2] + 1 == self.dims[2]]
     }
 
     /// The cell a grain enters leaving `cell` through face `step` (+-1) of
@@ -160,7 +172,14 @@ impl CellGrid {
     /// periodic image of each (cells beyond the plates are skipped).
     #[inline]
     pub fn for_each_neighbor_cell(&self, cell: usize, visit: impl FnMut(NeighborCell)) {
-        self.for_each_block_cell(cell, [(-1, 1); 3], visit);
+        self.for_each_block_cell(self.coords(cell), [(-1, 1); 3], visit);
+    }
+
+    /// [`CellGrid::for_each_neighbor_cell`] around the cell at integer
+    /// coordinates `c`.
+    #[inline]
+    pub fn for_each_neighbor_cell_at(&self, c: [usize; 3], visit: impl FnMut(NeighborCell)) {
+        self.for_each_block_cell(c, [(-1, 1); 3], visit);
     }
 
     /// Calls `visit` for the 3x3 layer of cells that became neighbours when a
@@ -173,20 +192,33 @@ impl CellGrid {
         step: i32,
         visit: impl FnMut(NeighborCell),
     ) {
-        let mut ranges = [(-1, 1); 3];
-        ranges[axis] = (step as i64, step as i64);
-        self.for_each_block_cell(cell, ranges, visit);
+        self.for_each_entered_layer_cell_at(self.coords(cell), axis, step, visit);
     }
 
-    /// Cells at offsets in `ranges` (per axis, inclusive) from `cell`.
+    /// [`CellGrid::for_each_entered_layer_cell`] of the cell at integer
+    /// coordinates `c`.
+    #[inline]
+    pub fn for_each_entered_layer_cell_at(
+        &self,
+        c: [usize; 3],
+        axis: usize,
+        step: i32,
+        visit: impl FnMut(NeighborCell),
+    ) {
+        let mut ranges = [(-1, 1); 3];
+        ranges[axis] = (step as i64, step as i64);
+        self.for_each_block_cell(c, ranges, visit);
+    }
+
+    /// Cells at offsets in `ranges` (per axis, inclusive) from the cell
+    /// at integer coordinates `c`.
     #[inline]
     fn for_each_block_cell(
         &self,
-        cell: usize,
+        c: [usize; 3],
         ranges: [(i64, i64); 3],
         mut visit: impl FnMut(NeighborCell),
     ) {
-        let c = self.coords(cell);
         // Per axis: the neighbour coordinates and their images, found once.
         let mut axes = [[(0usize, 0i64); 3]; 3];
         let mut counts = [0usize; 3];
