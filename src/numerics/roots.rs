@@ -43,9 +43,10 @@
 //! `polish_root` one function of about 100, on purpose: the search is the
 //! hot path of every plate event, and split into a folder of seven files
 //! (closed forms, bands, windows, pieces, polishing; every helper
-//! `#[inline]` or `#[inline(always)]`, the same arithmetic) the lone grain ran 6% slower (CPU time, seven
-//! alternated pairs, `edgran run data/scenes/letter-single-grain.toml
-//! --duration 20000`, 2026-12-22) and took 2% more instructions
+//! `#[inline]` or `#[inline(always)]`, the same arithmetic) the lone grain
+//! ran 6% slower (CPU time, seven alternated pairs, `edgran run
+//! data/scenes/letter-single-grain.toml --duration 20000`, 2026-12-22)
+//! and took 2% more instructions
 //! (callgrind, `--duration 200`: 72.1 against 70.8 million), because the
 //! compiler no longer inlined across the files as it does within one.
 
