@@ -342,9 +342,7 @@ impl PairScan {
             PairStatus::Miss => {}
         }
     }
-}
 
-impl PairScan {
     /// True when grain `k` (record `gk`, in the image displaced by
     /// `shift`) stays farther than `sigma` from grain `i` in the plane for
     /// `span` from now. In the plane both move in straight lines, so the

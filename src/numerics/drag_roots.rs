@@ -215,14 +215,8 @@ mod tests {
 
     fn dragged(z0: f64, vz0: f64, b: f64, w: f64, th0: f64, gamma: f64) -> VerticalMotion {
         VerticalMotion {
-            z0,
-            vz0,
-            gravity: 9.81,
-            electric: b,
-            omega: w,
-            sin0: th0.sin(),
-            cos0: th0.cos(),
             drag: gamma,
+            ..crate::numerics::roots::tests::ac(z0, vz0, b, w, th0)
         }
     }
 

@@ -11,3 +11,4 @@ pub mod fastmath;
 pub mod grid;
 pub mod lanes;
 pub mod roots;
+pub mod slab_roots;

@@ -34,12 +34,15 @@
 //! and cosine of the absolute time.
 //!
 //! Parabolic motion (DC or no field) is solved in closed form; a flight
-//! under drag goes to [`super::drag_roots`].
+//! under drag goes to [`super::drag_roots`]. The first crossing of a thin
+//! slab, which the band cannot decide, is asked of
+//! [`super::slab_roots`] first; it polishes with the samples and brackets
+//! here.
 //!
 //! This module knows heights and times only; it knows nothing of grains,
 //! plates or events.
 //!
-//! It is one file of about 1 200 lines (its tests in `roots/`), and
+//! It is one file of about 1 100 lines (its tests in `roots/`), and
 //! `polish_root` one function of about 100, on purpose: the search is the
 //! hot path of every plate event, and split into a folder of seven files
 //! (closed forms, bands, windows, pieces, polishing; every helper
@@ -234,139 +237,6 @@ fn crossing_while_monotone(piece: &Piece, drift: &Drift, horizon: f64) -> Option
     Some(piece.polish(start.root_end(), end, Some(guess)))
 }
 
-/// What short-time bounds decide about a motion between a level below
-/// and a level above ([`first_crossing_soon`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum SoonCrossing {
-    /// It crosses the level it heads for first, here.
-    Ahead(Crossing),
-    /// It turns and crosses the level behind it first, here.
-    Behind(Crossing),
-    /// It crosses neither by the horizon.
-    Neither,
-}
-
-/// The first crossing of `below` (downwards) or `above` (upwards) within
-/// `horizon` of the anchor, when bounds over a short time decide it: the
-/// case of a flier in a thin slab (an image-force zone), where the band
-/// of [`earliest_crossing`] is wider than the slab and decides nothing.
-/// `None` when they do not decide (also for a flier at rest, for
-/// parabolic motion and under drag, which have searches of their own):
-/// the general search decides then.
-///
-/// In the frame `u = s (z - z0)`, `s` the sign of the velocity at the
-/// anchor (so `u' (0) = v > 0`), with `|z'''| <= K = |b| w` and `α = s
-/// z''(0)`:
-///
-/// ```text
-/// v T + α T^2 / 2 - K T^3 / 6  <=  u(T)   <=  v T + α T^2 / 2 + K T^3 / 6
-/// v + α T - K T^2 / 2          <=  u'(T)  <=  v + α T + K T^2 / 2
-/// ```
-///
-/// - **Ahead**: the lower bound of `u` passes the level ahead at `X`
-///   while that of `u'` stays positive on `[0, X]`: `u` rises strictly to
-///   it, and the one crossing in `[0, X]` is polished.
-/// - **Neither**: the same, but the upper bound of `u` is still short of
-///   the level ahead at the horizon.
-/// - **Behind** (the flier turns): the upper bound of `u'` is negative
-///   from `T1` to `X`, the upper bound of `u` stays short of the level
-///   ahead and is past the level behind at `X`, while `u` is certainly
-///   short of the level behind until `T1` (`u(T) / T` is bounded below
-///   by a concave function, positive at both ends): the one crossing of
-///   the level behind lies in `[T1, X]`, where `u` falls strictly.
-pub fn first_crossing_soon(
-    motion: &VerticalMotion,
-    below: f64,
-    above: f64,
-    horizon: f64,
-    t0: f64,
-    tol: RootTolerance,
-) -> Option<SoonCrossing> {
-    if motion.drag != 0.0 || motion.is_parabolic() || horizon.is_nan() || horizon <= 0.0 {
-        return None;
-    }
-    let (ahead, behind, towards, back) = if motion.vz0 > 0.0 {
-        (above, below, Direction::Up, Direction::Down)
-    } else if motion.vz0 < 0.0 {
-        (below, above, Direction::Down, Direction::Up)
-    } else {
-        return None;
-    };
-    let piece = Piece::new(motion, ahead, towards, t0, tol);
-    let start = piece.sample_at_anchor();
-    // In the frame u: h = u - d_ahead, so v = u'(0) and alpha = u''(0).
-    let (v, alpha) = (start.v, start.a);
-    let to_ahead = -start.h;
-    let to_behind = match towards {
-        Direction::Up => motion.z0 - behind,
-        Direction::Down => behind - motion.z0,
-    };
-    if !(to_ahead > 0.0 && to_behind >= 0.0 && v > 0.0) {
-        return None;
-    }
-    let k = motion.electric.abs() * motion.omega * (1.0 + 1e-9);
-    let margin = 1e-12 * (ahead.abs() + behind.abs() + motion.z0.abs());
-    let lower = |t: f64| t * (v + t * (0.5 * alpha - t * k / 6.0));
-    let upper = |t: f64| t * (v + t * (0.5 * alpha + t * k / 6.0));
-    let slowest = |t: f64| v + t * (alpha - 0.5 * k * t);
-    let fastest = |t: f64| v + t * (alpha + 0.5 * k * t);
-    match quadratic_near_root(-to_ahead, v, 0.5 * alpha) {
-        // The quadratic model reaches the level ahead: step past its
-        // crossing by the cubic bound's shortfall (and the margin), a few
-        // times if need be, until the lower bound is past the level.
-        Some(t_model) if t_model > 0.0 && v + alpha * t_model > 0.0 => {
-            let mut x = t_model;
-            for _ in 0..4 {
-                let speed = slowest(x);
-                if speed.is_nan() || speed <= 1e-9 * v || x > horizon {
-                    break;
-                }
-                let short = to_ahead + margin - lower(x);
-                if short <= 0.0 {
-                    let end = RootEnd { t: x, jet: None };
-                    let found = piece.polish(start.root_end(), end, Some(t_model));
-                    return Some(SoonCrossing::Ahead(found));
-                }
-                x += 2.0 * short / speed;
-            }
-            // Rising all the way to a horizon that comes first.
-            (slowest(horizon) > 1e-9 * v && upper(horizon) < to_ahead - margin)
-                .then_some(SoonCrossing::Neither)
-        }
-        // The model turns short of the level ahead.
-        _ if alpha < 0.0 => {
-            let braking = -alpha;
-            // The turn: the upper bound of u' is 0 at `t_turn`, before
-            // `t1`, where it is certainly negative.
-            let t_turn = quadratic_near_root(v, alpha, 0.5 * k)?;
-            let t1 = t_turn + (k * t_turn * t_turn + 1e-9 * v) / braking;
-            // The model's return past the level behind, then a little more.
-            let t_back = quadratic_roots(to_behind, v, 0.5 * alpha)?.1;
-            let fall = -(v + alpha * t_back);
-            if !(t_turn > 0.0 && t_back > t1 && fall > 0.0) {
-                return None;
-            }
-            let x = t_back + 2.0 * (k * t_back.powi(3) / 6.0 + margin) / fall;
-            let decided = x <= horizon
-                && fastest(t1) < 0.0
-                && fastest(x) < 0.0
-                && upper(t_turn) < to_ahead - margin
-                && upper(x) < -to_behind - margin
-                && lower(t1) > margin - to_behind
-                && v + t1 * (0.5 * alpha - t1 * k / 6.0) > 0.0;
-            if !decided {
-                return None;
-            }
-            let back_piece = Piece::new(motion, behind, back, t0, tol);
-            let low = RootEnd { t: t1, jet: None };
-            let high = RootEnd { t: x, jet: None };
-            let found = back_piece.polish(low, high, Some(t_back));
-            Some(SoonCrossing::Behind(found))
-        }
-        _ => None,
-    }
-}
-
 /// Calls `visit(lo, hi)` in time order on the parts of `[0, horizon]` where
 /// `|d0 + d1 T - g T^2 / 2| <= band`, until `visit` returns true.
 fn for_each_band_window(
@@ -431,7 +301,7 @@ fn quadratic_nonnegative_set(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
 
 /// Real roots `r1 <= r2` of `c0 + c1 T + c2 T^2` (`c2 != 0`), computed
 /// without cancellation.
-fn quadratic_roots(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
+pub(super) fn quadratic_roots(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
     let q = quadratic_q(c0, c1, c2)?;
     let (a, b) = if q == 0.0 {
         (0.0, 0.0)
@@ -447,7 +317,7 @@ fn quadratic_roots(c0: f64, c1: f64, c2: f64) -> Option<(f64, f64)> {
 /// heading for the level meets. One quotient instead of two and no
 /// ordering.
 #[inline]
-fn quadratic_near_root(c0: f64, c1: f64, c2: f64) -> Option<f64> {
+pub(super) fn quadratic_near_root(c0: f64, c1: f64, c2: f64) -> Option<f64> {
     Some(c0 / quadratic_q(c0, c1, c2)?)
 }
 
@@ -586,11 +456,11 @@ fn earliest_in_long_window(piece: &Piece, first: Sample, hi: f64) -> Option<Cros
 
 /// `h = sign (z - level)` and its first four derivatives at time `t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Sample {
+pub(super) struct Sample {
     t: f64,
-    h: f64,
-    v: f64,
-    a: f64,
+    pub(super) h: f64,
+    pub(super) v: f64,
+    pub(super) a: f64,
     jerk: f64,
     /// `h'''' = -w^2 (h'' + sign g)`.
     snap: f64,
@@ -611,7 +481,7 @@ impl Sample {
 
     /// This sample as a bracket end for the crossing `h = 0`.
     #[inline]
-    fn root_end(&self) -> RootEnd {
+    pub(super) fn root_end(&self) -> RootEnd {
         RootEnd {
             t: self.t,
             jet: Some(self.jet()),
@@ -620,7 +490,7 @@ impl Sample {
 }
 
 /// The crossing question on one window, for its convex or concave pieces.
-struct Piece<'a> {
+pub(super) struct Piece<'a> {
     motion: &'a VerticalMotion,
     /// The motion of `h = sign (z - level)` itself, ready to sample: the
     /// sign and the level folded into its constants (exact but for the
@@ -640,7 +510,7 @@ struct Piece<'a> {
 }
 
 impl<'a> Piece<'a> {
-    fn new(
+    pub(super) fn new(
         motion: &'a VerticalMotion,
         level: f64,
         direction: Direction,
@@ -732,7 +602,7 @@ impl<'a> Piece<'a> {
 
     /// `h` and its derivatives at the anchor (no sine or cosine to take).
     #[inline]
-    fn sample_at_anchor(&self) -> Sample {
+    pub(super) fn sample_at_anchor(&self) -> Sample {
         self.sample_of(0.0, self.motion.kinematics(0.0))
     }
 
@@ -778,7 +648,7 @@ impl<'a> Piece<'a> {
     /// The crossing bracketed by `low` (`h < 0`) and `high` (`h >= 0`),
     /// `h` monotone in between, polished to the tolerance.
     #[inline]
-    fn polish(&self, low: RootEnd, high: RootEnd, guess: Option<f64>) -> Crossing {
+    pub(super) fn polish(&self, low: RootEnd, high: RootEnd, guess: Option<f64>) -> Crossing {
         let root = polish_root(
             |t| self.sample(t).jet(),
             low,
@@ -1004,9 +874,18 @@ impl Jet {
 /// One end of a root bracket: its time and, when it was sampled, `g` and
 /// its derivatives there.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct RootEnd {
+pub(super) struct RootEnd {
     t: f64,
     jet: Option<Jet>,
+}
+
+impl RootEnd {
+    /// An end at `t` known to be on its side of the root by a bound, not
+    /// by a sample.
+    #[inline]
+    pub(super) fn unsampled(t: f64) -> Self {
+        RootEnd { t, jet: None }
+    }
 }
 
 /// How far from a sample the cubic Taylor model of `g` is as good as a
@@ -1203,6 +1082,3 @@ pub(crate) mod tests;
 
 #[cfg(test)]
 mod random_tests;
-
-#[cfg(test)]
-mod slab_tests;

@@ -57,7 +57,8 @@ pub fn time_of_exit_grain_cell(
         }
     }
     let limit = best.time.min(horizon);
-    if limit <= now {
+    // (Between the plates of a one-cell-high grid no z face is open.)
+    if limit <= now || closed_z == [true, true] {
         return best;
     }
     let motion = flight.vertical(drive);

@@ -30,6 +30,19 @@ pub struct PlateHit {
     pub phase: Option<(f64, f64)>,
 }
 
+impl PlateHit {
+    /// No plate hit before `horizon` (after the anchor, s).
+    #[inline]
+    pub fn neither(horizon: f64) -> Self {
+        PlateHit {
+            status: PlateStatus::Neither,
+            time: horizon,
+            velocity: 0.0,
+            phase: None,
+        }
+    }
+}
+
 /// False when a flier at `distance >= 0` from a plate level, moving away
 /// from it at `speed >= 0`, cannot be back on it by `horizon`: its distance
 /// is at least `distance + speed T - A T^2 / 2` with `A` the largest
@@ -38,6 +51,7 @@ pub struct PlateHit {
 /// the rounding of its terms near the root). True when the premises fail,
 /// so that the plate is searched. (No square root or quotient: the value of
 /// the bound, not its root.)
+#[inline]
 fn may_return_by(motion: &VerticalMotion, distance: f64, speed: f64, horizon: f64) -> bool {
     let a = motion.max_acceleration();
     if !(distance >= 0.0 && speed >= 0.0 && a > 0.0) {
@@ -101,12 +115,7 @@ pub fn time_of_impact_grain_plates(
             velocity: b.velocity,
             phase: b.phase,
         },
-        _ => PlateHit {
-            status: PlateStatus::Neither,
-            time: horizon,
-            velocity: 0.0,
-            phase: None,
-        },
+        _ => PlateHit::neither(horizon),
     }
 }
 

@@ -8,7 +8,8 @@
 use super::{time_of_impact_grain_plates, PlateHit, PlateStatus};
 use crate::model::image_zones::ImageZones;
 use crate::model::trajectory::VerticalMotion;
-use crate::numerics::roots::{first_crossing_soon, RootTolerance, SoonCrossing};
+use crate::numerics::roots::RootTolerance;
+use crate::numerics::slab_roots::{first_crossing_soon, SoonCrossing};
 
 /// How a flier leaves its zone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -137,14 +138,7 @@ fn slab_exit_soon(
     let (crossing, up) = match first_crossing_soon(motion, lo, hi, horizon, t0, tol)? {
         SoonCrossing::Ahead(c) => (c, rising),
         SoonCrossing::Behind(c) => (c, !rising),
-        SoonCrossing::Neither => {
-            return Some(PlateHit {
-                status: PlateStatus::Neither,
-                time: horizon,
-                velocity: 0.0,
-                phase: None,
-            })
-        }
+        SoonCrossing::Neither => return Some(PlateHit::neither(horizon)),
     };
     Some(PlateHit {
         status: if up {

@@ -4,7 +4,9 @@
 
 use super::*;
 
-fn ac(z0: f64, vz0: f64, b: f64, w: f64, th0: f64) -> VerticalMotion {
+/// An AC motion in vacuum: height, speed, electric term, frequency and
+/// phase at the anchor.
+pub(crate) fn ac(z0: f64, vz0: f64, b: f64, w: f64, th0: f64) -> VerticalMotion {
     VerticalMotion {
         drag: 0.0,
         z0,
